@@ -11,7 +11,6 @@ the figures compare_trajectories.png, compare_errors.png, compare_control.png. A
 fails is reported as such with what it computed, and the others still run.
 """
 import json
-import signal
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from fmpy import read_model_description
 
-from . import api, master, results, ssp
+from . import api, master, results, ssp, workers
 from .errors import (InitializationRefused, OrchestratorError, ParameterError, RunInterrupted,
                      SimulationError)
 from .workers import run_each
@@ -115,9 +114,7 @@ def execute(run: LawRun) -> dict:
     folder = Path(run.folder)
     # Ctrl-C reaches the workers too: as in `simulate`, it asks the master to stop between
     # steps, never inside an FMU's code (in a pythonfmu FMU that would be a Fatal error)
-    stop_request = master.StopRequest()
-    signal.signal(signal.SIGINT, stop_request)
-    signal.signal(signal.SIGTERM, stop_request)
+    stop_request = workers.stop_request()
     try:
         done = api.simulate(run.archive, run.parameter_set, stop_time=run.stop_time,
                             step_size=run.step_size, algorithm=run.algorithm,

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import build
+from . import build, pythonfmu_exit
 from .errors import OrchestratorError
 
 TOOL, VERSION = "auh-cosim", "0.1.0"
@@ -53,6 +53,7 @@ def write(output: Path, log=print) -> Path:
     from fmpy import simulate_fmu
     from fmpy.cross_check.validate_vendor_repo import validate_test_fmu
 
+    pythonfmu_exit.install()   # fmpy loads guidance.fmu twice in this process
     fmu = build.BUILD_DIR / "guidance.fmu"
     if build.fmu_is_stale("guidance.fmu"):
         build.build_fmus(["guidance.fmu"], log=log)

@@ -14,7 +14,10 @@ from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real, fmi2ValueReference)
 from fmpy import calloc, free
 
+from . import pythonfmu_exit
 from .errors import SimulationError
+
+pythonfmu_exit.install()   # whoever loads FMUs through this module is guarded at exit
 
 STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 _CTYPES = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}

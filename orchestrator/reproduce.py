@@ -40,6 +40,7 @@ import numpy as np
 
 from . import api, build
 from .errors import OrchestratorError
+from . import workers
 from .workers import run_each
 
 CIRCLE_SSP = build.SSP_DIR / "circle.ssp"
@@ -262,7 +263,8 @@ def execute(spec: RunSpec) -> dict:
         try:
             run = api.simulate(spec.archive, spec.parameter_set, step_size=spec.step_size,
                                overrides=list(spec.overrides), output_dir=folder,
-                               make_plots=False, log=lambda _message: None)
+                               make_plots=False, log=lambda _message: None,
+                               stop_request=workers.stop_request())
             columns = run.columns
         except SimulationError as error:   # a run that fails is a result (the paper's "crash")
             outcome.update(complete=False, error=str(error))

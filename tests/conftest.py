@@ -11,6 +11,11 @@ for block in ("guidance", "vehicle", "kinematic_vehicle", "autopilot"):
 
 import pytest  # noqa: E402
 
+from orchestrator import pythonfmu_exit  # noqa: E402
+
+# the test process loads pythonfmu FMUs itself: guard its exit (orchestrator/pythonfmu_exit.py)
+pythonfmu_exit.install()
+
 
 @pytest.fixture(scope="session")
 def built():

@@ -13,6 +13,10 @@ import json
 import sys
 from pathlib import Path
 
+from orchestrator import pythonfmu_exit
+
+pythonfmu_exit.install()   # pythonfmu 0.7.0's exit-time fault (orchestrator/pythonfmu_exit.py)
+
 
 def preload_tbb():
     for folder in (Path(sys.prefix) / "lib", Path(sys.base_prefix) / "lib"):

@@ -9,6 +9,10 @@ usage: python libcosim_run.py ARCHIVE STOP STEP component.variable ...
 import json
 import sys
 
+from orchestrator import pythonfmu_exit
+
+pythonfmu_exit.install()   # pythonfmu 0.7.0's exit-time fault (orchestrator/pythonfmu_exit.py)
+
 
 def trajectory(archive, stop_time, step_size, variables):
     from libcosimpy.CosimExecution import CosimExecution

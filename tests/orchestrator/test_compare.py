@@ -1,5 +1,6 @@
 """`orchestrator compare`: the laws side by side on one system, each run as `simulate` runs it."""
 import json
+from pathlib import Path
 import math
 import subprocess
 import sys
@@ -116,3 +117,32 @@ def test_ctrl_c_stops_every_run_cleanly_and_keeps_what_they_computed(built, tmp_
     assert (tmp_path / "los" / "results.incomplete.csv").exists()
     assert sum("error" in entry for entry in report["laws"].values()) >= 2
     assert "LOS" in stdout   # the table of what there is
+
+
+@pytest.mark.parametrize("delay_s", [0.0, 0.15, 0.4, 0.8, 1.5])
+def test_ctrl_c_at_any_moment_of_the_workers_life_shows_no_traceback(built, tmp_path, delay_s):
+    """Ctrl-C while the workers are still starting (spawning, importing, waiting for work),
+    not only while they run: every worker blocks the signal until its stop request is in
+    place, so none raises KeyboardInterrupt where nothing handles it."""
+    import os
+    import signal
+    import time
+
+    process = subprocess.Popen(
+        [sys.executable, "-m", "orchestrator", "compare", str(built["ssp"]["circle"]),
+         "--laws", "los,alos,ilos", "--workers", "2", "-o", str(tmp_path),
+         "--stop-time", "20"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    started = time.monotonic()
+    while process.poll() is None and time.monotonic() - started < 60:   # workers spawned
+        children = Path(f"/proc/{process.pid}/task/{process.pid}/children").read_text()
+        if len(children.split()) >= 2:
+            break
+        time.sleep(0.01)
+    time.sleep(delay_s)
+    os.killpg(process.pid, signal.SIGINT)
+    _stdout, stderr = process.communicate(timeout=120)
+    assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr, stderr
+    assert process.returncode in (130, 0), stderr   # 0: every run ended before the signal
+    if process.returncode == 130:
+        assert "interrupted" in stderr

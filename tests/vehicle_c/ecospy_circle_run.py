@@ -8,6 +8,10 @@ prints {"time": final time of ecos, "rows": one row per step, after the step}
 import json
 import sys
 
+from orchestrator import pythonfmu_exit
+
+pythonfmu_exit.install()   # pythonfmu 0.7.0's exit-time fault (orchestrator/pythonfmu_exit.py)
+
 
 def trajectory(archive, stop_time, step_size, variables):
     import ecospy
