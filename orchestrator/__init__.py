@@ -1,4 +1,21 @@
-"""Co-simulation master for the AUH path-following FMUs: SSP in, results, plots and MAE out."""
-from .api import inspect, simulate, validate  # noqa: F401
-from .build import build_all  # noqa: F401
-from .errors import OrchestratorError, ParameterError, SimulationError, SspError  # noqa: F401
+"""AUH path following as FMI co-simulation: the master, its builder and the AUH studies.
+
+    orchestrator.core      a generic FMI 2.0 co-simulation master for SSP 1.0 archives
+    orchestrator.builder   block folders -> FMUs, SSP source folders -> archives
+    orchestrator.studies   what knows the AUH: run measures, plots, compare, reproduce
+    orchestrator.api       the Python API (simulate, inspect, validate, build_all)
+
+The names below are loaded on first use, so that importing `orchestrator.core` loads the
+core alone (docs/architecture.md).
+"""
+_API = {"simulate": "api", "inspect": "api", "validate": "api", "build_all": "builder.build",
+        "OrchestratorError": "core.errors", "ParameterError": "core.errors",
+        "SimulationError": "core.errors", "SspError": "core.errors"}
+__all__ = sorted(_API)
+
+
+def __getattr__(name: str):
+    if name not in _API:
+        raise AttributeError(f"module 'orchestrator' has no attribute {name!r}")
+    import importlib
+    return getattr(importlib.import_module(f"orchestrator.{_API[name]}"), name)

@@ -3,9 +3,9 @@ import tempfile
 import time as clock
 from pathlib import Path
 
-from . import build as builder
-from . import master, results, ssp
-from .errors import InitializationRefused, OrchestratorError, SimulationError, SspError
+from .builder import build as builder
+from .core import master, results, ssp
+from .core.errors import InitializationRefused, OrchestratorError, SimulationError, SspError
 
 DEFAULT_SETTLING_TIME = 50.0  # s: the circle's transient is over well before (paper Fig. 5)
 
@@ -84,7 +84,7 @@ def simulate(ssp_path, parameter_set=None, *, stop_time=None, step_size=None,
         results.write_summary(folder, summary)
         summary["plots"] = []
         if make_plots:
-            from . import plots  # matplotlib costs half a second: only when plotting
+            from .studies import plots  # matplotlib costs half a second: only when plotting
             summary["plots"] = [str(p) for p in plots.write_plots(columns, folder)]
         results.write_summary(folder, summary)
         if failure is not None:

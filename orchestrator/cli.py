@@ -10,8 +10,11 @@ import signal
 import sys
 from pathlib import Path
 
-from . import api, build, crosscheck, master, results
-from .errors import OrchestratorError
+from . import api
+from .builder import build
+from .studies import crosscheck
+from .core import master, results
+from .core.errors import OrchestratorError
 
 
 class Progress:
@@ -150,7 +153,7 @@ def parser() -> argparse.ArgumentParser:
     v = sub.add_parser("validate", help="static checks of FMUs or SSP archives")
     v.add_argument("paths", nargs="+", metavar="FMU|SSP")
     v.set_defaults(func=cmd_validate)
-    from . import compare, reproduce  # noqa: E402 (register `compare` and `reproduce`)
+    from .studies import compare, reproduce  # noqa: E402 (register `compare` and `reproduce`)
     compare.add_parser(sub)
     reproduce.add_parser(sub)
     return p

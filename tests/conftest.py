@@ -11,7 +11,7 @@ for block in ("guidance", "vehicle", "kinematic_vehicle", "autopilot"):
 
 import pytest  # noqa: E402
 
-from orchestrator import pythonfmu_exit  # noqa: E402
+from orchestrator.core import pythonfmu_exit  # noqa: E402
 
 # the test process loads pythonfmu FMUs itself: guard its exit (orchestrator/pythonfmu_exit.py)
 pythonfmu_exit.install()
@@ -20,7 +20,7 @@ pythonfmu_exit.install()
 @pytest.fixture(scope="session")
 def built():
     """Build every FMU and SSP archive that is missing or out of date; return the paths."""
-    from orchestrator import build
+    from orchestrator.builder import build
 
     for name in build.fmu_targets():
         if build.fmu_is_stale(name):

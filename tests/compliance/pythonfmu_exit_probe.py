@@ -1,7 +1,7 @@
 """Load a pythonfmu FMU with fmpy, run one step, free it and exit (for test_pythonfmu_exit).
 
 usage: python pythonfmu_exit_probe.py FMU guarded|unguarded|report
-"guarded" installs orchestrator.pythonfmu_exit first; "unguarded" is fmpy alone, as any
+"guarded" installs orchestrator.core.pythonfmu_exit first; "unguarded" is fmpy alone, as any
 Python host that loads the FMU would be; "report" releases the libraries before exit and prints
 which.
 """
@@ -11,7 +11,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 if sys.argv[2] == "guarded":
-    from orchestrator import pythonfmu_exit
+    from orchestrator.core import pythonfmu_exit
     pythonfmu_exit.install()
 
 description = read_model_description(sys.argv[1])
@@ -27,5 +27,5 @@ slave.freeInstance()
 slave.freeLibrary()
 print("freed")
 if sys.argv[2] == "report":
-    from orchestrator import pythonfmu_exit
+    from orchestrator.core import pythonfmu_exit
     print(pythonfmu_exit.release_pythonfmu_libraries())

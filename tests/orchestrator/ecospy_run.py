@@ -13,7 +13,7 @@ import json
 import sys
 from pathlib import Path
 
-from orchestrator import pythonfmu_exit
+from orchestrator.core import pythonfmu_exit
 
 pythonfmu_exit.install()   # pythonfmu 0.7.0's exit-time fault (orchestrator/pythonfmu_exit.py)
 

@@ -9,7 +9,7 @@ usage: python libcosim_run.py ARCHIVE STOP STEP component.variable ...
 import json
 import sys
 
-from orchestrator import pythonfmu_exit
+from orchestrator.core import pythonfmu_exit
 
 pythonfmu_exit.install()   # pythonfmu 0.7.0's exit-time fault (orchestrator/pythonfmu_exit.py)
 

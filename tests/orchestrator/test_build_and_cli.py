@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator import build, fmubuild
-from orchestrator.fmubuild import unit_exponents
+from orchestrator.builder import build, fmubuild
+from orchestrator.builder.fmubuild import unit_exponents
 
 
 def run_cli(*args, timeout=600):

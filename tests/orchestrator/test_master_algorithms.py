@@ -7,8 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator import api, master
-from orchestrator.system import Connection, System, Experiment
+from orchestrator import api
+from orchestrator.core import master
+from orchestrator.core.system import Connection, System, Experiment
 
 
 def test_time_grid_has_no_drift_and_ends_on_the_stop_time():

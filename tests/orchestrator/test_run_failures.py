@@ -10,8 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator import api, fmubuild
-from orchestrator.errors import SimulationError
+from orchestrator import api
+from orchestrator.builder import fmubuild
+from orchestrator.core.errors import SimulationError
 
 BLOCK = Path(__file__).parent / "blocks" / "faulty"
 

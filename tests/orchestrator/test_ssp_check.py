@@ -5,10 +5,10 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.errors import ParameterError, SspError
-from orchestrator.ssp import (check_system, coerce_value, load_ssp, model_description,
+from orchestrator.core.errors import ParameterError, SspError
+from orchestrator.core.ssp import (check_system, coerce_value, load_ssp, model_description,
                               resolve_parameters, validate_fmu)
-from orchestrator.system import ParameterValue
+from orchestrator.core.system import ParameterValue
 
 sys.path.append(str(Path(__file__).parent))  # the shared builders (pytest runs importlib mode)
 from test_ssp_support import (BOUNDS, DECLARED_TYPE, INPUTS, SINK_CONNECTORS,  # noqa: E402

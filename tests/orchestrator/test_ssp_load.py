@@ -5,9 +5,9 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.errors import ParameterError, SspError
-from orchestrator.ssp import load_ssp, resolve_parameters
-from orchestrator.system import Connection, Connector
+from orchestrator.core.errors import ParameterError, SspError
+from orchestrator.core.ssp import load_ssp, resolve_parameters
+from orchestrator.core.system import Connection, Connector
 
 sys.path.append(str(Path(__file__).parent))  # the shared builders (pytest runs importlib mode)
 from test_ssp_support import (REFERENCE_FILES, binding, component, fmus,  # noqa: E402,F401

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 from lxml import etree
 
-from orchestrator.errors import ParameterError, SspError
-from orchestrator.ssp import ArchiveLimits, load_ssp
+from orchestrator.core.errors import ParameterError, SspError
+from orchestrator.core.ssp import ArchiveLimits, load_ssp
 
 sys.path.append(str(Path(__file__).parent))  # the shared builders (pytest runs importlib mode)
 from test_ssp_support import (REFERENCE_FILES, binding, component, connection,  # noqa: E402

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from orchestrator import reproduce
+from orchestrator.studies import reproduce
 
 # ------------------------------------------------------------------ metrics
 

@@ -33,7 +33,7 @@ def circle(built, tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def faulty_fmu(built, tmp_path_factory) -> Path:
-    from orchestrator import fmubuild
+    from orchestrator.builder import fmubuild
     folder = tmp_path_factory.mktemp("faulty_fmu")
     return fmubuild.build_fmu(FAULTY_BLOCK, folder / "faulty.fmu")
 

@@ -66,7 +66,7 @@ sys.addaudithook(_audit)
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
 
-from orchestrator import fmu  # noqa: E402
+from orchestrator.core import fmu  # noqa: E402
 
 
 def _recorded(method_name: str):

@@ -267,9 +267,9 @@ def test_an_fmu_that_is_a_zip_bomb_is_refused_before_it_is_unpacked(tmp_path, de
                                                                      refusal):
     """8 MiB of zeros against a per-member limit scaled down to 1 MiB (the real 1 GiB would
     make a slow test)."""
-    from orchestrator.errors import SspError
-    from orchestrator.ssp import ArchiveLimits
-    from orchestrator.ssp_checks import _check_fmu_archive
+    from orchestrator.core.errors import SspError
+    from orchestrator.core.ssp import ArchiveLimits
+    from orchestrator.core.checks import _check_fmu_archive
     bomb = tmp_path / "bomb.fmu"
     with zipfile.ZipFile(bomb, "w", zipfile.ZIP_DEFLATED) as fmu:
         fmu.writestr("binaries/linux64/Bomb.so", bytes(8 * MIB))

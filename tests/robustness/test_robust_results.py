@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator import results
-from orchestrator.errors import OutputError
+from orchestrator.core import results
+from orchestrator.core.errors import OutputError
 
 DISK_FULL = Path("/dev/full")  # Linux: every write to it fails with ENOSPC
 

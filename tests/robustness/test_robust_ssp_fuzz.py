@@ -27,7 +27,7 @@ from hypothesis import strategies as st
 from lxml import etree
 
 from orchestrator import api
-from orchestrator.errors import OrchestratorError
+from orchestrator.core.errors import OrchestratorError
 
 SSD = "SystemStructure.ssd"
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",

@@ -8,7 +8,7 @@ prints {"time": final time of ecos, "rows": one row per step, after the step}
 import json
 import sys
 
-from orchestrator import pythonfmu_exit
+from orchestrator.core import pythonfmu_exit
 
 pythonfmu_exit.install()   # pythonfmu 0.7.0's exit-time fault (orchestrator/pythonfmu_exit.py)
 

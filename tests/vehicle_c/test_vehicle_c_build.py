@@ -15,7 +15,7 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 import auh_vehicle_model as python_plant_model
-from orchestrator import build, cbuild
+from orchestrator.builder import build, cbuild
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: fmi_driver
 from fmi_driver import Instance, fmutool_check  # noqa: E402

@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .results import find_column  # noqa: E402
+from ..core.results import find_column  # noqa: E402
 
 
 def _col(columns, variable, *preferred):

@@ -18,8 +18,10 @@ from pathlib import Path
 import numpy as np
 from fmpy import read_model_description
 
-from . import api, master, results, ssp, workers
-from .errors import (InitializationRefused, OrchestratorError, ParameterError, RunInterrupted,
+from .. import api
+from ..core import master, results, ssp
+from . import workers
+from ..core.errors import (InitializationRefused, OrchestratorError, ParameterError, RunInterrupted,
                      SimulationError)
 from .workers import run_each
 

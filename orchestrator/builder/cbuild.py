@@ -39,7 +39,7 @@ from pathlib import Path
 from xml.etree import ElementTree as ET
 
 from . import fmubuild
-from .errors import OrchestratorError
+from ..core.errors import OrchestratorError
 
 CONFIG_NAME = "build.toml"
 PLATFORM = "linux64"  # FMI 2.0 binaries folder of the only platform built here

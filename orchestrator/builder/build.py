@@ -10,7 +10,7 @@ import re
 from pathlib import Path
 
 from . import cbuild, fmubuild
-from .errors import OrchestratorError
+from ..core.errors import OrchestratorError
 
 PROJECT_ROOT = fmubuild.PROJECT_ROOT
 BUILD_DIR = PROJECT_ROOT / "build" / "fmus"

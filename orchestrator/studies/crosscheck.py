@@ -19,8 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import build, pythonfmu_exit
-from .errors import OrchestratorError
+from ..builder import build
+from ..core import pythonfmu_exit
+from ..core.errors import OrchestratorError
 
 TOOL, VERSION = "auh-cosim", "0.1.0"
 START, STOP, STEP = 0.0, 20.0, 0.05

@@ -16,8 +16,8 @@ import signal
 from multiprocessing import resource_tracker
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
-from .errors import OrchestratorError
-from .master import StopRequest
+from ..core.errors import OrchestratorError
+from ..core.master import StopRequest
 
 _STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 _stop_request: StopRequest | None = None

@@ -19,9 +19,9 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from .errors import OrchestratorError
+from ..core.errors import OrchestratorError
 
-PROJECT_ROOT = Path(__file__).resolve().parents[1]
+PROJECT_ROOT = Path(__file__).resolve().parents[2]
 FMU_SOURCES = PROJECT_ROOT / "fmus"
 SLAVE_BASE = FMU_SOURCES / "table_slave.py"
 BASE_IMPORT = "from table_slave import TableSlave"

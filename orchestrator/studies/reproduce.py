@@ -38,8 +38,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import api, build
-from .errors import OrchestratorError
+from .. import api
+from ..builder import build
+from ..core.errors import OrchestratorError
 from . import workers
 from .workers import run_each
 
@@ -254,8 +255,8 @@ def execute(spec: RunSpec) -> dict:
 
     Runs in a worker process: loading and unloading pythonfmu FMUs many times in one process is
     fragile, so every run gets a fresh process (max_tasks_per_child=1)."""
-    from . import results as results_module
-    from .errors import SimulationError
+    from ..core import results as results_module
+    from ..core.errors import SimulationError
     started = clock.monotonic()
     folder = Path(tempfile.mkdtemp(prefix="auh_reproduce_"))
     outcome = {"label": spec.label(), "complete": True}

@@ -6,7 +6,7 @@ Public API
 - `resolve_parameters(system, set_name, overrides) -> list[ParameterValue]`
 - `check_system(system, values) -> list[str]` and `validate_fmu(path) -> list[str]`,
   `coerce_value(value, variable) -> float | int | bool | str`, `model_description(fmu_path)`:
-  implemented in `orchestrator.ssp_checks`, re-exported here.
+  implemented in `orchestrator.core.checks`, re-exported here.
 
 Archive safety
 --------------
@@ -817,28 +817,28 @@ def resolve_parameters(system: System, set_name: str | None,
 
 
 # --------------------------------------------------------------------------------------------
-# Checks against the FMUs (orchestrator.ssp_checks, imported on use: it imports this module)
+# Checks against the FMUs (orchestrator.core.checks, imported on use: it imports this module)
 # --------------------------------------------------------------------------------------------
 
 def check_system(system: System, values: list[ParameterValue]) -> list[str]:
-    """Check connectors, connections and values against the FMUs; see `ssp_checks`."""
-    from .ssp_checks import check_system as check
+    """Check connectors, connections and values against the FMUs; see `checks`."""
+    from .checks import check_system as check
     return check(system, values)
 
 
 def coerce_value(value: ParameterValue, variable):
-    """The typed value to set on an FMU variable; see `ssp_checks.coerce_value`."""
-    from .ssp_checks import coerce_value as coerce
+    """The typed value to set on an FMU variable; see `checks.coerce_value`."""
+    from .checks import coerce_value as coerce
     return coerce(value, variable)
 
 
 def model_description(fmu_path: Path, label: str | None = None):
-    """fmpy's ModelDescription of an FMU, cached per file; see `ssp_checks`."""
-    from .ssp_checks import model_description as read
+    """fmpy's ModelDescription of an FMU, cached per file; see `checks`."""
+    from .checks import model_description as read
     return read(fmu_path, label)
 
 
 def validate_fmu(path) -> list[str]:
-    """fmpy's FMU validation problems, [] when clean; see `ssp_checks.validate_fmu`."""
-    from .ssp_checks import validate_fmu as validate
+    """fmpy's FMU validation problems, [] when clean; see `checks.validate_fmu`."""
+    from .checks import validate_fmu as validate
     return validate(path)
