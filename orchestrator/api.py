@@ -5,6 +5,7 @@ from pathlib import Path
 
 from .builder import build as builder
 from .core import master, results, ssp
+from .studies import measures
 from .core.errors import InitializationRefused, OrchestratorError, SimulationError, SspError
 
 DEFAULT_SETTLING_TIME = 50.0  # s: the circle's transient is over well before (paper Fig. 5)
@@ -73,7 +74,7 @@ def simulate(ssp_path, parameter_set=None, *, stop_time=None, step_size=None,
             path = writer.close(complete=failure is None)
         summary["wall_time_s"] = clock.monotonic() - started
         columns = results.read_csv(path) if path is not None else {}
-        summary.update(results.summarize(columns, settling_time))
+        summary.update(measures.summarize(columns, settling_time))
         t = columns.get("time")
         summary["simulated_time_s"] = 0.0 if t is None or len(t) == 0 else \
             float(t[-1] - t[0])
@@ -87,9 +88,11 @@ def simulate(ssp_path, parameter_set=None, *, stop_time=None, step_size=None,
             from .studies import plots  # matplotlib costs half a second: only when plotting
             summary["plots"] = [str(p) for p in plots.write_plots(columns, folder)]
         results.write_summary(folder, summary)
+        outcome = results.Results(columns=columns, summary=summary, csv_path=path)
         if failure is not None:
+            failure.results = outcome   # what the run computed, up to the failure
             raise failure
-        return results.Results(columns=columns, summary=summary, csv_path=path)
+        return outcome
 
 
 def default_output_dir(archive: Path, parameter_set) -> Path:

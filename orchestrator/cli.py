@@ -13,7 +13,8 @@ from pathlib import Path
 from . import api
 from .builder import build
 from .studies import crosscheck
-from .core import master, results
+from .core import master
+from .studies import measures
 from .core.errors import OrchestratorError
 
 
@@ -57,14 +58,11 @@ def cmd_simulate(args) -> int:
             make_plots=not args.no_plots, settling_time=args.settling_time,
             progress=Progress(), log=_log, stop_request=args.stop_request)
     except OrchestratorError as error:
-        folder = args.output or api.default_output_dir(Path(args.ssp), args.parameter_set)
-        summary_path = Path(folder) / "summary.json"
-        if summary_path.exists() and error.exit_code in (3, 130):
-            summary = json.loads(summary_path.read_text())
-            print(results.format_summary(summary))
-            _log(f"results so far: {summary.get('results_csv')}")
+        if error.results is not None:   # the run failed: show what it computed
+            print(measures.format_summary(error.results.summary))
+            _log(f"results so far: {error.results.summary.get('results_csv')}")
         raise
-    print(results.format_summary(outcome.summary))
+    print(measures.format_summary(outcome.summary))
     print(f"  results: {outcome.csv_path}")
     for plot in outcome.summary.get("plots", []):
         print(f"  plot:    {plot}")

@@ -6,6 +6,7 @@ class OrchestratorError(Exception):
     130 (interrupted)."""
 
     exit_code = 2
+    results = None   # a failed run's results up to the failure (core.results.Results)
 
     def __init__(self, message: str, *, file=None, element=None, value=None):
         self.file = None if file is None else str(file)
