@@ -4,7 +4,7 @@ import time as clock
 from pathlib import Path
 
 from .builder import build as builder
-from .core import master, results, ssp
+from .core import checks, master, modeldescription, parameters, results, ssp
 from .studies import measures
 from .core.errors import InitializationRefused, OrchestratorError, SimulationError, SspError
 
@@ -52,8 +52,8 @@ def simulate(ssp_path, parameter_set=None, *, stop_time=None, step_size=None,
     archive = ensure_built(Path(ssp_path), log=log)
     with tempfile.TemporaryDirectory(prefix="orchestrator_ssp_") as workdir:
         system = ssp.load_ssp(archive, Path(workdir))
-        values = ssp.resolve_parameters(system, parameter_set, list(overrides))
-        for warning in ssp.check_system(system, values):
+        values = parameters.resolve_parameters(system, parameter_set, list(overrides))
+        for warning in checks.check_system(system, values):
             log(f"warning: {warning}")
         settings = experiment_settings(system, start_time=start_time, stop_time=stop_time,
                                        step_size=step_size, algorithm=algorithm)
@@ -127,18 +127,18 @@ def validate(path) -> list[str]:
     if not path.exists():
         raise OrchestratorError("no such file", file=path)
     if path.suffix.lower() == ".fmu":
-        return [f"{path}: {p}" for p in ssp.validate_fmu(path)]
+        return [f"{path}: {p}" for p in modeldescription.validate_fmu(path)]
     problems = []
     with tempfile.TemporaryDirectory(prefix="orchestrator_ssp_") as workdir:
         system = ssp.load_ssp(path, Path(workdir))
         for component in system.components.values():
             problems += [f"{path}: {component.name} ({component.source}): {p}"
-                         for p in ssp.validate_fmu(component.fmu_path)]
-        values = ssp.resolve_parameters(system, None, [])
+                         for p in modeldescription.validate_fmu(component.fmu_path)]
+        values = parameters.resolve_parameters(system, None, [])
         for name in system.set_names():
-            values = ssp.resolve_parameters(system, name, [])
+            values = parameters.resolve_parameters(system, name, [])
             problems += [f"{path}: parameter set {name}: warning: {w}"
-                         for w in ssp.check_system(system, values)]
+                         for w in checks.check_system(system, values)]
         if not system.set_names():
-            problems += [f"{path}: warning: {w}" for w in ssp.check_system(system, values)]
+            problems += [f"{path}: warning: {w}" for w in checks.check_system(system, values)]
     return problems

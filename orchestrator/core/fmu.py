@@ -7,7 +7,7 @@ reported with the FMU's own words.
 import math
 from pathlib import Path
 
-from fmpy import extract, read_model_description
+from fmpy import extract
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
@@ -15,7 +15,8 @@ from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE,
 from fmpy import calloc, free
 
 from . import pythonfmu_exit
-from .errors import SimulationError
+from .errors import SimulationError, SspError
+from .modeldescription import model_description
 
 pythonfmu_exit.install()   # whoever loads FMUs through this module is guarded at exit
 
@@ -41,9 +42,10 @@ class FmuInstance:
         self.fmu_path = Path(fmu_path)
         self.label = label or str(fmu_path)  # how errors name the FMU (archive: source)
         try:
-            # as in the static checks: a cosmetic schema defect of a third-party FMU is for
-            # `orchestrator validate` to report, not a reason to refuse to run it
-            self.description = read_model_description(str(fmu_path), validate=False)
+            self.description = model_description(self.fmu_path, self.label)
+        except SspError as error:
+            raise SimulationError(error.message, file=self.label, element=name) from None
+        try:
             self._unzipped = extract(str(fmu_path), unzipdir=str(unzip_root / name))
         except Exception as error:  # a full disk, an unreadable member...
             raise SimulationError(f"cannot read or unpack the FMU: {error}", file=self.label,

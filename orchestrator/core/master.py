@@ -27,7 +27,7 @@ from pathlib import Path
 
 from .errors import InitializationRefused, ParameterError, RunInterrupted, SimulationError
 from .fmu import FmuInstance, first_non_finite
-from .checks import coerce_value
+from .parameters import coerce_value
 from .system import ParameterValue, System
 
 ALGORITHMS = ("gauss-seidel", "jacobi")

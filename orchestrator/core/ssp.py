@@ -1,74 +1,10 @@
-"""Read an SSP 1.0 archive into a `System`, safely, and resolve its parameter sets.
+"""Read an SSP 1.0 archive into a `System`, safely: `load_ssp(archive, workdir, *, limits=None)`.
 
-Public API
-----------
-- `load_ssp(archive, workdir, *, limits=None) -> System`
-- `resolve_parameters(system, set_name, overrides) -> list[ParameterValue]`
-- `check_system(system, values) -> list[str]` and `validate_fmu(path) -> list[str]`,
-  `coerce_value(value, variable) -> float | int | bool | str`, `model_description(fmu_path)`:
-  implemented in `orchestrator.core.checks`, re-exported here.
-
-Archive safety
---------------
-The archive is untrusted input. An entry is refused (SspError naming the archive and the entry)
-when its name is empty, absolute (`/...`), carries a drive letter (`C:`), a backslash, a NUL or a
-`..` component, when it is a symbolic link, encrypted, or a duplicate. Extraction is bounded by
-`ArchiveLimits` (defaults: 10 000 entries, 1 GiB per entry, 2 GiB in total, 64 MiB per XML
-file; pass `limits=` to change them): the declared sizes are checked before anything is written
-and the bytes actually decompressed are counted while writing, so a zip bomb or a header that
-lies about its size is stopped at the limit. A directory holding
-`SystemStructure.ssd` is accepted as an unpacked archive and read in place (`workdir` unused).
-
-XML safety
-----------
-Every XML file (SSD, SSV) is refused outright when it contains a DOCTYPE or ENTITY declaration
-(looked for in the raw bytes in every encoding XML allows without a declaration, and again on
-the parsed tree), so no entity is ever expanded and no external file or URL is read. It is then
-parsed by lxml with resolve_entities=False, no_network=True, load_dtd=False, huge_tree=False, and
-validated against the SSP 1.0 schemas shipped with fmpy (`fmpy/ssp/schema`, read locally); an
-inline `ssv:ParameterSet` is validated against the SSV schema too. A DTD declaration is refused
-even inside a comment (the byte scan cannot tell), which no SSP file needs.
-
-Sources
--------
-`source=` of components and parameter bindings must be relative URI references (no scheme, no
-authority, no query, no fragment; %-escapes decoded), resolved against the SSD's folder (the
-archive root), and must name a file inside the archive. `file:` URIs, absolute paths and sources
-that leave the archive are refused rather than resolved: an archive that reaches outside itself
-is not portable and could be made to read any file on the host.
-
-What is supported
------------------
-A flat system of FMU components (`application/x-fmu-sharedlibrary`) with component-to-component
-connections only. Nested systems, connections to the system's own connectors, signal
-dictionaries, connection transformations, parameter mappings, `sourceBase="component"` and
-Enumeration/Binary parameters are refused with an SspError saying so (never silently ignored).
-Every connector must be typed (`ssc:Real`, `ssc:Integer`, `ssc:Boolean`, `ssc:String`) and every
-connection must end on connectors declared in the SSD. The step size is read from the Open
-Simulation Platform annotation `osp:FixedStepAlgorithm baseStepSize` in `ssd:DefaultExperiment`
-(absent: None); startTime defaults to 0, stopTime to None. Non-finite times, stopTime <= startTime
-and baseStepSize <= 0 are ParameterErrors.
-
-Parameter names
----------------
-A binding's `prefix` is prepended verbatim to each parameter name (SSP 1.0). On a component the
-result is the FMU variable name. On the system the result is `component.variable`: the component
-is the longest known component name that the full name starts with followed by a dot (component
-names may contain dots; variable names often do). A name matching no component is an SspError.
-
-Parameter resolution (`resolve_parameters`), as in libcosim
------------------------------------------------------------
-1. Component level, components in document order. With no set named, a component gets its first
-   binding. With a set named, it gets every binding of that name, in document order, or its first
-   binding when it has none of that name.
-2. System level, after all components (a higher level wins), by the same rule over the system's
-   bindings.
-3. Overrides `component.variable=value` (from `--set`), in the order given, last of all.
-Values are returned in application order; a variable given twice keeps both entries, the later
-wins when applied in order. A set name found in no binding is a ParameterError listing the
-names available. An override keeps its value as text, with `type=None`: it is typed against the
-FMU's modelDescription by `coerce_value` (which `check_system` applies to every value, and which
-gives the master the value to set), so that "1" can feed a Real, an Integer or a String variable.
+The archive is untrusted input: entries that leave the archive, links, duplicates and zip bombs
+are refused, XML is parsed by `xmlsafe`, the SSD and SSV files are validated against the SSP 1.0
+schemas, and what is not supported (nested systems, signal dictionaries, mappings...) is refused,
+never ignored. The rules are in docs/ssp-reading.md. Resolving the parameter sets is
+`parameters`' job, checking the system against its FMUs `checks`'.
 """
 from __future__ import annotations
 
@@ -86,8 +22,10 @@ from urllib.parse import unquote, urlsplit
 from lxml import etree
 
 from .errors import ParameterError, SspError
+from .parameters import component_for, convert_text
 from .system import (Component, Connection, Connector, Experiment, ParameterSet,
                      ParameterValue, System)
+from .xmlsafe import DEFAULT_LIMITS, MIB, ArchiveLimits, read_xml_file
 
 SSD_NAME = "SystemStructure.ssd"
 
@@ -105,21 +43,6 @@ FMU_MIME_TYPE = "application/x-fmu-sharedlibrary"
 PARAMETER_SET_MIME_TYPE = "application/x-ssp-parameter-set"
 SCALAR_TYPES = ("Real", "Integer", "Boolean", "String")
 
-GIB = 1 << 30
-MIB = 1 << 20
-
-
-@dataclass(frozen=True)
-class ArchiveLimits:
-    """Bounds on what extracting one archive may cost."""
-
-    max_entries: int = 10_000
-    max_entry_bytes: int = 1 * GIB
-    max_total_bytes: int = 2 * GIB
-    max_xml_bytes: int = 64 * MIB  # an SSD or SSV larger than this is not a parameter file
-
-
-DEFAULT_LIMITS = ArchiveLimits()
 _CHUNK_BYTES = 1 * MIB
 # What reading a corrupt entry raises: bad CRC or header, truncated data, bad deflate/bzip2/lzma
 # stream, unsupported compression or encryption.
@@ -162,53 +85,6 @@ def _readable_schema_message(message: str) -> str:
 # --------------------------------------------------------------------------------------------
 # Hardened XML
 # --------------------------------------------------------------------------------------------
-
-_FORBIDDEN_DECLARATIONS = ("<!DOCTYPE", "<!ENTITY")
-# "ascii" covers UTF-8 and every ASCII-compatible encoding; the others are the encodings an XML
-# parser detects from a document's first bytes (XML 1.0, appendix F).
-_SCAN_ENCODINGS = ("ascii", "utf-16-le", "utf-16-be", "utf-32-le", "utf-32-be")
-_FORBIDDEN_PATTERNS = tuple(
-    (text, text.encode(encoding).lower(), "\n".encode(encoding))
-    for text in _FORBIDDEN_DECLARATIONS for encoding in _SCAN_ENCODINGS)
-
-
-def _hardened_parser() -> etree.XMLParser:
-    return etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False,
-                           dtd_validation=False, huge_tree=False, remove_blank_text=False)
-
-
-def parse_xml_bytes(data: bytes, file: str):
-    """Parse untrusted XML; refuse DOCTYPE/ENTITY declarations; report malformed XML by line."""
-    lowered = data.lower()
-    for text, pattern, newline in _FORBIDDEN_PATTERNS:
-        at = lowered.find(pattern)
-        if at >= 0:
-            line = data.count(newline, 0, at) + 1
-            raise SspError(f"{text} declaration refused: DTDs and entities are not allowed in "
-                           f"SSP files", file=file, element=f"line {line}")
-    try:
-        root = etree.fromstring(data, _hardened_parser())
-    except etree.XMLSyntaxError as error:
-        raise SspError(f"not well-formed XML: {error.msg}", file=file,
-                       element=f"line {error.lineno}") from None
-    docinfo = root.getroottree().docinfo
-    if docinfo.doctype or docinfo.internalDTD is not None or docinfo.externalDTD is not None:
-        raise SspError("DOCTYPE declaration refused: DTDs and entities are not allowed in SSP "
-                       "files", file=file, element="<!DOCTYPE")
-    if any(isinstance(node, etree._Entity) for node in root.iter()):
-        raise SspError("entity reference refused", file=file, element="&entity;")
-    return root
-
-
-def read_xml_file(path: Path, file: str, limits: ArchiveLimits):
-    """Read and parse one XML file from the (extracted) archive, bounded in size."""
-    with open(path, "rb") as stream:
-        data = stream.read(limits.max_xml_bytes + 1)
-    if len(data) > limits.max_xml_bytes:
-        raise SspError(f"XML file larger than the limit of {limits.max_xml_bytes} bytes",
-                       file=file, element="size", value=len(data))
-    return parse_xml_bytes(data, file)
-
 
 def _schema_folder() -> Path:
     import fmpy
@@ -564,49 +440,6 @@ def _read_experiment(root, file: str) -> Experiment:
 # Parameter values
 # --------------------------------------------------------------------------------------------
 
-# xs:double, plus "inf", "infinity" and "nan" in any case so that a typed-in override reaches the
-# "must be finite" check rather than "does not convert" (the SSV schema admits only INF and NaN).
-_XS_DOUBLE = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?|[+-]?(inf|infinity|nan)",
-                        re.IGNORECASE)
-_XS_INT = re.compile(r"[+-]?\d+")
-INT32_MIN, INT32_MAX = -(1 << 31), (1 << 31) - 1  # FMI 2.0 fmi2Integer is a C int
-
-
-def convert_text(type_name: str, text: str):
-    """Typed value of an XML Schema lexical form (xs:double, xs:int, xs:boolean, xs:string).
-
-    Raises ValueError when `text` is not a valid literal of `type_name`.
-    """
-    if type_name == "String":
-        return text
-    stripped = text.strip()
-    if type_name == "Real":
-        if not _XS_DOUBLE.fullmatch(stripped):
-            raise ValueError(f"not a Real literal: {text!r}")
-        return float(stripped)
-    if type_name == "Integer":
-        if not _XS_INT.fullmatch(stripped):
-            raise ValueError(f"not an Integer literal: {text!r}")
-        value = int(stripped)
-        if not INT32_MIN <= value <= INT32_MAX:
-            raise ValueError(f"Integer outside the 32-bit range: {text!r}")
-        return value
-    if type_name == "Boolean":
-        if stripped in ("true", "1"):
-            return True
-        if stripped in ("false", "0"):
-            return False
-        raise ValueError(f"not a Boolean literal (true, false, 1, 0): {text!r}")
-    raise ValueError(f"unsupported type {type_name!r}")
-
-
-def _component_for(full_name: str, component_names) -> str | None:
-    """The longest component name `c` with `full_name` starting `c.`, or None."""
-    matches = [name for name in component_names if full_name.startswith(name + ".")
-               and len(full_name) > len(name) + 1]
-    return max(matches, key=len) if matches else None
-
-
 def _read_parameter_set(set_element, file: str, source: str, component: str | None,
                         prefix: str, component_names) -> ParameterSet:
     """Values of one schema-valid `ssv:ParameterSet` bound to `component` or to the system."""
@@ -630,7 +463,7 @@ def _read_parameter_set(set_element, file: str, source: str, component: str | No
                            element=describe_element(parameter), value=text) from None
         full_name = prefix + name
         if component is None:
-            owner = _component_for(full_name, component_names)
+            owner = component_for(full_name, component_names)
             if owner is None:
                 raise SspError("system-level parameter name must be 'component.variable' with a "
                                "known component", file=file, element=describe_element(parameter),
@@ -758,87 +591,3 @@ def load_ssp(archive: Path, workdir: Path, *, limits: ArchiveLimits | None = Non
         _extract(archive, workdir, limits)
         root = workdir.resolve()
     return _read_ssd(_Context(archive=archive, root=root, limits=limits), archive, workdir)
-
-
-# --------------------------------------------------------------------------------------------
-# Parameter resolution
-# --------------------------------------------------------------------------------------------
-
-def _select(bindings: list[ParameterSet], set_name: str | None) -> list[ParameterSet]:
-    """libcosim's rule for one owner: the first binding, or the named ones (first as fallback)."""
-    if not bindings:
-        return []
-    if set_name is None:
-        return bindings[:1]
-    named = [binding for binding in bindings if binding.name == set_name]
-    return named if named else bindings[:1]
-
-
-def parse_override(text: str, component_names) -> ParameterValue:
-    """`component.variable=value` as an untyped ParameterValue (type None, value the text)."""
-    if "=" not in text:
-        raise ParameterError("override must read component.variable=value (no '=')",
-                             file="--set", element=text, value=text)
-    name, value = text.split("=", 1)
-    name = name.strip()
-    if "." not in name:
-        raise ParameterError("override must name component.variable (no component prefix)",
-                             file="--set", element=name, value=value)
-    component = _component_for(name, component_names)
-    if component is None:
-        raise ParameterError(f"override names an unknown component (known: "
-                             f"{', '.join(sorted(component_names))})", file="--set",
-                             element=name, value=value)
-    return ParameterValue(component=component, variable=name[len(component) + 1:], type=None,
-                          value=value, origin="--set")
-
-
-def resolve_parameters(system: System, set_name: str | None,
-                       overrides: list[str]) -> list[ParameterValue]:
-    """The values to apply to the FMUs before initialization, in application order.
-
-    See the module docstring for the rules. Raises ParameterError for an unknown set name (with
-    the names available) or a malformed override.
-    """
-    if set_name is not None and set_name not in system.set_names():
-        available = ", ".join(repr(name) for name in system.set_names()) or "none"
-        raise ParameterError(f"unknown parameter set (available: {available})",
-                             file=str(system.archive), element="parameter set", value=set_name)
-    values: list[ParameterValue] = []
-    for component in system.components:
-        own = [ps for ps in system.parameter_sets if ps.component == component]
-        for parameter_set in _select(own, set_name):
-            values += parameter_set.values
-    system_level = [ps for ps in system.parameter_sets if ps.component is None]
-    for parameter_set in _select(system_level, set_name):
-        values += parameter_set.values
-    values += [parse_override(text, system.components) for text in overrides]
-    return values
-
-
-# --------------------------------------------------------------------------------------------
-# Checks against the FMUs (orchestrator.core.checks, imported on use: it imports this module)
-# --------------------------------------------------------------------------------------------
-
-def check_system(system: System, values: list[ParameterValue]) -> list[str]:
-    """Check connectors, connections and values against the FMUs; see `checks`."""
-    from .checks import check_system as check
-    return check(system, values)
-
-
-def coerce_value(value: ParameterValue, variable):
-    """The typed value to set on an FMU variable; see `checks.coerce_value`."""
-    from .checks import coerce_value as coerce
-    return coerce(value, variable)
-
-
-def model_description(fmu_path: Path, label: str | None = None):
-    """fmpy's ModelDescription of an FMU, cached per file; see `checks`."""
-    from .checks import model_description as read
-    return read(fmu_path, label)
-
-
-def validate_fmu(path) -> list[str]:
-    """fmpy's FMU validation problems, [] when clean; see `checks.validate_fmu`."""
-    from .checks import validate_fmu as validate
-    return validate(path)

@@ -19,7 +19,7 @@ import numpy as np
 from fmpy import read_model_description
 
 from .. import api
-from ..core import master, results, ssp
+from ..core import master, parameters, results, ssp
 from . import workers
 from ..core.errors import (InitializationRefused, OrchestratorError, ParameterError, RunInterrupted,
                      SimulationError)
@@ -61,7 +61,7 @@ def guidance_component(archive: Path, parameter_set, overrides, settings: dict) 
     experiment settings are checked here, once, so that bad input stops before any run."""
     with tempfile.TemporaryDirectory(prefix="orchestrator_ssp_") as workdir:
         system = ssp.load_ssp(archive, Path(workdir))
-        ssp.resolve_parameters(system, parameter_set, list(overrides))
+        parameters.resolve_parameters(system, parameter_set, list(overrides))
         api.experiment_settings(system, **settings)
         found = []
         for name, component in system.components.items():

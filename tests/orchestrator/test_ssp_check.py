@@ -6,8 +6,10 @@ from pathlib import Path
 import pytest
 
 from orchestrator.core.errors import ParameterError, SspError
-from orchestrator.core.ssp import (check_system, coerce_value, load_ssp, model_description,
-                              resolve_parameters, validate_fmu)
+from orchestrator.core.checks import check_system
+from orchestrator.core.modeldescription import model_description, validate_fmu
+from orchestrator.core.parameters import coerce_value, resolve_parameters
+from orchestrator.core.ssp import load_ssp
 from orchestrator.core.system import ParameterValue
 
 sys.path.append(str(Path(__file__).parent))  # the shared builders (pytest runs importlib mode)

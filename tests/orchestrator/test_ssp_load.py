@@ -6,7 +6,8 @@ from pathlib import Path
 import pytest
 
 from orchestrator.core.errors import ParameterError, SspError
-from orchestrator.core.ssp import load_ssp, resolve_parameters
+from orchestrator.core.parameters import resolve_parameters
+from orchestrator.core.ssp import load_ssp
 from orchestrator.core.system import Connection, Connector
 
 sys.path.append(str(Path(__file__).parent))  # the shared builders (pytest runs importlib mode)

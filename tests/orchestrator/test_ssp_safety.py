@@ -10,7 +10,8 @@ import pytest
 from lxml import etree
 
 from orchestrator.core.errors import ParameterError, SspError
-from orchestrator.core.ssp import ArchiveLimits, load_ssp
+from orchestrator.core.ssp import load_ssp
+from orchestrator.core.xmlsafe import ArchiveLimits
 
 sys.path.append(str(Path(__file__).parent))  # the shared builders (pytest runs importlib mode)
 from test_ssp_support import (REFERENCE_FILES, binding, component, connection,  # noqa: E402

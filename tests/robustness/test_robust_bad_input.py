@@ -268,8 +268,8 @@ def test_an_fmu_that_is_a_zip_bomb_is_refused_before_it_is_unpacked(tmp_path, de
     """8 MiB of zeros against a per-member limit scaled down to 1 MiB (the real 1 GiB would
     make a slow test)."""
     from orchestrator.core.errors import SspError
-    from orchestrator.core.ssp import ArchiveLimits
-    from orchestrator.core.checks import _check_fmu_archive
+    from orchestrator.core.modeldescription import _check_fmu_archive
+    from orchestrator.core.xmlsafe import ArchiveLimits
     bomb = tmp_path / "bomb.fmu"
     with zipfile.ZipFile(bomb, "w", zipfile.ZIP_DEFLATED) as fmu:
         fmu.writestr("binaries/linux64/Bomb.so", bytes(8 * MIB))

@@ -1,0 +1,154 @@
+"""The one place where an FMU's modelDescription.xml is read: bounded in size, refused when it
+declares a DOCTYPE or ENTITY (xmlsafe), parsed by fmpy without schema validation (compliance is
+`validate_fmu`'s job, so that a third-party FMU with a cosmetic defect still runs), and cached
+per file.
+
+FMU archives: every member of an FMU file must pass its CRC check (a corrupt FMU is refused
+here, naming the member, rather than failing while the master unpacks it), and the FMU must
+unpack to no more than the archive limits (`xmlsafe.DEFAULT_LIMITS`: 1 GiB per member, 2 GiB in
+all, bytes counted as they are decompressed), so that an FMU that is a zip bomb is refused
+before the master unpacks it. An FMU made by pythonfmu (generationTool "PythonFMU ...") must
+carry resources/slavemodule.txt and the script it names: without them pythonfmu's binary
+crashes the whole host process (segmentation fault) in fmi2Instantiate.
+"""
+import lzma
+import os
+import zipfile
+import zlib
+from functools import lru_cache
+from pathlib import Path
+
+from .errors import SspError
+from .xmlsafe import DEFAULT_LIMITS, parse_xml_bytes
+
+MODEL_DESCRIPTION = "modelDescription.xml"
+
+
+def _model_description_bytes(fmu_path: Path) -> bytes:
+    """modelDescription.xml of an FMU file or extracted FMU folder, bounded in size."""
+    limit = DEFAULT_LIMITS.max_xml_bytes
+    if fmu_path.is_dir():
+        with open(fmu_path / MODEL_DESCRIPTION, "rb") as stream:
+            data = stream.read(limit + 1)
+    else:
+        with zipfile.ZipFile(fmu_path) as fmu, fmu.open(MODEL_DESCRIPTION) as stream:
+            data = stream.read(limit + 1)
+    if len(data) > limit:
+        raise ValueError(f"{MODEL_DESCRIPTION} larger than {limit} bytes")
+    return data
+
+
+# What reading a corrupt FMU member raises (bad CRC, truncated or invalid compressed data).
+_MEMBER_READ_ERRORS = (zipfile.BadZipFile, EOFError, OSError, NotImplementedError, ValueError,
+                       zlib.error, lzma.LZMAError, RuntimeError)
+PYTHONFMU_SCRIPT_INDEX = "resources/slavemodule.txt"
+
+
+def _check_fmu_archive(fmu_path: Path, label: str, limits=DEFAULT_LIMITS) -> None:
+    """Refuse an FMU file with a member that fails its CRC check or that unpacks to more than
+    `limits` allow (see the module docstring)."""
+    if fmu_path.is_dir():
+        return
+    where = "FMU archive"
+    total = 0
+    try:
+        with zipfile.ZipFile(fmu_path) as fmu:
+            for info in fmu.infolist():
+                where = f"member {info.filename!r}"
+                size = 0
+                with fmu.open(info) as member:
+                    while chunk := member.read(1 << 20):
+                        size += len(chunk)
+                        total += len(chunk)
+                        if size > limits.max_entry_bytes or total > limits.max_total_bytes:
+                            raise SspError(
+                                f"FMU unpacks to more than the limits of "
+                                f"{limits.max_entry_bytes} bytes per member and "
+                                f"{limits.max_total_bytes} in all", file=label, element=where,
+                                value=total)
+    except _MEMBER_READ_ERRORS as error:
+        raise SspError(f"corrupt FMU archive: {error}", file=label, element=where) from None
+
+
+def _member_names(fmu_path: Path) -> set[str]:
+    if fmu_path.is_dir():
+        return {p.relative_to(fmu_path).as_posix() for p in fmu_path.rglob("*") if p.is_file()}
+    with zipfile.ZipFile(fmu_path) as fmu:
+        return set(fmu.namelist())
+
+
+def _check_pythonfmu_resources(fmu_path: Path, md, label: str) -> None:
+    """A pythonfmu FMU needs its script index and script (see the module docstring)."""
+    if not (md.generationTool or "").lower().startswith("pythonfmu"):
+        return
+    names = _member_names(fmu_path)
+    problem = None
+    if PYTHONFMU_SCRIPT_INDEX not in names:
+        problem = PYTHONFMU_SCRIPT_INDEX
+    else:
+        if fmu_path.is_dir():
+            index = (fmu_path / PYTHONFMU_SCRIPT_INDEX).read_bytes()
+        else:
+            with zipfile.ZipFile(fmu_path) as fmu:
+                index = fmu.read(PYTHONFMU_SCRIPT_INDEX)
+        module = index.decode("utf-8", "replace").strip()
+        if f"resources/{module}.py" not in names:
+            problem = f"resources/{module}.py"
+    if problem is not None:
+        raise SspError(f"this pythonfmu FMU lacks {problem}: its binary would crash the host "
+                       f"process in fmi2Instantiate", file=label, element=MODEL_DESCRIPTION,
+                       value=md.generationTool)
+
+
+@lru_cache(maxsize=64)
+def _cached_model_description(path: str, mtime_ns: int, size: int, label: str):
+    from fmpy import read_model_description
+    fmu_path = Path(path)
+    try:
+        data = _model_description_bytes(fmu_path)
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile) as error:
+        raise SspError(f"cannot read {MODEL_DESCRIPTION}: {error}", file=label,
+                       element=MODEL_DESCRIPTION) from None
+    _check_fmu_archive(fmu_path, label)
+    parse_xml_bytes(data, f"{label}/{MODEL_DESCRIPTION}")  # refuses DTDs before fmpy sees it
+    try:
+        md = read_model_description(path, validate=False)
+    except Exception as error:  # fmpy raises bare Exception for inconsistent XML
+        raise SspError(f"unreadable {MODEL_DESCRIPTION}: {error}", file=label,
+                       element=MODEL_DESCRIPTION) from None
+    _check_pythonfmu_resources(fmu_path, md, label)
+    return md
+
+
+def model_description(fmu_path: Path, label: str | None = None):
+    """fmpy's ModelDescription of an FMU, cached per file (path, modification time and size)."""
+    fmu_path = Path(fmu_path).resolve()
+    label = str(fmu_path) if label is None else label
+    try:
+        status = os.stat(fmu_path)
+    except OSError:
+        raise SspError("FMU not found", file=label) from None
+    return _cached_model_description(str(fmu_path), status.st_mtime_ns, status.st_size, label)
+
+
+def variable_unit(variable) -> str | None:
+    """The unit of an FMI Real: its own unit attribute, else its declaredType's."""
+    if variable.unit:
+        return variable.unit
+    declared = variable.declaredType
+    return declared.unit if declared is not None and declared.unit else None
+
+
+def validate_fmu(path) -> list[str]:
+    """The problems fmpy's validation (as run by `fmpy validate`) finds in an FMU; [] when clean."""
+    path = Path(path)
+    if not path.exists():
+        return [f"{path}: file not found"]
+    try:
+        parse_xml_bytes(_model_description_bytes(path), f"{path}/{MODEL_DESCRIPTION}")
+    except SspError as error:
+        return [str(error)]
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile) as error:
+        return [f"{path}: cannot read {MODEL_DESCRIPTION}: {error}"]
+    from fmpy.validation import validate_fmu as fmpy_validate_fmu
+    return list(fmpy_validate_fmu(str(path)))

@@ -1,0 +1,169 @@
+"""Parameter values: their text typed (XML Schema literals), the sets resolved as libcosim does,
+overrides parsed, and each value coerced to the FMU variable it sets. The one place where a
+value is typed, used by the checks and by the master alike.
+
+Resolution (`resolve_parameters`), as in libcosim:
+1. Component level, components in document order. With no set named, a component gets its first
+   binding. With a set named, it gets every binding of that name, in document order, or its first
+   binding when it has none of that name.
+2. System level, after all components (a higher level wins), by the same rule over the system's
+   bindings.
+3. Overrides `component.variable=value` (from `--set`), in the order given, last of all.
+Values are returned in application order; a variable given twice keeps both entries, the later
+wins when applied in order. A set name found in no binding is a ParameterError listing the
+names available. An override keeps its value as text, with `type=None`: it is typed against the
+FMU's modelDescription by `coerce_value`, so that "1" can feed a Real, an Integer or a String.
+
+Typing (`coerce_value`): a Real variable takes Real or Integer values, Integer (and Enumeration)
+takes Integer only (1.5 is refused), Boolean takes Boolean, String takes String. Reals must be
+finite; numbers must lie inside the FMU's min/max (the variable's, else its declaredType's).
+"""
+import math
+import re
+
+from .errors import ParameterError
+from .system import ParameterSet, ParameterValue, System
+
+# FMI variable type -> the ParameterValue types it accepts.
+ACCEPTED_VALUE_TYPES = {"Real": ("Real", "Integer"), "Integer": ("Integer",),
+                        "Enumeration": ("Integer",), "Boolean": ("Boolean",),
+                        "String": ("String",)}
+
+# xs:double, plus "inf", "infinity" and "nan" in any case so that a typed-in override reaches the
+# "must be finite" check rather than "does not convert" (the SSV schema admits only INF and NaN).
+_XS_DOUBLE = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?|[+-]?(inf|infinity|nan)",
+                        re.IGNORECASE)
+_XS_INT = re.compile(r"[+-]?\d+")
+INT32_MIN, INT32_MAX = -(1 << 31), (1 << 31) - 1  # FMI 2.0 fmi2Integer is a C int
+
+
+def convert_text(type_name: str, text: str):
+    """Typed value of an XML Schema lexical form (xs:double, xs:int, xs:boolean, xs:string).
+
+    Raises ValueError when `text` is not a valid literal of `type_name`.
+    """
+    if type_name == "String":
+        return text
+    stripped = text.strip()
+    if type_name == "Real":
+        if not _XS_DOUBLE.fullmatch(stripped):
+            raise ValueError(f"not a Real literal: {text!r}")
+        return float(stripped)
+    if type_name == "Integer":
+        if not _XS_INT.fullmatch(stripped):
+            raise ValueError(f"not an Integer literal: {text!r}")
+        value = int(stripped)
+        if not INT32_MIN <= value <= INT32_MAX:
+            raise ValueError(f"Integer outside the 32-bit range: {text!r}")
+        return value
+    if type_name == "Boolean":
+        if stripped in ("true", "1"):
+            return True
+        if stripped in ("false", "0"):
+            return False
+        raise ValueError(f"not a Boolean literal (true, false, 1, 0): {text!r}")
+    raise ValueError(f"unsupported type {type_name!r}")
+
+
+def component_for(full_name: str, component_names) -> str | None:
+    """The longest component name `c` with `full_name` starting `c.`, or None."""
+    matches = [name for name in component_names if full_name.startswith(name + ".")
+               and len(full_name) > len(name) + 1]
+    return max(matches, key=len) if matches else None
+
+
+def _select(bindings: list[ParameterSet], set_name: str | None) -> list[ParameterSet]:
+    """libcosim's rule for one owner: the first binding, or the named ones (first as fallback)."""
+    if not bindings:
+        return []
+    if set_name is None:
+        return bindings[:1]
+    named = [binding for binding in bindings if binding.name == set_name]
+    return named if named else bindings[:1]
+
+
+def parse_override(text: str, component_names) -> ParameterValue:
+    """`component.variable=value` as an untyped ParameterValue (type None, value the text)."""
+    if "=" not in text:
+        raise ParameterError("override must read component.variable=value (no '=')",
+                             file="--set", element=text, value=text)
+    name, value = text.split("=", 1)
+    name = name.strip()
+    if "." not in name:
+        raise ParameterError("override must name component.variable (no component prefix)",
+                             file="--set", element=name, value=value)
+    component = component_for(name, component_names)
+    if component is None:
+        raise ParameterError(f"override names an unknown component (known: "
+                             f"{', '.join(sorted(component_names))})", file="--set",
+                             element=name, value=value)
+    return ParameterValue(component=component, variable=name[len(component) + 1:], type=None,
+                          value=value, origin="--set")
+
+
+def resolve_parameters(system: System, set_name: str | None,
+                       overrides: list[str]) -> list[ParameterValue]:
+    """The values to apply to the FMUs before initialization, in application order.
+
+    See the module docstring for the rules. Raises ParameterError for an unknown set name (with
+    the names available) or a malformed override.
+    """
+    if set_name is not None and set_name not in system.set_names():
+        available = ", ".join(repr(name) for name in system.set_names()) or "none"
+        raise ParameterError(f"unknown parameter set (available: {available})",
+                             file=str(system.archive), element="parameter set", value=set_name)
+    values: list[ParameterValue] = []
+    for component in system.components:
+        own = [ps for ps in system.parameter_sets if ps.component == component]
+        for parameter_set in _select(own, set_name):
+            values += parameter_set.values
+    system_level = [ps for ps in system.parameter_sets if ps.component is None]
+    for parameter_set in _select(system_level, set_name):
+        values += parameter_set.values
+    values += [parse_override(text, system.components) for text in overrides]
+    return values
+
+
+def _bound(variable, attribute: str):
+    own = getattr(variable, attribute, None)
+    if own is None and variable.declaredType is not None:
+        own = getattr(variable.declaredType, attribute, None)
+    return None if own is None else float(own)
+
+
+def coerce_value(value: ParameterValue, variable):
+    """The value to set on `variable` (fmpy ModelVariable): float, int, bool or str.
+
+    Raises ParameterError naming the origin (.ssv file or --set), component.variable and value.
+    """
+    fmi_type = variable.type
+    element = f"{value.component}.{value.variable}"
+    if fmi_type not in ACCEPTED_VALUE_TYPES:
+        raise ParameterError(f"variable of unsupported type {fmi_type}", file=value.origin,
+                             element=element, value=value.value)
+    if value.type is None:  # an override: text typed by the variable
+        text_type = "Integer" if fmi_type == "Enumeration" else fmi_type
+        try:
+            typed = convert_text(text_type, str(value.value))
+        except ValueError:
+            raise ParameterError(f"value does not convert to {fmi_type}", file=value.origin,
+                                 element=element, value=value.value) from None
+    elif value.type in ACCEPTED_VALUE_TYPES[fmi_type]:
+        typed = value.value
+    else:
+        raise ParameterError(f"{value.type} value cannot set the {fmi_type} variable",
+                             file=value.origin, element=element, value=value.value)
+    if fmi_type == "Real":
+        typed = float(typed)
+        if not math.isfinite(typed):
+            raise ParameterError("Real value must be finite", file=value.origin,
+                                 element=element, value=value.value)
+    if fmi_type in ("Real", "Integer", "Enumeration"):
+        low, high = _bound(variable, "min"), _bound(variable, "max")
+        if low is not None and typed < low:
+            raise ParameterError(f"below the FMU's min = {low:g}", file=value.origin,
+                                 element=element, value=value.value)
+        if high is not None and typed > high:
+            raise ParameterError(f"above the FMU's max = {high:g}", file=value.origin,
+                                 element=element, value=value.value)
+    return typed
