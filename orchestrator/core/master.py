@@ -24,13 +24,13 @@ import math
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 from .errors import InitializationRefused, ParameterError, RunInterrupted, SimulationError
-from .fmu import FmuInstance, first_non_finite
+from .fmu import Batch, FmuInstance, first_non_finite
 from .parameters import coerce_value
 from .system import ParameterValue, System
 
-ALGORITHMS = ("gauss-seidel", "jacobi")
 
 
 class StopRequest:
@@ -99,6 +99,13 @@ def gauss_seidel_order(system: System) -> list[str]:
     return order
 
 
+class InputBatch(NamedTuple):
+    """The connected inputs of one component that share a type: set in one call."""
+    batch: Batch               # value references and the buffer of their values
+    sources: list[tuple[str, str]]   # (component, output) feeding each input, in order
+    names: list[str]           # the inputs' variable names, in order
+
+
 class _Wiring:
     """For one component: what it reads (inputs from sources) and what it offers (outputs)."""
 
@@ -111,7 +118,7 @@ class _Wiring:
         self.outputs: dict[str, object] = {}
         links = {c.end_connector: (c.start_component, c.start_connector)
                  for c in system.connections if c.end_component == name}
-        self.input_batches = [(batch, [links[n] for n in names], names)
+        self.input_batches = [InputBatch(batch, [links[n] for n in names], names)
                               for batch, names in instance.batches(list(links))]
 
     def read_outputs(self, time):
@@ -129,12 +136,48 @@ class _Wiring:
         """Set the inputs from the sources' current outputs. With `track_changes` (the
         initialization passes), True if any value changed; stepping needs no comparison."""
         changed = False
-        for batch, links, _names in self.input_batches:
-            values = [wirings[c].outputs[v] for c, v in links]
-            if track_changes and values != list(batch.values):
+        for inputs in self.input_batches:
+            values = [wirings[c].outputs[v] for c, v in inputs.sources]
+            if track_changes and values != list(inputs.batch.values):
                 changed = True
-            self.instance.set(batch, values, time)
+            self.instance.set(inputs.batch, values, time)
         return changed
+
+
+class JacobiStep:
+    """Every FMU steps from t to t + h with the inputs it holds (outputs at t); then all
+    outputs are read and all inputs set: every connection is a one-step delay."""
+
+    name = "jacobi"
+
+    @staticmethod
+    def step(order: list[str], wirings: dict[str, _Wiring], t: float, h: float) -> None:
+        for name in order:
+            wirings[name].instance.do_step(t, h)
+        for name in order:
+            wirings[name].read_outputs(t + h)
+        for name in order:
+            wirings[name].write_inputs(wirings, t + h)
+
+
+class GaussSeidelStep:
+    """The FMUs step one after another in `order`, each first given the newest outputs of
+    its sources (see the module docstring)."""
+
+    name = "gauss-seidel"
+
+    @staticmethod
+    def step(order: list[str], wirings: dict[str, _Wiring], t: float, h: float) -> None:
+        for name in order:
+            wirings[name].write_inputs(wirings, t)
+            wirings[name].instance.do_step(t, h)
+            wirings[name].read_outputs(t + h)
+
+
+# The master's algorithms: one step strategy each, `step(order, wirings, t, h)`; a new one
+# (say, with extrapolated inputs) is one more class here.
+STEP_STRATEGIES = {strategy.name: strategy for strategy in (GaussSeidelStep, JacobiStep)}
+ALGORITHMS = tuple(STEP_STRATEGIES)
 
 
 def run(system: System, values: list[ParameterValue], settings: Settings, writer,
@@ -165,20 +208,10 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
                     file=error.file, element=error.element) from None
             writer.row(settings.time(0), row(order, wirings))
             total = settings.step_count()
+            strategy = STEP_STRATEGIES[settings.algorithm]
             for k in range(total):
                 t, t_next = settings.time(k), settings.time(k + 1)
-                if settings.algorithm == "jacobi":
-                    for name in order:
-                        instances[name].do_step(t, t_next - t)
-                    for name in order:
-                        wirings[name].read_outputs(t_next)
-                    for name in order:
-                        wirings[name].write_inputs(wirings, t_next)
-                else:
-                    for name in order:
-                        wirings[name].write_inputs(wirings, t)
-                        instances[name].do_step(t, t_next - t)
-                        wirings[name].read_outputs(t_next)
+                strategy.step(order, wirings, t, t_next - t)
                 writer.row(t_next, row(order, wirings))
                 steps_done = k + 1
                 if progress is not None:
@@ -228,14 +261,14 @@ def columns(order, wirings) -> list[str]:
     """Result columns: every output, then every connected input, as component.variable."""
     names = [f"{c}.{n}" for c in order for n in wirings[c].output_names]
     for c in order:
-        for _batch, _links, inputs in wirings[c].input_batches:
-            names += [f"{c}.{n}" for n in inputs]
+        for inputs in wirings[c].input_batches:
+            names += [f"{c}.{n}" for n in inputs.names]
     return names
 
 
 def row(order, wirings) -> list:
     values = [wirings[c].outputs[n] for c in order for n in wirings[c].output_names]
     for c in order:
-        for batch, _links, _inputs in wirings[c].input_batches:
-            values += list(batch.values)
+        for inputs in wirings[c].input_batches:
+            values += list(inputs.batch.values)
     return values
