@@ -6,21 +6,18 @@ from pathlib import Path
 from .builder import build as builder
 from .core import checks, master, modeldescription, parameters, results, ssp
 from .studies import measures
-from .core.errors import InitializationRefused, OrchestratorError, SimulationError, SspError
+from .core.errors import InitializationRefused, OrchestratorError, SimulationError
 
 DEFAULT_SETTLING_TIME = 50.0  # s: the circle's transient is over well before (paper Fig. 5)
 
 
-def ensure_built(archive: Path, log=print) -> Path:
-    """Build the archive first if it is missing or older than its sources, and say so."""
-    archive = Path(archive)
-    if builder.ssp_is_stale(archive):
-        why = "is missing" if not archive.exists() else "is older than its sources"
-        log(f"{archive} {why}: building it first")
-        builder.build_ssp(archive.resolve(), log=log)
-    if not archive.exists():
-        raise SspError("no such file", file=archive)
-    return archive
+def ensure_built(archive: Path, project=None, log=print) -> Path:
+    """The archive to run, built first if it is one of a project's own and out of date
+    (orchestrator.builder.build.ensure_built); `project` is a folder or a Project (default: the one the
+    archive is in, if any)."""
+    if project is not None and not isinstance(project, builder.Project):
+        project = builder.Project.at(project)
+    return builder.ensure_built(Path(archive), project, log=log)
 
 
 def experiment_settings(system, *, start_time=None, stop_time=None, step_size=None,
@@ -43,13 +40,13 @@ def experiment_settings(system, *, start_time=None, stop_time=None, step_size=No
 def simulate(ssp_path, parameter_set=None, *, stop_time=None, step_size=None,
              start_time=None, algorithm="gauss-seidel", overrides=(), output_dir=None,
              make_plots=True, settling_time=DEFAULT_SETTLING_TIME, progress=None,
-             log=print, stop_request=None) -> results.Results:
+             log=print, stop_request=None, project=None) -> results.Results:
     """Run an SSP archive; write results.csv, summary.json and plots into `output_dir`.
 
     Raises OrchestratorError (bad input) or SimulationError (the run failed: the results up to
     the failure are in results.incomplete.csv and summary.json says so).
     """
-    archive = ensure_built(Path(ssp_path), log=log)
+    archive = ensure_built(Path(ssp_path), project, log=log)
     with tempfile.TemporaryDirectory(prefix="orchestrator_ssp_") as workdir:
         system = ssp.load_ssp(archive, Path(workdir))
         values = parameters.resolve_parameters(system, parameter_set, list(overrides))

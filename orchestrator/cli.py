@@ -44,8 +44,14 @@ def _log(message: str) -> None:
     print(message, file=sys.stderr)
 
 
-def cmd_build(_args) -> int:
-    for path in build.build_all(log=_log):
+def _project(args):
+    """The --project folder, or None: the project is then found from the SSP's location (or,
+    for `build`, from the current folder)."""
+    return build.Project.at(args.project) if getattr(args, "project", None) else None
+
+
+def cmd_build(args) -> int:
+    for path in build.build_all(_project(args), log=_log):
         print(path)
     return 0
 
@@ -56,7 +62,8 @@ def cmd_simulate(args) -> int:
             args.ssp, args.parameter_set, stop_time=args.stop_time, step_size=args.step_size,
             algorithm=args.algorithm, overrides=args.set or [], output_dir=args.output,
             make_plots=not args.no_plots, settling_time=args.settling_time,
-            progress=Progress(), log=_log, stop_request=args.stop_request)
+            progress=Progress(), log=_log, stop_request=args.stop_request,
+            project=_project(args))
     except OrchestratorError as error:
         if error.results is not None:   # the run failed: show what it computed
             print(measures.format_summary(error.results.summary))
@@ -119,6 +126,8 @@ def parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     b = sub.add_parser("build", help="build every FMU and pack every SSP archive")
+    b.add_argument("--project", metavar="DIR", help="the project folder (holding fmus/ and "
+                   "ssp/; default: the one the current folder is in)")
     b.set_defaults(func=cmd_build)
 
     s = sub.add_parser("simulate", help="run an SSP archive")
@@ -136,6 +145,9 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
     s.add_argument("--settling-time", type=float, default=api.DEFAULT_SETTLING_TIME,
                    help="time [s] after which the settled MAE is measured (default: 50)")
+    s.add_argument("--project", metavar="DIR", help="the project whose sources build the "
+                   "archive (default: the project the archive is in, if any; an archive "
+                   "outside a project runs as it is)")
     s.set_defaults(func=cmd_simulate)
 
     i = sub.add_parser("inspect", help="show components, connections, parameter sets")

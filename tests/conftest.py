@@ -18,20 +18,20 @@ pythonfmu_exit.install()
 
 
 @pytest.fixture(scope="session")
-def built():
+def project():
+    """This checkout as a project (its fmus/ and ssp/ folders)."""
+    from orchestrator.builder.project import Project
+    return Project.at(ROOT)
+
+
+@pytest.fixture(scope="session")
+def built(project):
     """Build every FMU and SSP archive that is missing or out of date; return the paths."""
     from orchestrator.builder import build
 
-    for name in build.fmu_targets():
-        if build.fmu_is_stale(name):
-            build.build_fmus([name], log=lambda _m: None)
-    archives = {}
-    for source in build.ssp_sources():
-        archive = source.with_suffix(".ssp")
-        if build.ssp_is_stale(archive):
-            build.pack_ssp(source, archive)
-        archives[source.name] = archive
-    return {"fmus": {n: build.BUILD_DIR / n for n in build.fmu_targets()}, "ssp": archives}
+    archives = build.build_stale(project, log=lambda _m: None)
+    return {"fmus": {n: project.build_dir / n for n in build.fmu_targets(project)},
+            "ssp": archives}
 
 
 def preload_tbb():

@@ -10,17 +10,15 @@ import re
 from pathlib import Path
 
 from . import cbuild, fmubuild
+from .project import SSD_NAME, Project
 from ..core.errors import OrchestratorError
 
-PROJECT_ROOT = fmubuild.PROJECT_ROOT
-BUILD_DIR = PROJECT_ROOT / "build" / "fmus"
-SSP_DIR = PROJECT_ROOT / "ssp"
 _SOURCE = re.compile(r'source="resources/([^"/]+\.fmu)"')
 
 
-def fmu_targets() -> dict[str, Path]:
+def fmu_targets(project: Project) -> dict[str, Path]:
     """FMU name -> block folder (pythonfmu blocks and C blocks)."""
-    folders = [*fmubuild.block_folders(), *cbuild.block_folders()]
+    folders = [*fmubuild.block_folders(project.fmus_dir), *cbuild.block_folders(project.fmus_dir)]
     return {f"{folder.name}.fmu": folder for folder in folders}
 
 
@@ -29,17 +27,17 @@ def builder(folder: Path):
     return cbuild if cbuild.is_c_block(folder) else fmubuild
 
 
-def ssp_sources(root: Path = SSP_DIR) -> list[Path]:
-    return sorted(p.parent for p in root.glob("*/SystemStructure.ssd"))
+def ssp_sources(project: Project) -> list[Path]:
+    return sorted(p.parent for p in project.ssp_dir.glob(f"*/{SSD_NAME}"))
 
 
 def newest(paths) -> float:
     return max((p.stat().st_mtime for p in paths if p.exists()), default=0.0)
 
 
-def fmu_is_stale(name: str) -> bool:
-    target = BUILD_DIR / name
-    folder = fmu_targets()[name]
+def fmu_is_stale(project: Project, name: str) -> bool:
+    target = project.build_dir / name
+    folder = fmu_targets(project)[name]
     return not target.exists() or \
         target.stat().st_mtime < newest(builder(folder).source_files(folder))
 
@@ -47,63 +45,108 @@ def fmu_is_stale(name: str) -> bool:
 def ssp_inputs(source: Path) -> tuple[list[Path], list[str]]:
     """(the files of an SSP source folder, the FMU names its SSD refers to)."""
     files = sorted(p for p in source.rglob("*") if p.is_file() and "__pycache__" not in p.parts)
-    fmus = sorted(set(_SOURCE.findall((source / "SystemStructure.ssd").read_text())))
+    fmus = sorted(set(_SOURCE.findall((source / SSD_NAME).read_text())))
     return files, fmus
 
 
-def ssp_is_stale(archive: Path) -> bool:
-    """True if the archive is missing or older than its SSP sources or its FMUs' sources."""
-    source = archive.with_suffix("")
-    if not (source / "SystemStructure.ssd").exists():
-        return False  # not one of ours: nothing to build it from
+def ssp_is_stale(project: Project, archive: Path) -> bool:
+    """True if one of the project's own archives is missing or older than its SSP sources or
+    its FMUs' sources; False for any other archive (it is never rebuilt)."""
+    if not project.owns(archive):
+        return False
     if not archive.exists():
         return True
-    files, fmus = ssp_inputs(source)
-    known = fmu_targets()
+    files, fmus = ssp_inputs(archive.with_suffix(""))
+    known = fmu_targets(project)
     fmu_sources = [f for name in fmus if name in known
                    for f in builder(known[name]).source_files(known[name])]
     return archive.stat().st_mtime < newest([*files, *fmu_sources, Path(__file__)])
 
 
-def build_fmus(names=None, log=print) -> list[Path]:
-    targets = fmu_targets()
+def build_fmus(project: Project, names=None, log=print) -> list[Path]:
+    targets = fmu_targets(project)
     built = []
     for name in (sorted(targets) if names is None else names):
         if name not in targets:
             continue  # an FMU not built by this project (it must be in build/fmus already)
-        log(f"building {name} from {targets[name].relative_to(PROJECT_ROOT)}/")
-        built.append(builder(targets[name]).build_fmu(targets[name], BUILD_DIR / name))
+        log(f"building {name} from {targets[name].relative_to(project.root)}/")
+        built.append(builder(targets[name]).build_fmu(targets[name], project.build_dir / name))
     return built
 
 
-def pack_ssp(source: Path, archive: Path) -> Path:
+def pack_ssp(project: Project, source: Path, archive: Path) -> Path:
     files, fmus = ssp_inputs(source)
     entries = {p.relative_to(source).as_posix(): p.read_bytes() for p in files}
     for name in fmus:
-        fmu = BUILD_DIR / name
+        fmu = project.build_dir / name
         if not fmu.exists():
             raise OrchestratorError("the SSD refers to an FMU that the build has not made",
-                                    file=source / "SystemStructure.ssd",
-                                    element=f"resources/{name}", value=str(fmu))
+                                    file=source / SSD_NAME, element=f"resources/{name}",
+                                    value=str(fmu))
         entries[f"resources/{name}"] = fmu.read_bytes()
     fmubuild.write_zip(entries, archive)
     return archive
 
 
-def build_ssp(archive: Path, log=print) -> Path:
-    """Build one archive from `ssp/<name>/`, rebuilding the FMUs it needs first."""
+def build_ssp(project: Project, archive: Path, log=print) -> Path:
+    """Build one of the project's archives from `ssp/<name>/`, its stale FMUs first."""
+    if not project.owns(archive):
+        raise OrchestratorError("not one of the project's archives (ssp/<name>.ssp beside "
+                                "ssp/<name>/): it is never rebuilt", file=archive)
     source = archive.with_suffix("")
     _files, fmus = ssp_inputs(source)
-    build_fmus([n for n in fmus if n in fmu_targets() and fmu_is_stale(n)], log=log)
+    targets = fmu_targets(project)
+    build_fmus(project, [n for n in fmus if n in targets and fmu_is_stale(project, n)], log=log)
     log(f"packing {archive.name} from {source.name}/")
-    return pack_ssp(source, archive)
+    return pack_ssp(project, source, archive)
 
 
-def build_all(log=print) -> list[Path]:
-    """Build every FMU and pack every SSP source."""
-    outputs = build_fmus(log=log)
-    for source in ssp_sources():
+def build_all(project: Project | None = None, log=print) -> list[Path]:
+    """Build every FMU and pack every SSP source of the project (default: the one the current
+    folder is in)."""
+    project = Project.around() if project is None else project
+    outputs = build_fmus(project, log=log)
+    for source in ssp_sources(project):
         archive = source.with_suffix(".ssp")
-        log(f"packing {archive.relative_to(PROJECT_ROOT)}")
-        outputs.append(pack_ssp(source, archive))
+        log(f"packing {archive.relative_to(project.root)}")
+        outputs.append(pack_ssp(project, source, archive))
     return outputs
+
+
+def build_stale(project: Project, log=print) -> dict[str, Path]:
+    """Build every FMU and archive of the project that is missing or out of date; return the
+    archives by name (ssp/<name>.ssp)."""
+    targets = fmu_targets(project)
+    build_fmus(project, [n for n in sorted(targets) if fmu_is_stale(project, n)], log=log)
+    archives = {}
+    for source in ssp_sources(project):
+        archive = source.with_suffix(".ssp")
+        if ssp_is_stale(project, archive):
+            log(f"packing {archive.relative_to(project.root)}")
+            pack_ssp(project, source, archive)
+        archives[source.name] = archive
+    return archives
+
+
+def ensure_built(archive: Path, project: Project | None = None, log=print) -> Path:
+    """The archive to run: one of the project's own archives is built first if it is missing
+    or older than its sources (and the command says so); any other archive as it is."""
+    archive = Path(archive)
+    project = Project.of_archive(archive) if project is None else project
+    if project is not None and ssp_is_stale(project, archive):
+        why = "is missing" if not archive.exists() else "is older than its sources"
+        log(f"{archive} {why}: building it first")
+        build_ssp(project, archive.absolute(), log=log)
+    return archive
+
+
+def __getattr__(name: str):
+    """BUILD_DIR and SSP_DIR of the project the current folder is in (the studies' defaults,
+    until they take a project of their own)."""
+    if name not in ("BUILD_DIR", "SSP_DIR"):
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    try:
+        project = Project.around()
+    except OrchestratorError:
+        project = Project(Path.cwd())
+    return project.build_dir if name == "BUILD_DIR" else project.ssp_dir

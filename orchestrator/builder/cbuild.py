@@ -60,7 +60,7 @@ def is_c_block(folder: Path) -> bool:
     return folder.is_dir() and bool(list(folder.glob("*.c"))) and not list(folder.glob("*fmu.py"))
 
 
-def block_folders(root: Path = fmubuild.FMU_SOURCES) -> list[Path]:
+def block_folders(root: Path) -> list[Path]:
     """Every C block folder under fmus/."""
     return sorted(p for p in root.iterdir() if is_c_block(p))
 
@@ -92,8 +92,8 @@ def read_config(folder: Path) -> dict:
 
 
 def interface_folder(folder: Path, config: dict) -> Path:
-    block = fmubuild.FMU_SOURCES / config["interface_block"]
-    if block not in fmubuild.block_folders():
+    block = folder.parent / config["interface_block"]
+    if block not in fmubuild.block_folders(folder.parent):
         raise OrchestratorError("not a pythonfmu block folder with an interface table",
                                 file=folder / CONFIG_NAME, element="interface_block",
                                 value=config["interface_block"])

@@ -21,9 +21,7 @@ from xml.etree import ElementTree as ET
 
 from ..core.errors import OrchestratorError
 
-PROJECT_ROOT = Path(__file__).resolve().parents[2]
-FMU_SOURCES = PROJECT_ROOT / "fmus"
-SLAVE_BASE = FMU_SOURCES / "table_slave.py"
+SLAVE_BASE_NAME = "table_slave.py"   # in the fmus/ folder, beside the block folders
 BASE_IMPORT = "from table_slave import TableSlave"
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # the earliest date a zip entry can carry
 
@@ -34,7 +32,7 @@ _BASE_UNITS = {
 }
 
 
-def block_folders(root: Path = FMU_SOURCES) -> list[Path]:
+def block_folders(root: Path) -> list[Path]:
     """Every block folder: a folder under fmus/ holding a `*fmu.py` adapter script."""
     return sorted(p for p in root.iterdir() if p.is_dir() and list(p.glob("*fmu.py")))
 
@@ -55,7 +53,7 @@ def source_files(folder: Path) -> list[Path]:
     """The files an FMU is built from (for up-to-date checks)."""
     _prefix, script, helpers = block_files(folder)
     readme = [folder / "README.md"] if (folder / "README.md").exists() else []
-    return [script, *helpers, SLAVE_BASE, Path(__file__), *readme]
+    return [script, *helpers, folder.parent / SLAVE_BASE_NAME, Path(__file__), *readme]
 
 
 def unit_exponents(unit: str) -> dict[str, int]:
@@ -86,7 +84,7 @@ def inline_slave_base(script: Path) -> str:
     if BASE_IMPORT not in text.splitlines():
         raise OrchestratorError(f"the adapter script must import its base as '{BASE_IMPORT}'",
                                 file=script)
-    base = SLAVE_BASE.read_text()
+    base = (script.parent.parent / SLAVE_BASE_NAME).read_text()
     return "\n".join(base if line == BASE_IMPORT else line for line in text.splitlines()) + "\n"
 
 

@@ -10,6 +10,9 @@ import pytest
 
 from orchestrator.builder import build, fmubuild
 from orchestrator.builder.fmubuild import unit_exponents
+from orchestrator.builder.project import Project
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def run_cli(*args, timeout=600):
@@ -25,8 +28,8 @@ def test_unit_exponents_follow_si():
     assert unit_exponents("N.s/m") == {"kg": 1, "s": -1}
 
 
-def test_building_twice_gives_the_same_bytes(built, tmp_path):
-    folder = build.fmu_targets()["guidance.fmu"]
+def test_building_twice_gives_the_same_bytes(built, project, tmp_path):
+    folder = build.fmu_targets(project)["guidance.fmu"]
     first = fmubuild.build_fmu(folder, tmp_path / "a" / "guidance.fmu")
     second = fmubuild.build_fmu(folder, tmp_path / "b" / "guidance.fmu")
     assert hashlib.sha256(first.read_bytes()).digest() == \
@@ -43,7 +46,7 @@ def test_ssp_archive_layout(built):
     assert sum(n.startswith("resources/guidance_case") for n in names) == 6
 
 
-@pytest.mark.parametrize("fmu", sorted(build.fmu_targets()))
+@pytest.mark.parametrize("fmu", sorted(build.fmu_targets(Project.at(ROOT))))
 def test_every_built_fmu_passes_fmpy_validation(built, fmu):
     run = run_cli("validate", str(built["fmus"][fmu]))
     assert run.returncode == 0, run.stdout + run.stderr

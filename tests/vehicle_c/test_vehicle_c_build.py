@@ -35,8 +35,8 @@ def fmu(built):
     return built["fmus"]["vehicle_c.fmu"]
 
 
-def test_the_build_makes_it_from_the_c_block_folder(built):
-    assert build.fmu_targets()["vehicle_c.fmu"] == ROOT / "fmus" / "vehicle_c"
+def test_the_build_makes_it_from_the_c_block_folder(built, project):
+    assert build.fmu_targets(project)["vehicle_c.fmu"] == ROOT / "fmus" / "vehicle_c"
     assert build.builder(ROOT / "fmus" / "vehicle_c") is cbuild
     sources = cbuild.source_files(ROOT / "fmus" / "vehicle_c")
     # the Python table and the model defaults it imports make the FMU stale too
