@@ -17,8 +17,9 @@ newest outputs of its sources: values at t_k+1 from FMUs earlier in the order, a
 the others. A connection from a later to an earlier FMU in the order is where the one-step
 delay of a loop sits. The order is a topological sort of the connection graph; a cycle is
 broken at the component with the fewest incoming connections from the components not yet
-placed (ties in SSD order). For the circle system: vehicle, guidance, autopilot, with the
-delay on autopilot -> vehicle (the vehicle steps with the forces computed at t_k).
+placed (ties in SSD order). For a plant -> controller -> actuator loop, say, the order is
+plant, controller, actuator, with the delay on actuator -> plant (the plant steps with the
+actuator's outputs at t_k).
 """
 import math
 import tempfile

@@ -108,6 +108,7 @@ class Results:
     columns: dict[str, np.ndarray]
     summary: dict = field(default_factory=dict)
     csv_path: Path | None = None
+    folder: Path | None = None   # where results.csv and summary.json are
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]

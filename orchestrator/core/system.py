@@ -18,7 +18,7 @@ class Component:
     """One FMU instance of the system (`ssd:Component`)."""
 
     name: str
-    source: str  # as written in the SSD, e.g. "resources/vehicle.fmu"
+    source: str  # as written in the SSD, e.g. "resources/plant.fmu"
     fmu_path: Path  # the extracted FMU file
     connectors: dict[str, Connector] = field(default_factory=dict)
 

@@ -1,0 +1,83 @@
+"""One run of an SSP archive, start to end: read it, resolve and check its parameters, run the
+master, stream the results to CSV and write `summary.json`. Generic: what a run *means* (its
+measures) is a function the caller passes in."""
+import tempfile
+import time as clock
+from pathlib import Path
+
+from . import checks, master, parameters, results, ssp
+from .errors import InitializationRefused, OrchestratorError, SimulationError
+
+
+def experiment_settings(system, *, start_time=None, stop_time=None, step_size=None,
+                        algorithm="gauss-seidel") -> master.Settings:
+    """The master's settings: each given value, else the SSD's DefaultExperiment; checked."""
+    experiment = system.experiment
+    settings = master.Settings(
+        start_time=experiment.start_time if start_time is None else start_time,
+        stop_time=stop_time if stop_time is not None else experiment.stop_time,
+        step_size=step_size if step_size is not None else experiment.step_size,
+        algorithm=algorithm)
+    if settings.stop_time is None or settings.step_size is None:
+        missing = "stop time" if settings.stop_time is None else "step size"
+        raise OrchestratorError(f"the SSD gives no {missing}: pass it as an option",
+                                file=system.archive, element="ssd:DefaultExperiment")
+    settings.check(source="command line / ssd:DefaultExperiment")
+    return settings
+
+
+def default_output_dir(archive: Path, parameter_set) -> Path:
+    name = Path(archive).stem + (f"-{parameter_set}" if parameter_set else "")
+    return Path("results") / name
+
+
+def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None,
+                stop_time=None, step_size=None, algorithm="gauss-seidel", overrides=(),
+                measures=None, progress=None, log=print, stop_request=None) -> results.Results:
+    """Run `archive`; write results.csv (results.incomplete.csv if the run did not reach its
+    stop time) and summary.json into `output_dir`; return the Results.
+
+    `measures(columns) -> dict` adds the caller's measures to the summary. Raises
+    OrchestratorError for bad input; a run that fails raises SimulationError (or
+    InitializationRefused, RunInterrupted) with `error.results` holding what it computed."""
+    archive = Path(archive)
+    with tempfile.TemporaryDirectory(prefix="orchestrator_ssp_") as workdir:
+        system = ssp.load_ssp(archive, Path(workdir))
+        values = parameters.resolve_parameters(system, parameter_set, list(overrides))
+        for warning in checks.check_system(system, values):
+            log(f"warning: {warning}")
+        settings = experiment_settings(system, start_time=start_time, stop_time=stop_time,
+                                       step_size=step_size, algorithm=algorithm)
+        folder = Path(output_dir) if output_dir else default_output_dir(archive, parameter_set)
+        writer = results.CsvWriter(folder)
+        summary = {"ssp": str(archive), "parameter_set": parameter_set,
+                   "algorithm": algorithm, "start_time_s": settings.start_time,
+                   "stop_time_s": settings.stop_time, "step_size_s": settings.step_size,
+                   "overrides": list(overrides)}
+        started = clock.monotonic()
+        failure = None
+        try:
+            master.run(system, values, settings, writer, progress=progress,
+                       stop_request=stop_request)
+        except (SimulationError, InitializationRefused) as error:
+            failure = error
+        finally:
+            path = writer.close(complete=failure is None)
+        summary["wall_time_s"] = clock.monotonic() - started
+        columns = results.read_csv(path) if path is not None else {}
+        if measures is not None:
+            summary.update(measures(columns))
+        t = columns.get("time")
+        summary["simulated_time_s"] = 0.0 if t is None or len(t) == 0 else \
+            float(t[-1] - t[0])
+        summary["complete"] = failure is None
+        summary["results_csv"] = str(path) if path else None
+        if failure is not None:
+            summary["error"] = str(failure)
+        results.write_summary(folder, summary)
+        outcome = results.Results(columns=columns, summary=summary, csv_path=path,
+                                  folder=folder)
+        if failure is not None:
+            failure.results = outcome   # what the run computed, up to the failure
+            raise failure
+        return outcome
