@@ -1,8 +1,11 @@
 """Runs in worker processes, for `compare` and `reproduce`.
 
-Each run gets a spawned process of its own (max_tasks_per_child=1): loading and freeing
-pythonfmu FMUs again and again in one process is fragile, and a fresh process also keeps the
-runs independent of one another.
+Each run gets a spawned process of its own, started here and reaped here: loading and freeing
+pythonfmu FMUs again and again in one process is fragile, a fresh process keeps the runs
+independent of one another, and a worker that dies (a crashing FMU) is seen at once and named,
+with its exit code, while the other runs go on. (concurrent.futures' ProcessPoolExecutor with
+max_tasks_per_child=1 was used before: on CPython 3.11 its manager thread can spin forever
+after a worker exits, and `reproduce` then never ended.)
 
 Signals: Ctrl-C in a terminal reaches every process of the group, workers included, at any
 moment of their life (while Python starts, while it imports, while it waits for work). So
@@ -12,15 +15,23 @@ a signal that came early is delivered then, and from then on it asks the run to 
 two steps. A worker never raises KeyboardInterrupt, so it never prints a traceback.
 """
 import multiprocessing
+import os
 import signal
+from dataclasses import dataclass
 from multiprocessing import resource_tracker
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from multiprocessing.connection import wait
 
-from ..core.errors import OrchestratorError
+from ..core.errors import OrchestratorError, ParameterError
 from ..core.master import StopRequest
 
 _STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 _stop_request: StopRequest | None = None
+
+
+def check_worker_count(workers: int) -> None:
+    """Refuse a worker count below 1 (the --workers option of compare and reproduce)."""
+    if workers < 1:
+        raise ParameterError("must be >= 1", element="--workers", value=workers)
 
 
 def _start_worker() -> None:
@@ -37,45 +48,101 @@ def stop_request() -> StopRequest:
     return _stop_request if _stop_request is not None else StopRequest()
 
 
+def _worker(function, item, channel) -> None:
+    """The body of a worker process: its signals, the run, and its outcome sent back."""
+    _start_worker()
+    try:
+        channel.send(("result", function(item)))
+    except OrchestratorError as error:   # bad input: the parent stops everything
+        channel.send(("bad input", error))
+    finally:
+        channel.close()
+
+
+@dataclass
+class _Running:
+    index: int
+    process: multiprocessing.process.BaseProcess
+    channel: object   # the parent's end of the worker's pipe
+
+
+def _died(process) -> str:
+    code = process.exitcode
+    if code is not None and code < 0:
+        return f"its worker process died of {signal.Signals(-code).name}"
+    return f"its worker process ended with exit code {code} before it reported"
+
+
+def _start(context, function, items, index) -> _Running:
+    """Start one worker (SIGINT and SIGTERM blocked meanwhile; see the module docstring)."""
+    reader, writer = context.Pipe(duplex=False)
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+    try:
+        process = context.Process(target=_worker, args=(function, items[index], writer),
+                                  daemon=True)
+        process.start()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+    writer.close()
+    return _Running(index, process, reader)
+
+
+def _collect(running: _Running):
+    """(outcome kind, value) of a worker that is ready, and reap it."""
+    try:
+        kind, value = running.channel.recv()
+    except (EOFError, OSError):
+        running.process.join()
+        kind, value = "died", _died(running.process)
+    running.process.join()
+    running.channel.close()
+    return kind, value
+
+
 def run_each(function, items: list, workers: int, *, label, status, log) -> tuple[list, bool]:
     """function(item) for every item in `workers` processes; returns the results in the
-    items' order and whether Ctrl-C interrupted the runs.
+    items' order and whether Ctrl-C (or SIGTERM) interrupted the runs.
 
     Each result is logged as it arrives: "[done/total] label(item)status(result)". Bad input
     raised by a run (an OrchestratorError) stops everything, its message prefixed with the
-    run's label. On Ctrl-C the runs not started are cancelled and the running ones end (they
-    are interrupted too when the signal reached the process group); a result that still came
-    is kept, the others are None."""
-    results = [None] * len(items)
-    interrupted = False
+    run's label. A run whose worker dies is logged with its exit code and left None. On Ctrl-C
+    the runs not started are cancelled and the running ones are asked to stop (SIGINT, which
+    they take as a stop request between two steps); what they still send is kept."""
     context = multiprocessing.get_context("spawn")
-    # blocked while the pool's processes and its manager thread (which starts the later
-    # workers, and keeps this mask) are created; see the module's docstring. The resource
-    # tracker first: starting it unblocks both signals in this thread.
-    resource_tracker.ensure_running()
-    previous_mask = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
-    with ProcessPoolExecutor(max_workers=max(1, min(workers, len(items))), mp_context=context,
-                             max_tasks_per_child=1, initializer=_start_worker) as pool:
-        try:
-            futures = {pool.submit(function, item): index for index, item in enumerate(items)}
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, previous_mask)
-        try:
-            for done, future in enumerate(as_completed(futures), start=1):
-                index = futures[future]
-                try:
-                    results[index] = future.result()
-                except OrchestratorError as error:
-                    raise OrchestratorError(f"{label(items[index])}: {error}") from None
-                log(f"  [{done:3d}/{len(items)}] {label(items[index])}"
-                    f"{status(results[index])}")
-        except KeyboardInterrupt:
-            log("  interrupted: cancelling the runs not started")
-            interrupted = True
-            for future in futures:
-                future.cancel()
-    for future, index in futures.items():   # after an interrupt: what ended after all
-        if results[index] is None and future.done() and not future.cancelled() \
-                and future.exception() is None:
-            results[index] = future.result()
+    resource_tracker.ensure_running()   # starting it later would unblock the signals
+    results = [None] * len(items)
+    waiting, running, done, interrupted = list(range(len(items))), {}, 0, False
+    try:
+        while waiting or running:
+            while waiting and len(running) < max(1, workers) and not interrupted:
+                started = _start(context, function, items, waiting.pop(0))
+                running[started.channel] = started
+            try:
+                ready = wait(list(running))
+            except KeyboardInterrupt:
+                if interrupted:   # a second Ctrl-C: stop now (the finally below ends them)
+                    log("  interrupted again: ending the running workers")
+                    break
+                log("  interrupted: cancelling the runs not started")
+                interrupted, waiting = True, []
+                for worker in running.values():   # as Ctrl-C in a terminal would
+                    if worker.process.is_alive():
+                        os.kill(worker.process.pid, signal.SIGINT)
+                continue
+            for channel in ready:
+                worker = running.pop(channel)
+                kind, value = _collect(worker)
+                done += 1
+                name = label(items[worker.index])
+                if kind == "bad input":
+                    raise OrchestratorError(f"{name}: {value}") from None
+                if kind == "died":
+                    log(f"  [{done:3d}/{len(items)}] {name}: FAILED ({value})")
+                    continue
+                results[worker.index] = value
+                log(f"  [{done:3d}/{len(items)}] {name}{status(value)}")
+    finally:
+        for worker in running.values():   # bad input or a second Ctrl-C: end the others
+            worker.process.kill()
+            worker.process.join()
     return results, interrupted
