@@ -116,7 +116,7 @@ def cmd_validate(args) -> int:
 
 
 def cmd_crosscheck(args) -> int:
-    print(crosscheck.write(Path(args.output), log=_log))
+    print(crosscheck.write(Path(args.output), log=_log, project=_project(args)))
     return 0
 
 
@@ -158,6 +158,8 @@ def parser() -> argparse.ArgumentParser:
     c = sub.add_parser("crosscheck", help="write guidance.fmu in the FMI cross-check layout")
     c.add_argument("-o", "--output", default="build/cross-check",
                    help="root of the cross-check tree (default: build/cross-check)")
+    c.add_argument("--project", metavar="DIR", help="the project folder (default: the one the "
+                   "current folder is in)")
     c.set_defaults(func=cmd_crosscheck)
 
     v = sub.add_parser("validate", help="static checks of FMUs or SSP archives")

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from . import cbuild, fmubuild
 from .project import SSD_NAME, Project
-from ..core.errors import OrchestratorError
+from ..core.errors import OrchestratorError, SspError
 
 _SOURCE = re.compile(r'source="resources/([^"/]+\.fmu)"')
 
@@ -137,6 +137,8 @@ def ensure_built(archive: Path, project: Project | None = None, log=print) -> Pa
         why = "is missing" if not archive.exists() else "is older than its sources"
         log(f"{archive} {why}: building it first")
         build_ssp(project, archive.absolute(), log=log)
+    if not archive.exists():
+        raise SspError("no such file", file=archive)
     return archive
 
 

@@ -22,6 +22,11 @@ from xml.etree import ElementTree as ET
 from ..core.errors import OrchestratorError
 
 SLAVE_BASE_NAME = "table_slave.py"   # in the fmus/ folder, beside the block folders
+
+
+def slave_base_of(folder: Path) -> Path:
+    """The shared pythonfmu glue of a project's block: fmus/table_slave.py beside the block."""
+    return folder.parent / SLAVE_BASE_NAME
 BASE_IMPORT = "from table_slave import TableSlave"
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # the earliest date a zip entry can carry
 
@@ -53,7 +58,7 @@ def source_files(folder: Path) -> list[Path]:
     """The files an FMU is built from (for up-to-date checks)."""
     _prefix, script, helpers = block_files(folder)
     readme = [folder / "README.md"] if (folder / "README.md").exists() else []
-    return [script, *helpers, folder.parent / SLAVE_BASE_NAME, Path(__file__), *readme]
+    return [script, *helpers, slave_base_of(folder), Path(__file__), *readme]
 
 
 def unit_exponents(unit: str) -> dict[str, int]:
@@ -72,7 +77,7 @@ def unit_exponents(unit: str) -> dict[str, int]:
     return {k: v for k, v in exponents.items() if v}
 
 
-def inline_slave_base(script: Path) -> str:
+def inline_slave_base(script: Path, slave_base: Path) -> str:
     """The adapter script with fmus/table_slave.py written in place of its import line.
 
     pythonfmu 0.7.0's binary crashes when a process instantiates an FMU a second time if the
@@ -84,7 +89,7 @@ def inline_slave_base(script: Path) -> str:
     if BASE_IMPORT not in text.splitlines():
         raise OrchestratorError(f"the adapter script must import its base as '{BASE_IMPORT}'",
                                 file=script)
-    base = (script.parent.parent / SLAVE_BASE_NAME).read_text()
+    base = slave_base.read_text()
     return "\n".join(base if line == BASE_IMPORT else line for line in text.splitlines()) + "\n"
 
 
@@ -187,8 +192,9 @@ def _repack(built: Path, description: ET.Element, destination: Path, model_name:
     write_zip(entries, destination)
 
 
-def build_fmu(folder: Path, destination: Path) -> Path:
-    """Build the FMU of one block folder into `destination` (a .fmu path).
+def build_fmu(folder: Path, destination: Path, slave_base: Path | None = None) -> Path:
+    """Build the FMU of one block folder into `destination` (a .fmu path); `slave_base` is the
+    shared glue to inline (default: table_slave.py beside the block folder).
 
     pythonfmu runs in a process of its own: it imports the block's modules to write the
     description, and in a process that has run pythonfmu FMUs `import pythonfmu` may find
@@ -201,7 +207,8 @@ def build_fmu(folder: Path, destination: Path) -> Path:
         stage.mkdir()
         for path in helpers:
             shutil.copy2(path, stage / path.name)
-        (stage / script.name).write_text(inline_slave_base(script))
+        base = slave_base_of(folder) if slave_base is None else slave_base
+        (stage / script.name).write_text(inline_slave_base(script, base))
         command = [sys.executable, "-m", "pythonfmu", "build", "-f", str(stage / script.name),
                    "-d", str(Path(temp) / "out"), "--handle-state", "--serialize-state",
                    *[str(stage / p.name) for p in helpers]]

@@ -49,15 +49,17 @@ def write_csv(path: Path, table: np.ndarray) -> None:
     path.write_text("\n".join(lines) + "\n")
 
 
-def write(output: Path, log=print) -> Path:
-    """Write the cross-check folder for guidance.fmu under `output`; return the model folder."""
+def write(output: Path, log=print, project=None) -> Path:
+    """Write the cross-check folder for guidance.fmu under `output`; return the model folder.
+    `project`: where guidance.fmu is built (default: the project the current folder is in)."""
     from fmpy import simulate_fmu
     from fmpy.cross_check.validate_vendor_repo import validate_test_fmu
 
     pythonfmu_exit.install()   # fmpy loads guidance.fmu twice in this process
-    fmu = build.BUILD_DIR / "guidance.fmu"
-    if build.fmu_is_stale("guidance.fmu"):
-        build.build_fmus(["guidance.fmu"], log=log)
+    project = build.Project.around() if project is None else project
+    fmu = project.build_dir / "guidance.fmu"
+    if build.fmu_is_stale(project, "guidance.fmu"):
+        build.build_fmus(project, ["guidance.fmu"], log=log)
     folder = Path(output) / "fmus" / "2.0" / "cs" / "linux64" / TOOL / VERSION / "guidance"
     folder.mkdir(parents=True, exist_ok=True)
     shutil.copy2(fmu, folder / "guidance.fmu")

@@ -64,9 +64,10 @@ SSV = """<?xml version="1.0" encoding="UTF-8"?>
 
 
 @pytest.fixture(scope="module")
-def faulty_ssp(built, tmp_path_factory):
+def faulty_ssp(built, project, tmp_path_factory):
     folder = tmp_path_factory.mktemp("faulty")
-    fmu = fmubuild.build_fmu(BLOCK, folder / "faulty.fmu")
+    fmu = fmubuild.build_fmu(BLOCK, folder / "faulty.fmu",
+                             slave_base=fmubuild.slave_base_of(project.fmus_dir / "guidance"))
     archive = folder / "faulty.ssp"
     with zipfile.ZipFile(archive, "w") as zf:
         zf.writestr("SystemStructure.ssd", SSD)

@@ -32,10 +32,11 @@ def circle(built, tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
-def faulty_fmu(built, tmp_path_factory) -> Path:
+def faulty_fmu(built, project, tmp_path_factory) -> Path:
     from orchestrator.builder import fmubuild
     folder = tmp_path_factory.mktemp("faulty_fmu")
-    return fmubuild.build_fmu(FAULTY_BLOCK, folder / "faulty.fmu")
+    return fmubuild.build_fmu(FAULTY_BLOCK, folder / "faulty.fmu",
+                              slave_base=fmubuild.slave_base_of(project.fmus_dir / "guidance"))
 
 
 def faulty_members(plant_fmu: Path, guidance_fmu: Path, ssd_text: str = FAULTY_SSD) -> dict:
