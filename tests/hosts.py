@@ -4,72 +4,9 @@
     run_libcosim(fmu, params, inputs, stop, step, outputs)  libcosimpy (Open Simulation Platform)
     run_ecospy(fmu, params, inputs, stop, step, outputs)    ecospy (Vico/Ecos)
 
-All three take the same arguments and return the same thing:
-- `params`: {name: value} of parameters (any type: Real, Integer, Boolean, String), set before
-  initialization (fixed parameters cannot be set later);
-- `inputs`: the input table, a numpy structured array or a dict of arrays, with a `time` column
-  on the communication grid t_k = k h (k = 0..N) and one column per input;
-- `stop`, `step`: the stop time and the communication step h, N = stop/h steps (a whole number);
-- `outputs`: the names to record.
-They return {name: array of N + 1 values at t_0 .. t_N} plus "time": t_k = k h.
-
-The common semantics, made the same in every host:
-- the parameters and the inputs at t_0 are set before the FMU leaves initialization mode (the
-  project's FMUs compute their initial outputs, and some initial states, from the inputs at t_0);
-- zero-order hold: the input row at t_k is set before the step from t_k to t_k+1;
-- row k of the result is the FMU's outputs at t_k: row 0 after initialization, row k after the
-  k-th step.
-
-What each host does, and the quirks found (fmpy 0.3.32, libcosimpy 0.0.6, ecospy 0.7.2):
-
-fmpy (`simulate_fmu`, fmi_type CoSimulation):
-- each start value is set in the instantiated state if it may be set there, else in
-  initialization mode, and the input row at t_0 is set just before exitInitializationMode: the
-  initial outputs see it;
-- inputs are interpolated *linearly* between table rows; the host applies them only at the
-  communication points t_k, where the interpolation weight of row k is exactly 1, so the table
-  acts as a zero-order hold;
-- time is not accumulated: the k-th communication point is start + k*output_interval, the same
-  float as the table's k*h, and the result has exactly N + 1 rows (asserted; the times are still
-  aligned to the grid by rounding t/h and checking the step numbers, so that a version that
-  accumulates time would be caught rather than silently misaligned);
-- the step size passed to doStep is t_k+1 - t_k of those grid times, which differs from h by a
-  few ulps (398 of 400 steps of 0.05 s, by up to 3e-15 s), so fmpy agrees with the other hosts
-  to about 1e-14 rather than bit for bit;
-- an input named in the FMU but missing from the table is left at its start value (fmpy prints
-  a warning).
-
-libcosimpy (`CosimExecution.from_step_size`, fixed-step master, times in integer nanoseconds):
-- the step must be a whole number of nanoseconds (checked); time is kept as an integer count
-  of nanoseconds, so it does not drift (the final time is checked to be exactly N h_ns);
-- parameters and the inputs at t_0 are passed as *initial values* (`real_initial_value`,
-  `integer_initial_value`, `boolean_initial_value`, `string_initial_value`), applied by libcosim
-  during its initialization; the per-step inputs go through an override manipulator
-  (`slave_real_values`), whose values libcosim applies at the start of the next
-  `execution.step()` ("step commencing"), i.e. before that step's doStep: a zero-order hold;
-- initialization is lazy: the first `execution.step()` initializes *and* takes the first step,
-  so a last-value observer never shows the state at t_0. A time-series observer records the
-  initialization sample as step number 0, which gives row 0;
-- libcosimpy's `time_series_real_samples` trims its result by the number of zero step numbers,
-  which drops one sample whenever step 0 is among them; the samples are therefore read through
-  the C function `cosim_observer_slave_get_real_samples` directly (it returns the count);
-- the log level is set to ERROR (libcosim logs at INFO by default).
-
-ecospy (`EcosSimulation(structure=..., step_size=h)`):
-- needs libtbb: `preload_tbb()` of tests/conftest.py loads it before ecospy is imported;
-- variables are addressed as "instance::variable";
-- `get_*` before `init()` fails ("_Map_base::at"), but `set_*` before `init()` works for every
-  type, String included: the values are applied when `init()` initializes the FMU, so the
-  inputs at t_0 reach the initial outputs. (Named parameter sets, `add_parameter_set`, work as
-  well; the direct setters are used so that every host sets values one by one.) Setting a fixed
-  parameter after `init()` is refused by the project's FMUs, so it is not an option;
-- `set_real` between steps is applied before the next doStep, `get_real` after `step(1)` reads
-  the values after that step (the autopilot case of test_cross_importer.py pins this: its errors
-  at row k are those of the inputs of row k-1, in every host);
-- time is accumulated in floating point: after 400 steps of 0.05 s `get_time()` is
-  20.00000000000015, not 20.0. The harness counts steps and labels row k with k*h (it checks
-  only that ecos's final time is N h up to rounding); the project's FMUs do not use the
-  absolute time, so their outputs are unaffected.
+All three take the same arguments (parameters, an input table on the grid t_k = k h, the stop
+time and step, the outputs to record) and return {name: N + 1 values at t_0 .. t_N, "time"}.
+The common semantics and each host's quirks are in docs/hosts.md.
 """
 import ctypes
 import math

@@ -524,7 +524,7 @@ def _read_bindings(owner_element, component: str | None, context: _Context,
     return sets
 
 
-def _read_ssd(context: _Context, archive: Path, workdir: Path) -> System:
+def _read_ssd(context: _Context, archive: Path) -> System:
     ssd_path = context.root / SSD_NAME
     if not ssd_path.is_file():
         raise SspError(f"no {SSD_NAME} at the root of the archive", file=str(archive),
@@ -569,15 +569,15 @@ def _read_ssd(context: _Context, archive: Path, workdir: Path) -> System:
 
     return System(archive=archive, name=system_element.get("name"), components=components,
                   connections=connections, parameter_sets=parameter_sets,
-                  experiment=_read_experiment(root, file), workdir=workdir)
+                  experiment=_read_experiment(root, file))
 
 
 def load_ssp(archive: Path, workdir: Path, *, limits: ArchiveLimits | None = None) -> System:
     """Read an SSP archive (or a directory holding SystemStructure.ssd) into a System.
 
     The archive is extracted under `workdir` (created if needed; use a fresh directory); a
-    directory is read in place and becomes `System.workdir`. Raises SspError (unreadable, unsafe
-    or unsupported input) or ParameterError (experiment settings out of range).
+    directory is read in place (`workdir` unused). Raises SspError (unreadable, unsafe or
+    unsupported input) or ParameterError (experiment settings out of range).
     """
     archive = Path(archive)
     limits = DEFAULT_LIMITS if limits is None else limits
@@ -585,9 +585,7 @@ def load_ssp(archive: Path, workdir: Path, *, limits: ArchiveLimits | None = Non
         raise SspError("SSP archive not found", file=str(archive))
     if archive.is_dir():
         root = archive.resolve()
-        workdir = root
     else:
-        workdir = Path(workdir)
-        _extract(archive, workdir, limits)
-        root = workdir.resolve()
-    return _read_ssd(_Context(archive=archive, root=root, limits=limits), archive, workdir)
+        _extract(archive, Path(workdir), limits)
+        root = Path(workdir).resolve()
+    return _read_ssd(_Context(archive=archive, root=root, limits=limits), archive)

@@ -77,7 +77,6 @@ class System:
     connections: list[Connection]
     parameter_sets: list[ParameterSet]  # in document order, component level first
     experiment: Experiment
-    workdir: Path  # where the archive was extracted
 
     def set_names(self) -> list[str]:
         """The names of the selectable parameter sets, in document order, without repeats."""

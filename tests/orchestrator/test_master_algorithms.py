@@ -9,6 +9,7 @@ import pytest
 
 from orchestrator import api
 from orchestrator.core import master
+from orchestrator.core.errors import ParameterError
 from orchestrator.core.system import Connection, System, Experiment
 
 
@@ -37,7 +38,7 @@ def test_a_span_that_is_not_a_whole_number_of_steps_ends_with_a_shorter_step():
     (dict(algorithm="newton"), "algorithm")])
 def test_bad_settings_are_refused_naming_the_setting(bad, element):
     values = dict(start_time=0.0, stop_time=1.0, step_size=0.1) | bad
-    with pytest.raises(Exception) as error:
+    with pytest.raises(ParameterError) as error:
         master.Settings(**values).check()
     assert element in str(error.value)
 
@@ -45,7 +46,7 @@ def test_bad_settings_are_refused_naming_the_setting(bad, element):
 def _system(names, links):
     return System(archive=None, name="s", components={n: None for n in names},
                   connections=[Connection(a, "y", b, "u") for a, b in links],
-                  parameter_sets=[], experiment=Experiment(), workdir=None)
+                  parameter_sets=[], experiment=Experiment())
 
 
 def test_gauss_seidel_order_follows_the_connections():
