@@ -171,17 +171,19 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+# A closed terminal (SIGHUP) is treated as SIGTERM: the run stops cleanly, nothing is lost.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
-    # Ctrl-C and SIGTERM ask the master to stop between steps (see master.StopRequest);
-    # outside a run (building, plotting) they end the command at once.
+    # Ctrl-C, SIGTERM and SIGHUP ask the master to stop between steps (see
+    # master.StopRequest); outside a run (building, plotting) they end the command at once.
     args.stop_request = master.StopRequest()
     args.log = _log  # progress and messages go to stderr, results to stdout
-    if args.func is cmd_simulate:
-        signal.signal(signal.SIGINT, args.stop_request)
-        signal.signal(signal.SIGTERM, args.stop_request)
-    else:
-        signal.signal(signal.SIGTERM, signal.default_int_handler)
+    handler = args.stop_request if args.func is cmd_simulate else signal.default_int_handler
+    for signum in STOP_SIGNALS:
+        signal.signal(signum, handler)
     try:
         return args.func(args)
     except OrchestratorError as error:
@@ -190,6 +192,14 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:   # `orchestrator inspect ... | head`: the reader had enough
+        sys.stderr.close()
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except Exception as error:   # noqa: BLE001 - a defect of ours: one line, never a traceback
+        print(f"error: internal error, please report it: {type(error).__name__}: {error}",
+              file=sys.stderr)
+        return 4
 
 
 if __name__ == "__main__":

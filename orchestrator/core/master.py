@@ -24,6 +24,7 @@ actuator's outputs at t_k).
 import math
 import tempfile
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import NamedTuple
 
@@ -47,6 +48,12 @@ class StopRequest:
         self.signal_name = signal.Signals(signum).name
 
 
+# A run of more steps is a mistake (a step size typed in the wrong unit), not a simulation.
+MAX_STEPS = 2 ** 40
+# Every time of the grid must be resolved to a millionth of the step in float64.
+TIME_RESOLUTION = 1e-6
+
+
 @dataclass(frozen=True)
 class Settings:
     start_time: float
@@ -67,15 +74,32 @@ class Settings:
         if self.step_size <= 0:
             raise ParameterError("the step size must be > 0", file=source,
                                  element="step_size", value=self.step_size)
+        steps = (self.stop_time - self.start_time) / self.step_size
+        if not steps <= MAX_STEPS:   # also catches an overflow to inf
+            raise ParameterError(f"more than {MAX_STEPS:.3g} steps between the start and stop "
+                                 f"times", file=source, element="step_size",
+                                 value=self.step_size)
+        resolution = math.ulp(max(abs(self.start_time), abs(self.stop_time)))
+        if resolution > TIME_RESOLUTION * self.step_size:
+            raise ParameterError(f"times near {max(abs(self.start_time), abs(self.stop_time)):g}"
+                                 f" s are {resolution:g} s apart in floating point: the step "
+                                 f"size cannot be represented there", file=source,
+                                 element="step_size", value=self.step_size)
         if self.algorithm not in ALGORITHMS:
             raise ParameterError(f"unknown master algorithm (expected one of "
                                  f"{', '.join(ALGORITHMS)})", file=source, element="algorithm",
                                  value=self.algorithm)
 
-    def step_count(self) -> int:
+    @cached_property
+    def _step_count(self) -> int:
         span = (self.stop_time - self.start_time) / self.step_size
         whole = round(span)
         return whole if abs(span - whole) < 1e-9 * max(1.0, span) else math.ceil(span)
+
+    def step_count(self) -> int:
+        """The number of steps: the span over h, the last one shortened if h does not divide
+        it (to within 1e-9 of a step)."""
+        return self._step_count
 
     def time(self, k: int) -> float:
         """t_k = t0 + k h; the last point is the stop time itself."""

@@ -153,6 +153,12 @@ def coerce_value(value: ParameterValue, variable):
     else:
         raise ParameterError(f"{value.type} value cannot set the {fmi_type} variable",
                              file=value.origin, element=element, value=value.value)
+    if fmi_type == "String":
+        try:
+            typed.encode("utf-8")
+        except UnicodeEncodeError:   # bytes that were not UTF-8 on the command line
+            raise ParameterError("text is not valid UTF-8", file=value.origin,
+                                 element=element, value=value.value) from None
     if fmi_type == "Real":
         typed = float(typed)
         if not math.isfinite(typed):

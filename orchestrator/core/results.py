@@ -13,6 +13,7 @@ is not held as Python strings.
 import csv
 import itertools
 import json
+import os
 import time as clock
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -101,6 +102,55 @@ class CsvWriter:
         return self.path
 
 
+LOCK_NAME = ".orchestrator.lock"
+_held_locks: dict[Path, list] = {}   # folder -> [open lock file, depth]: reentrant per process
+
+
+class FolderLock:
+    """An exclusive lock on an output folder for the whole of a run (results, summary, plots):
+    a second run into the same folder, from any process, is refused with an OutputError that
+    names the process holding it. The lock is the kernel's (flock), so a run that dies, even by
+    SIGKILL, releases it."""
+
+    def __init__(self, folder: Path):
+        self.folder = Path(folder).absolute()
+
+    def __enter__(self) -> "FolderLock":
+        import fcntl
+        held = _held_locks.get(self.folder)
+        if held is not None:
+            held[1] += 1
+            return self
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            stream = open(self.folder / LOCK_NAME, "a+")
+        except OSError as error:
+            raise OutputError(f"cannot create the output folder: {error.strerror or error}",
+                              file=self.folder, element="output folder") from None
+        try:
+            fcntl.flock(stream, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            stream.seek(0)
+            holder = stream.read().strip() or "another process"
+            stream.close()
+            raise OutputError(f"the output folder is in use by another run ({holder}): "
+                              f"choose another with -o", file=self.folder,
+                              element="output folder") from None
+        stream.seek(0)
+        stream.truncate()
+        stream.write(f"pid {os.getpid()}\n")
+        stream.flush()
+        _held_locks[self.folder] = [stream, 1]
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        held = _held_locks[self.folder]
+        held[1] -= 1
+        if held[1] == 0:
+            del _held_locks[self.folder]
+            held[0].close()   # closing the file releases the lock
+
+
 @dataclass
 class Results:
     """A run's time series (column name -> numpy array) and its summary."""
@@ -187,6 +237,17 @@ def find_column(columns: dict, variable: str, preferred: tuple[str, ...] = ()) -
 
 
 def write_summary(folder: Path, summary: dict) -> Path:
+    """summary.json, written whole or not at all (a temporary file renamed over it)."""
     path = Path(folder) / "summary.json"
-    path.write_text(json.dumps(summary, indent=2) + "\n")
+    partial = path.with_name("summary.json.partial")
+    try:
+        partial.write_text(json.dumps(summary, indent=2) + "\n")
+        partial.replace(path)
+    except OSError as error:
+        try:
+            partial.unlink(missing_ok=True)
+        except OSError:
+            pass   # a folder of that name, say: the error below says what went wrong
+        raise OutputError(f"cannot write summary.json: {error.strerror or error}",
+                          file=folder, element="summary.json") from None
     return path

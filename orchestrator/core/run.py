@@ -1,12 +1,14 @@
 """One run of an SSP archive, start to end: read it, resolve and check its parameters, run the
 master, stream the results to CSV and write `summary.json`. Generic: what a run *means* (its
 measures) is a function the caller passes in."""
+import hashlib
+import json
 import tempfile
 import time as clock
 from pathlib import Path
 
 from . import checks, master, parameters, results, ssp
-from .errors import InitializationRefused, OrchestratorError, SimulationError
+from .errors import OrchestratorError, SimulationError
 
 
 def experiment_settings(system, *, start_time=None, stop_time=None, step_size=None,
@@ -26,8 +28,17 @@ def experiment_settings(system, *, start_time=None, stop_time=None, step_size=No
     return settings
 
 
-def default_output_dir(archive: Path, parameter_set) -> Path:
+def default_output_dir(archive: Path, parameter_set, overrides=(), **options) -> Path:
+    """results/<archive>[-<set>], and a digest of the overrides and of the options given
+    (start_time, stop_time, step_size, algorithm other than Gauss-Seidel) when there are any:
+    runs that differ never share a default folder."""
     name = Path(archive).stem + (f"-{parameter_set}" if parameter_set else "")
+    if options.get("algorithm") == "gauss-seidel":
+        options.pop("algorithm")
+    given = {key: value for key, value in sorted(options.items()) if value is not None}
+    if overrides or given:
+        text = json.dumps([list(overrides), given], sort_keys=True)
+        name += "-" + hashlib.sha256(text.encode("utf-8", "surrogateescape")).hexdigest()[:8]
     return Path("results") / name
 
 
@@ -48,36 +59,50 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
             log(f"warning: {warning}")
         settings = experiment_settings(system, start_time=start_time, stop_time=stop_time,
                                        step_size=step_size, algorithm=algorithm)
-        folder = Path(output_dir) if output_dir else default_output_dir(archive, parameter_set)
-        writer = results.CsvWriter(folder)
-        summary = {"ssp": str(archive), "parameter_set": parameter_set,
-                   "algorithm": algorithm, "start_time_s": settings.start_time,
-                   "stop_time_s": settings.stop_time, "step_size_s": settings.step_size,
-                   "overrides": list(overrides)}
-        started = clock.monotonic()
-        failure = None
-        try:
-            master.run(system, values, settings, writer, progress=progress,
-                       stop_request=stop_request)
-        except (SimulationError, InitializationRefused) as error:
-            failure = error
-        finally:
-            path = writer.close(complete=failure is None)
-        summary["wall_time_s"] = clock.monotonic() - started
-        columns = results.read_csv(path) if path is not None else {}
-        if measures is not None:
-            summary.update(measures(columns))
-        t = columns.get("time")
-        summary["simulated_time_s"] = 0.0 if t is None or len(t) == 0 else \
-            float(t[-1] - t[0])
-        summary["complete"] = failure is None
-        summary["results_csv"] = str(path) if path else None
-        if failure is not None:
-            summary["error"] = str(failure)
-        results.write_summary(folder, summary)
-        outcome = results.Results(columns=columns, summary=summary, csv_path=path,
-                                  folder=folder)
-        if failure is not None:
-            failure.results = outcome   # what the run computed, up to the failure
-            raise failure
-        return outcome
+        folder = Path(output_dir) if output_dir else default_output_dir(
+            archive, parameter_set, overrides, start_time=start_time, stop_time=stop_time,
+            step_size=step_size, algorithm=algorithm)
+        with results.FolderLock(folder):
+            return _run(archive, system, values, settings, folder, parameter_set, overrides,
+                        measures, progress, stop_request)
+
+
+def _run(archive, system, values, settings, folder, parameter_set, overrides, measures,
+         progress, stop_request) -> results.Results:
+    """The run itself, in its locked output folder (see run_archive)."""
+    writer = results.CsvWriter(folder)
+    summary = {"ssp": str(archive), "parameter_set": parameter_set,
+               "algorithm": settings.algorithm, "start_time_s": settings.start_time,
+               "stop_time_s": settings.stop_time, "step_size_s": settings.step_size,
+               "overrides": list(overrides)}
+    started = clock.monotonic()
+    failure, reached_stop = None, False
+    try:
+        master.run(system, values, settings, writer, progress=progress,
+                   stop_request=stop_request)
+        reached_stop = True
+    except OrchestratorError as error:   # an FMU's failure, a refusal, a full disk...
+        failure = error
+    except Exception as error:   # noqa: BLE001 - whatever it is, the run did not end
+        failure = SimulationError(f"the run stopped on an unexpected "
+                                  f"{type(error).__name__}: {error}", file=archive)
+    finally:
+        path = writer.close(complete=reached_stop)
+    summary["wall_time_s"] = clock.monotonic() - started
+    columns = results.read_csv(path) if path is not None else {}
+    if measures is not None:
+        summary.update(measures(columns))
+    t = columns.get("time")
+    summary["simulated_time_s"] = 0.0 if t is None or len(t) == 0 else \
+        float(t[-1] - t[0])
+    summary["complete"] = failure is None
+    summary["results_csv"] = str(path) if path else None
+    if failure is not None:
+        summary["error"] = str(failure)
+    results.write_summary(folder, summary)
+    outcome = results.Results(columns=columns, summary=summary, csv_path=path,
+                              folder=folder)
+    if failure is not None:
+        failure.results = outcome   # what the run computed, up to the failure
+        raise failure
+    return outcome

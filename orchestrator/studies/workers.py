@@ -24,7 +24,7 @@ from multiprocessing.connection import wait
 from ..core.errors import OrchestratorError, ParameterError
 from ..core.master import StopRequest
 
-_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
 _stop_request: StopRequest | None = None
 
 
