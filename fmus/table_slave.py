@@ -1,8 +1,10 @@
 """The pythonfmu glue shared by the project's FMUs: an interface table mapped onto a model object.
 
-The build copies this file into each FMU as `<prefix>slave.py` (for example
-`auh_guidance_slave.py`): pythonfmu runs all FMUs of a process in one interpreter and imports
-modules by name, so each FMU must carry its own uniquely named copy.
+The build writes this file's text in place of the adapter script's line
+`from table_slave import TableSlave` (orchestrator/builder/fmubuild.py, inline_slave_base):
+pythonfmu runs all FMUs of a process in one interpreter and imports modules by name, so each
+FMU must carry its own copy, and inside the uniquely named script it is unique to the FMU. For
+the same reason no interface module can import this file's Variable record inside an FMU.
 
 A block's adapter only names its model class and its interface table (see fmus/README.md):
 
@@ -30,12 +32,28 @@ What this base does, and why:
   step returns fmi2Discard, so that the master stops cleanly.
 """
 import math
+from typing import NamedTuple, Optional
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
 _VARIABLE_CLASS = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CONVERT = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
+
+
+class Variable(NamedTuple):
+    """A row of an interface table (fmus/README.md). The blocks' tables hold their own record
+    of these fields; a table of plain 9-tuples in this order is read as well."""
+
+    name: str
+    type: str
+    causality: str
+    variability: str
+    start: object
+    unit: Optional[str]
+    min: Optional[float]
+    max: Optional[float]
+    description: str
 
 
 class TableSlave(Fmi2Slave):
@@ -55,17 +73,19 @@ class TableSlave(Fmi2Slave):
         self._model = None
         self._preview = None  # outputs computed during initialization mode
         self._restoring = False
-        for name, vtype, causality, variability, start, _unit, _min, _max, text in self.variables:
-            convert = _CONVERT[vtype]
-            self._start[name] = convert(start)
+        for variable in map(Variable._make, self.variables):
+            name, causality = variable.name, variable.causality
+            convert = _CONVERT[variable.type]
+            start = convert(variable.start)
+            self._start[name] = start
             if causality == "parameter":
-                self._params[name] = convert(start)
-                if variability == "fixed":
+                self._params[name] = start
+                if variable.variability == "fixed":
                     self._fixed.add(name)
                 getter = self._params.__getitem__
                 setter = self._parameter_setter(name, convert)
             elif causality == "input":
-                self._inputs[name] = convert(start)
+                self._inputs[name] = start
                 getter = self._inputs.__getitem__
                 setter = self._input_setter(name, convert)
             elif causality == "output":
@@ -74,11 +94,11 @@ class TableSlave(Fmi2Slave):
             else:  # local: an internal state of the model
                 getter = self._state_getter(name)
                 setter = self._model_setter("states", name)
-            self.register_variable(_VARIABLE_CLASS[vtype](
+            self.register_variable(_VARIABLE_CLASS[variable.type](
                 name,
                 causality=getattr(Fmi2Causality, causality),
-                variability=getattr(Fmi2Variability, variability),
-                description=text,
+                variability=getattr(Fmi2Variability, variable.variability),
+                description=variable.description,
                 getter=lambda get=getter, key=name: get(key),
                 setter=setter,
             ))

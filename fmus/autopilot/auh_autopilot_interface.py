@@ -1,7 +1,8 @@
 """Interface table of autopilot.fmu: the single source of its variables and parameter defaults.
 
 The adapter registers the variables from VARIABLES, the build writes units, ranges and
-descriptions from it, and auh_autopilot_model takes its parameter defaults from it.
+descriptions from it, and auh_autopilot_model takes its parameter defaults and variable names
+from it.
 Every default is derived in fmus/autopilot/README.md ("Tuning"); the one-line derivation is
 repeated next to each number below.
 
@@ -12,98 +13,127 @@ Design plant: the defaults of fmus/vehicle/auh_vehicle_model.py (SPEC section 4 
   heave: m_w = 750 + 1862.98 = 2613.0 kg, Z_w = 40 N.s/m (quadratic heave drag left out of the
          linear design: it only adds damping)
 """
+import math
+from typing import NamedTuple, Optional
+
+
+class Variable(NamedTuple):
+    """One row of the table (fmus/README.md, "The interface table"); still a tuple, so code that
+    indexes rows keeps working. Each block defines its own (fmus/README.md, "Why small helpers
+    repeat across blocks")."""
+
+    name: str
+    type: str                 # Real, Integer, Boolean or String
+    causality: str            # parameter, input, output or local
+    variability: str          # fixed or tunable (parameters); continuous (Real) or discrete
+    start: object             # the start value; a parameter's default
+    unit: Optional[str]       # SI symbol (fmus/README.md); None: dimensionless
+    min: Optional[float]
+    max: Optional[float]
+    description: str
+
 
 # name, type, causality, variability, start, unit, min, max, description
 VARIABLES = (
     # --- heading PID: poles (s^2 + 2 zeta wn s + wn^2)(s + p) with wn = 1.0 rad/s, zeta = 1.0,
     #     p = wn/10 on Iz_total psi_ddot + N_r r = tau_N (README "Tuning", heading)
-    ("Kp_psi", "Real", "parameter", "tunable", 401.0, "N.m/rad", 0.0, None,
-     "Heading proportional gain: Iz (wn^2 + 2 zeta wn p) = 334.1 x 1.2"),
-    ("Ki_psi", "Real", "parameter", "tunable", 33.41, "N.m/rad.s", 0.0, None,
-     "Heading integral gain: Iz wn^2 p = 334.1 x 0.1"),
-    ("Kd_psi", "Real", "parameter", "tunable", 671.7, "N.m.s/rad", 0.0, None,
-     "Heading derivative gain on the measured yaw rate: Iz (2 zeta wn + p) - N_r = 334.1 x 2.1 - 30"),
-    ("N_r", "Real", "parameter", "tunable", 30.0, "N.m.s", 0.0, None,
-     "Linear yaw damping of the plant, for the yaw-rate feed-forward (SPEC section 4)"),
-    ("N_rr", "Real", "parameter", "tunable", 119.556, "N.m.s2", 0.0, None,
-     "Quadratic yaw damping of the plant, for the yaw-rate feed-forward (vehicle default)"),
+    Variable("Kp_psi", "Real", "parameter", "tunable", 401.0, "N.m/rad", 0.0, None,
+             "Heading proportional gain: Iz (wn^2 + 2 zeta wn p) = 334.1 x 1.2"),
+    Variable("Ki_psi", "Real", "parameter", "tunable", 33.41, "N.m/rad.s", 0.0, None,
+             "Heading integral gain: Iz wn^2 p = 334.1 x 0.1"),
+    Variable("Kd_psi", "Real", "parameter", "tunable", 671.7, "N.m.s/rad", 0.0, None,
+             "Heading derivative gain on the measured yaw rate: Iz (2 zeta wn + p) - N_r = 334.1 "
+             "x 2.1 - 30"),
+    Variable("N_r", "Real", "parameter", "tunable", 30.0, "N.m.s", 0.0, None,
+             "Linear yaw damping of the plant, for the yaw-rate feed-forward (SPEC section 4)"),
+    Variable("N_rr", "Real", "parameter", "tunable", 119.556, "N.m.s2", 0.0, None,
+             "Quadratic yaw damping of the plant, for the yaw-rate feed-forward (vehicle "
+             "default)"),
     # --- surge-speed PI plus drag feed-forward: poles of m_u s^2 + (d_u + Kp) s + Ki at
     #     wn = 0.5 rad/s, zeta = 1.0, with d_u = X_u + 2 X_uu U linearised at U = 0.3 m/s
-    ("Kp_u", "Real", "parameter", "tunable", 501.4, "N.s/m", 0.0, None,
-     "Surge-speed proportional gain: 2 zeta wn m_u - d_u = 875.7 - 374.2"),
-    ("Ki_u", "Real", "parameter", "tunable", 218.9, "N/m", 0.0, None,
-     "Surge-speed integral gain: m_u wn^2 = 875.7 x 0.25"),
-    ("X_u", "Real", "parameter", "tunable", 20.0, "N.s/m", 0.0, None,
-     "Linear surge damping of the plant, for the drag feed-forward (SPEC section 4)"),
-    ("X_uu", "Real", "parameter", "tunable", 590.4, "kg/m", 0.0, None,
-     "Quadratic surge damping of the plant, for the drag feed-forward (vehicle default)"),
+    Variable("Kp_u", "Real", "parameter", "tunable", 501.4, "N.s/m", 0.0, None,
+             "Surge-speed proportional gain: 2 zeta wn m_u - d_u = 875.7 - 374.2"),
+    Variable("Ki_u", "Real", "parameter", "tunable", 218.9, "N/m", 0.0, None,
+             "Surge-speed integral gain: m_u wn^2 = 875.7 x 0.25"),
+    Variable("X_u", "Real", "parameter", "tunable", 20.0, "N.s/m", 0.0, None,
+             "Linear surge damping of the plant, for the drag feed-forward (SPEC section 4)"),
+    Variable("X_uu", "Real", "parameter", "tunable", 590.4, "kg/m", 0.0, None,
+             "Quadratic surge damping of the plant, for the drag feed-forward (vehicle default)"),
     # --- depth PID: poles (s^2 + 2 zeta wn s + wn^2)(s + p) with wn = 0.4 rad/s, zeta = 1.0,
     #     p = wn/20 on m_w z_ddot + Z_w w = tau_Z (wn/20, not wn/10: less integral overshoot)
-    ("Kp_z", "Real", "parameter", "tunable", 459.9, "N/m", 0.0, None,
-     "Depth proportional gain: m_w (wn^2 + 2 zeta wn p) = 2613.0 x 0.176"),
-    ("Ki_z", "Real", "parameter", "tunable", 8.362, "N/m.s", 0.0, None,
-     "Depth integral gain: m_w wn^2 p = 2613.0 x 0.0032"),
-    ("Kd_z", "Real", "parameter", "tunable", 2102.6, "N.s/m", 0.0, None,
-     "Depth derivative gain on the measured heave rate: m_w (2 zeta wn + p) - Z_w = 2613.0 x 0.82 - 40"),
+    Variable("Kp_z", "Real", "parameter", "tunable", 459.9, "N/m", 0.0, None,
+             "Depth proportional gain: m_w (wn^2 + 2 zeta wn p) = 2613.0 x 0.176"),
+    Variable("Ki_z", "Real", "parameter", "tunable", 8.362, "N/m.s", 0.0, None,
+             "Depth integral gain: m_w wn^2 p = 2613.0 x 0.0032"),
+    Variable("Kd_z", "Real", "parameter", "tunable", 2102.6, "N.s/m", 0.0, None,
+             "Depth derivative gain on the measured heave rate: m_w (2 zeta wn + p) - Z_w = "
+             "2613.0 x 0.82 - 40"),
     # --- propellers and allocation
-    ("arm_y", "Real", "parameter", "tunable", 0.6, "m", 0.0, None,
-     "Lateral arm of each horizontal propeller from the centre line (SPEC section 4)"),
-    ("T_max_h", "Real", "parameter", "tunable", 200.0, "N", 0.0, None,
-     "Thrust limit of each horizontal propeller, forward and reverse (SPEC: 400 N for the pair)"),
-    ("T_max_v", "Real", "parameter", "tunable", 200.0, "N", 0.0, None,
-     "Thrust limit of each vertical propeller, up and down (assumed equal to a horizontal one)"),
-    ("anti_windup", "Boolean", "parameter", "tunable", True, None, None, None,
-     "Conditional integration: no integration that drives an axis further into saturation"),
-    ("dt", "Real", "parameter", "fixed", 0.01, "s", 0.0, None,
-     "Internal integration step (sub-steps n = ceil(h/dt) per communication step)"),
+    Variable("arm_y", "Real", "parameter", "tunable", 0.6, "m", 0.0, None,
+             "Lateral arm of each horizontal propeller from the centre line (SPEC section 4)"),
+    Variable("T_max_h", "Real", "parameter", "tunable", 200.0, "N", 0.0, None,
+             "Thrust limit of each horizontal propeller, forward and reverse (SPEC: 400 N for "
+             "the pair)"),
+    Variable("T_max_v", "Real", "parameter", "tunable", 200.0, "N", 0.0, None,
+             "Thrust limit of each vertical propeller, up and down (assumed equal to a "
+             "horizontal one)"),
+    Variable("anti_windup", "Boolean", "parameter", "tunable", True, None, None, None,
+             "Conditional integration: no integration that drives an axis further into "
+             "saturation"),
+    Variable("dt", "Real", "parameter", "fixed", 0.01, "s", 0.0, None,
+             "Internal integration step (sub-steps n = ceil(h/dt) per communication step)"),
     # --- inputs
-    ("psi_d", "Real", "input", "continuous", 0.0, "rad", None, None, "Desired heading"),
-    ("U_d", "Real", "input", "continuous", 0.0, "m/s", None, None,
-     "Desired speed, compared with the surge speed over ground u"),
-    ("z_d", "Real", "input", "continuous", 0.0, "m", None, None, "Desired depth (NED, down)"),
-    ("psi", "Real", "input", "continuous", 0.0, "rad", None, None, "Measured heading"),
-    ("r", "Real", "input", "continuous", 0.0, "rad/s", None, None, "Measured yaw rate"),
-    ("u", "Real", "input", "continuous", 0.0, "m/s", None, None, "Measured surge speed over ground"),
-    ("z", "Real", "input", "continuous", 0.0, "m", None, None, "Measured depth (NED, down)"),
-    ("w", "Real", "input", "continuous", 0.0, "m/s", None, None, "Measured heave speed (down)"),
-    ("r_d", "Real", "input", "continuous", 0.0, "rad/s", None, None,
-     "Optional desired yaw rate for the feed-forward (0 when unconnected)"),
+    Variable("psi_d", "Real", "input", "continuous", 0.0, "rad", None, None, "Desired heading"),
+    Variable("U_d", "Real", "input", "continuous", 0.0, "m/s", None, None,
+             "Desired speed, compared with the surge speed over ground u"),
+    Variable("z_d", "Real", "input", "continuous", 0.0, "m", None, None,
+             "Desired depth (NED, down)"),
+    Variable("psi", "Real", "input", "continuous", 0.0, "rad", None, None, "Measured heading"),
+    Variable("r", "Real", "input", "continuous", 0.0, "rad/s", None, None, "Measured yaw rate"),
+    Variable("u", "Real", "input", "continuous", 0.0, "m/s", None, None,
+             "Measured surge speed over ground"),
+    Variable("z", "Real", "input", "continuous", 0.0, "m", None, None,
+             "Measured depth (NED, down)"),
+    Variable("w", "Real", "input", "continuous", 0.0, "m/s", None, None,
+             "Measured heave speed (down)"),
+    Variable("r_d", "Real", "input", "continuous", 0.0, "rad/s", None, None,
+             "Optional desired yaw rate for the feed-forward (0 when unconnected)"),
     # --- outputs: realized generalized forces (computed from the saturated thrusts)
-    ("tau_X", "Real", "output", "continuous", 0.0, "N", None, None,
-     "Realized surge force T1 + T2"),
-    ("tau_Z", "Real", "output", "continuous", 0.0, "N", None, None,
-     "Realized heave force T3 + T4 + T5 + T6 (down positive)"),
-    ("tau_N", "Real", "output", "continuous", 0.0, "N.m", None, None,
-     "Realized yaw moment arm_y (T1 - T2) (bow to starboard positive)"),
-    ("thrust_1", "Real", "output", "continuous", 0.0, "N", None, None,
-     "Port horizontal propeller thrust (forward positive)"),
-    ("thrust_2", "Real", "output", "continuous", 0.0, "N", None, None,
-     "Starboard horizontal propeller thrust (forward positive)"),
-    ("thrust_3", "Real", "output", "continuous", 0.0, "N", None, None,
-     "Vertical propeller 3 (fore-port) thrust (down positive)"),
-    ("thrust_4", "Real", "output", "continuous", 0.0, "N", None, None,
-     "Vertical propeller 4 (fore-starboard) thrust (down positive)"),
-    ("thrust_5", "Real", "output", "continuous", 0.0, "N", None, None,
-     "Vertical propeller 5 (aft-starboard) thrust (down positive)"),
-    ("thrust_6", "Real", "output", "continuous", 0.0, "N", None, None,
-     "Vertical propeller 6 (aft-port) thrust (down positive)"),
-    ("tau_X_demand", "Real", "output", "continuous", 0.0, "N", None, None,
-     "Surge force demanded by the speed controller (before allocation)"),
-    ("tau_Z_demand", "Real", "output", "continuous", 0.0, "N", None, None,
-     "Heave force demanded by the depth controller (before allocation)"),
-    ("tau_N_demand", "Real", "output", "continuous", 0.0, "N.m", None, None,
-     "Yaw moment demanded by the heading controller (before allocation)"),
-    ("heading_error", "Real", "output", "continuous", 0.0, "rad",
-     -3.141592653589793, 3.141592653589793, "psi_d - psi wrapped to (-pi, pi]"),
-    ("speed_error", "Real", "output", "continuous", 0.0, "m/s", None, None, "U_d - u"),
-    ("depth_error", "Real", "output", "continuous", 0.0, "m", None, None, "z_d - z"),
+    Variable("tau_X", "Real", "output", "continuous", 0.0, "N", None, None,
+             "Realized surge force T1 + T2"),
+    Variable("tau_Z", "Real", "output", "continuous", 0.0, "N", None, None,
+             "Realized heave force T3 + T4 + T5 + T6 (down positive)"),
+    Variable("tau_N", "Real", "output", "continuous", 0.0, "N.m", None, None,
+             "Realized yaw moment arm_y (T1 - T2) (bow to starboard positive)"),
+    Variable("thrust_1", "Real", "output", "continuous", 0.0, "N", None, None,
+             "Port horizontal propeller thrust (forward positive)"),
+    Variable("thrust_2", "Real", "output", "continuous", 0.0, "N", None, None,
+             "Starboard horizontal propeller thrust (forward positive)"),
+    Variable("thrust_3", "Real", "output", "continuous", 0.0, "N", None, None,
+             "Vertical propeller 3 (fore-port) thrust (down positive)"),
+    Variable("thrust_4", "Real", "output", "continuous", 0.0, "N", None, None,
+             "Vertical propeller 4 (fore-starboard) thrust (down positive)"),
+    Variable("thrust_5", "Real", "output", "continuous", 0.0, "N", None, None,
+             "Vertical propeller 5 (aft-starboard) thrust (down positive)"),
+    Variable("thrust_6", "Real", "output", "continuous", 0.0, "N", None, None,
+             "Vertical propeller 6 (aft-port) thrust (down positive)"),
+    Variable("tau_X_demand", "Real", "output", "continuous", 0.0, "N", None, None,
+             "Surge force demanded by the speed controller (before allocation)"),
+    Variable("tau_Z_demand", "Real", "output", "continuous", 0.0, "N", None, None,
+             "Heave force demanded by the depth controller (before allocation)"),
+    Variable("tau_N_demand", "Real", "output", "continuous", 0.0, "N.m", None, None,
+             "Yaw moment demanded by the heading controller (before allocation)"),
+    Variable("heading_error", "Real", "output", "continuous", 0.0, "rad",
+             -math.pi, math.pi, "psi_d - psi wrapped to (-pi, pi]"),
+    Variable("speed_error", "Real", "output", "continuous", 0.0, "m/s", None, None, "U_d - u"),
+    Variable("depth_error", "Real", "output", "continuous", 0.0, "m", None, None, "z_d - z"),
     # --- internal states (integral actions, in force units so that a retuned Ki is bumpless)
-    ("heading_integral", "Real", "local", "continuous", 0.0, "N.m", None, None,
-     "Heading integral action: integral of Ki_psi (psi_d - psi) dt"),
-    ("speed_integral", "Real", "local", "continuous", 0.0, "N", None, None,
-     "Surge-speed integral action: integral of Ki_u (U_d - u) dt"),
-    ("depth_integral", "Real", "local", "continuous", 0.0, "N", None, None,
-     "Depth integral action: integral of Ki_z (z_d - z) dt"),
+    Variable("heading_integral", "Real", "local", "continuous", 0.0, "N.m", None, None,
+             "Heading integral action: integral of Ki_psi (psi_d - psi) dt"),
+    Variable("speed_integral", "Real", "local", "continuous", 0.0, "N", None, None,
+             "Surge-speed integral action: integral of Ki_u (U_d - u) dt"),
+    Variable("depth_integral", "Real", "local", "continuous", 0.0, "N", None, None,
+             "Depth integral action: integral of Ki_z (z_d - z) dt"),
 )
 
 _HEADING_INPUTS = ("psi_d", "psi", "r", "r_d")

@@ -12,14 +12,18 @@ Conventions (NED, body axes x forward, y starboard, z down):
   positive; equal thrusts give tau_Z = T3 + T4 + T5 + T6 and no roll or pitch moment.
 """
 import math
+from typing import NamedTuple
 
 import auh_autopilot_interface as _interface
 
-PARAMETER_TYPES = {row[0]: row[1] for row in _interface.VARIABLES if row[2] == "parameter"}
-DEFAULT_PARAMETERS = {row[0]: row[4] for row in _interface.VARIABLES if row[2] == "parameter"}
-INPUT_NAMES = tuple(row[0] for row in _interface.VARIABLES if row[2] == "input")
-OUTPUT_NAMES = tuple(row[0] for row in _interface.VARIABLES if row[2] == "output")
-STATE_NAMES = tuple(row[0] for row in _interface.VARIABLES if row[2] == "local")
+# Names and defaults from the interface table, the single source (fmus/README.md).
+DEFAULT_PARAMETERS = {v.name: v.start for v in _interface.VARIABLES if v.causality == "parameter"}
+TUNABLE_PARAMETERS = tuple(v.name for v in _interface.VARIABLES
+                           if v.causality == "parameter" and v.variability == "tunable")
+STATE_NAMES = tuple(v.name for v in _interface.VARIABLES if v.causality == "local")
+INPUT_NAMES = tuple(v.name for v in _interface.VARIABLES if v.causality == "input")
+OUTPUT_NAMES = tuple(v.name for v in _interface.VARIABLES if v.causality == "output")
+PARAMETER_TYPES = {v.name: v.type for v in _interface.VARIABLES if v.causality == "parameter"}
 
 # Parameters that must be strictly positive (a zero limit, arm or step makes no sense); every
 # other Real parameter (gains, damping coefficients) must be >= 0.
@@ -56,8 +60,24 @@ def saturate(value, limit):
 
 
 def substep_count(h, dt):
-    """Number of internal steps n = ceil(h/dt - 1e-9) for a communication step h [s]."""
+    """n = ceil(h/dt - 1e-9): the equal sub-steps of at most dt [s] in a step of h [s]. It is 0
+    for h <= 1e-9 dt, and the autopilot then integrates nothing over the step."""
     return math.ceil(h / dt - _SUBSTEP_ROUNDING)
+
+
+class IntegralRates(NamedTuple):
+    """Rates of the integral actions (the states), conditional integration applied."""
+
+    heading: float   # d(heading_integral)/dt [N.m/s]
+    speed: float     # d(speed_integral)/dt [N/s]
+    depth: float     # d(depth_integral)/dt [N/s]
+
+
+class Evaluation(NamedTuple):
+    """Everything the autopilot computes at one instant from its states and held inputs."""
+
+    outputs: dict            # every output by name
+    rates: IntegralRates
 
 
 def allocate_horizontal(tau_X_demand, tau_N_demand, arm_y, T_max_h):
@@ -100,7 +120,7 @@ def realized_forces(thrusts, arm_y):
     return tau_X, tau_Z, tau_N
 
 
-def _check_parameter(name, value):
+def check_parameter(name, value):
     """Raise ValueError naming the parameter and value unless value is acceptable."""
     if name not in PARAMETER_TYPES:
         raise ValueError(f"parameter {name} = {value!r}: unknown parameter of the autopilot")
@@ -131,7 +151,7 @@ class AutopilotModel:
         for name, default in DEFAULT_PARAMETERS.items():
             params.setdefault(name, default)
         for name, value in params.items():
-            _check_parameter(name, value)
+            check_parameter(name, value)
         self.params = params
         self.states = {name: 0.0 for name in STATE_NAMES}
         self.outputs = {name: 0.0 for name in OUTPUT_NAMES}
@@ -142,7 +162,7 @@ class AutopilotModel:
         The integral actions are stored in force units, so a new Ki changes no output until the
         error is integrated again (bumpless retuning).
         """
-        _check_parameter(name, value)
+        check_parameter(name, value)
         self.params[name] = value
 
     def start(self, inputs):
@@ -152,10 +172,10 @@ class AutopilotModel:
         between construction and initialization.
         """
         for name, value in self.params.items():
-            _check_parameter(name, value)
+            check_parameter(name, value)
         for name in STATE_NAMES:
             self.states[name] = 0.0
-        self.outputs.update(self._evaluate(self._held_inputs(inputs))[0])
+        self.outputs.update(self._evaluate(self._held_inputs(inputs)).outputs)
 
     def step(self, inputs, h):
         """Advance h [s] with the inputs held, in n = ceil(h/dt - 1e-9) equal sub-steps.
@@ -168,15 +188,15 @@ class AutopilotModel:
         if not math.isfinite(h) or h < 0.0:
             raise ValueError(f"communication step h = {h!r}: must be finite and >= 0")
         held = self._held_inputs(inputs)
-        count = substep_count(h, self.params["dt"]) if h > 0.0 else 0
-        substep = h / count if count else 0.0
+        substeps = substep_count(h, self.params["dt"]) if h > 0.0 else 0
+        dt = h / substeps if substeps else 0.0
         states = self.states
-        for _ in range(count):
-            rates = self._evaluate(held)[1]
-            states["heading_integral"] += substep * rates[0]
-            states["speed_integral"] += substep * rates[1]
-            states["depth_integral"] += substep * rates[2]
-        self.outputs.update(self._evaluate(held)[0])
+        for _ in range(substeps):
+            rates = self._evaluate(held).rates
+            states["heading_integral"] += dt * rates.heading
+            states["speed_integral"] += dt * rates.speed
+            states["depth_integral"] += dt * rates.depth
+        self.outputs.update(self._evaluate(held).outputs)
 
     @staticmethod
     def _held_inputs(inputs):
@@ -245,9 +265,9 @@ class AutopilotModel:
             "heading_error": heading_error, "speed_error": speed_error,
             "depth_error": depth_error,
         }
-        rates = (
-            self._integral_rate(p["Ki_psi"], heading_error, tau_N_demand, tau_N),
-            self._integral_rate(p["Ki_u"], speed_error, tau_X_demand, tau_X),
-            self._integral_rate(p["Ki_z"], depth_error, tau_Z_demand, tau_Z),
+        rates = IntegralRates(
+            heading=self._integral_rate(p["Ki_psi"], heading_error, tau_N_demand, tau_N),
+            speed=self._integral_rate(p["Ki_u"], speed_error, tau_X_demand, tau_X),
+            depth=self._integral_rate(p["Ki_z"], depth_error, tau_Z_demand, tau_Z),
         )
-        return outputs, rates
+        return Evaluation(outputs, rates)

@@ -1,99 +1,143 @@
 """The interface of guidance.fmu: the single source of its variables (see fmus/README.md).
 
 Each row: name, type, causality, variability, start, unit, min, max, description.
-Equation numbers refer to the IELOS paper (see README.md in this folder). Parameter starts are
-the model's defaults (auh_guidance_model reads them from here).
+Equation numbers refer to the IELOS paper (see README.md in this folder). The parameters' start
+values are the model's defaults (auh_guidance_model reads them, the tunable parameters and the
+variable names from here); the law codes come from auh_guidance_laws.GuidanceLaw.
 
 The SPEC names the outputs U_d and z_d and also lists "U_d, z_d" among the parameters; FMI needs
 unique names, so the set-points are the parameters U_ref and z_ref and the outputs U_d and z_d
 pass them through to the autopilot.
 """
 import math
+from typing import NamedTuple, Optional
+
+from auh_guidance_laws import GuidanceLaw, law_description
+
+
+class Variable(NamedTuple):
+    """One row of the table (fmus/README.md, "The interface table"); still a tuple, so code that
+    indexes rows keeps working. Each block defines its own (fmus/README.md, "Why small helpers
+    repeat across blocks")."""
+
+    name: str
+    type: str                 # Real, Integer, Boolean or String
+    causality: str            # parameter, input, output or local
+    variability: str          # fixed or tunable (parameters); continuous (Real) or discrete
+    start: object             # the start value; a parameter's default
+    unit: Optional[str]       # SI symbol (fmus/README.md); None: dimensionless
+    min: Optional[float]
+    max: Optional[float]
+    description: str
+
 
 # name, type, causality, variability, start, unit, min, max, description
 VARIABLES = (
     # ---- parameters
-    ("law", "Integer", "parameter", "fixed", 4, None, 0, 4,
-     "Guidance law: 0 LOS (eq. 30), 1 ALOS (eq. 31, Fossen 2015), 2 ILOS (Caharija 2016), "
-     "3 ELOS (ESO eq. 8, Liu 2016), 4 IELOS (ESO + TD + saturation, eqs. 8-13)"),
-    ("path", "String", "parameter", "fixed", "circle(cx=0, cy=0, R=10, dir=ccw)", None, None, None,
-     "Desired path: circle(cx, cy, R, dir), line(x0, y0, x1, y1), waypoints((x, y), ...), "
-     "lemniscate(cx, cy, a); grammar in README.md"),
-    ("Delta", "Real", "parameter", "tunable", 2.0, "m", 0.0, None,
-     "Lookahead distance, > 0 (paper cases 1-6: 2 m)"),
-    ("kappa", "Real", "parameter", "tunable", 10.0, "1/s", 0.0, None,
-     "Along-track gain of the path-point speed u_p (eq. 14), >= 0 (paper cases: 10, case 4: 0.3)"),
-    ("l_alos", "Real", "parameter", "tunable", 0.005, "1/m2", 0.0, None,
-     "ALOS adaptation gain l (eq. 31), >= 0 (paper case 2: 0.005)"),
-    ("sigma_ilos", "Real", "parameter", "tunable", 0.2, "m/s", 0.0, None,
-     "ILOS integral gain sigma (Caharija 2016), >= 0; 0.2 gives damping 0.79 at U = 0.5 m/s"),
-    ("k_eso", "Real", "parameter", "tunable", 2.0, "1/s", 0.0, None,
-     "ESO bandwidth k (eq. 8), > 0 and k_eso*dt_internal < 2 (paper cases 4 and 6: 2)"),
-    ("r_td", "Real", "parameter", "tunable", 30.0, "rad/s2", 0.0, None,
-     "Tracking-differentiator speed factor r (eq. 10), > 0 (paper cases 5-6: 30)"),
-    ("h_td", "Real", "parameter", "tunable", 0.05, "s", 0.0, None,
-     "Tracking-differentiator filter factor h0 (the paper's h in eq. 10), > 0 (paper cases 5-6: 0.05)"),
-    ("beta_max", "Real", "parameter", "tunable", math.pi, "rad", 0.0, None,
-     "Saturation limit beta_m of the sideslip estimate (eq. 12), > 0 (paper: pi)"),
-    ("U_ref", "Real", "parameter", "tunable", 0.5, "m/s", 0.0, None,
-     "Desired speed, passed through to output U_d, >= 0 (paper: 0.5 m/s)"),
-    ("z_ref", "Real", "parameter", "tunable", 0.0, "m", None, None,
-     "Desired depth (NED, down positive), passed through to output z_d"),
-    ("w0", "Real", "parameter", "fixed", 0.0, None, None, None,
-     "Initial path variable w(0) (rad for circle and lemniscate, m for line and waypoints)"),
+    Variable("law", "Integer", "parameter", "fixed", int(GuidanceLaw.IELOS), None,
+             int(min(GuidanceLaw)), int(max(GuidanceLaw)), law_description()),
+    Variable("path", "String", "parameter", "fixed", "circle(cx=0, cy=0, R=10, dir=ccw)", None,
+             None, None,
+             "Desired path: circle(cx, cy, R, dir), line(x0, y0, x1, y1), waypoints((x, y), ...), "
+             "lemniscate(cx, cy, a); grammar in README.md"),
+    Variable("Delta", "Real", "parameter", "tunable", 2.0, "m", 0.0, None,
+             "Lookahead distance, > 0 (paper cases 1-6: 2 m)"),
+    Variable("kappa", "Real", "parameter", "tunable", 10.0, "1/s", 0.0, None,
+             "Along-track gain of the path-point speed u_p (eq. 14), >= 0 (paper cases: 10, case "
+             "4: 0.3)"),
+    Variable("l_alos", "Real", "parameter", "tunable", 0.005, "1/m2", 0.0, None,
+             "ALOS adaptation gain l (eq. 31), >= 0 (paper case 2: 0.005)"),
+    Variable("sigma_ilos", "Real", "parameter", "tunable", 0.2, "m/s", 0.0, None,
+             "ILOS integral gain sigma (Caharija 2016), >= 0; 0.2 gives damping 0.79 at U = 0.5 "
+             "m/s"),
+    Variable("k_eso", "Real", "parameter", "tunable", 2.0, "1/s", 0.0, None,
+             "ESO bandwidth k (eq. 8), > 0 and k_eso*dt_internal < 2 (paper cases 4 and 6: 2)"),
+    Variable("r_td", "Real", "parameter", "tunable", 30.0, "rad/s2", 0.0, None,
+             "Tracking-differentiator speed factor r (eq. 10), > 0 (paper cases 5-6: 30)"),
+    Variable("h_td", "Real", "parameter", "tunable", 0.05, "s", 0.0, None,
+             "Tracking-differentiator filter factor h0 (the paper's h in eq. 10), > 0 (paper "
+             "cases 5-6: 0.05)"),
+    Variable("beta_max", "Real", "parameter", "tunable", math.pi, "rad", 0.0, None,
+             "Saturation limit beta_m of the sideslip estimate (eq. 12), > 0 (paper: pi)"),
+    Variable("U_ref", "Real", "parameter", "tunable", 0.5, "m/s", 0.0, None,
+             "Desired speed, passed through to output U_d, >= 0 (paper: 0.5 m/s)"),
+    Variable("z_ref", "Real", "parameter", "tunable", 0.0, "m", None, None,
+             "Desired depth (NED, down positive), passed through to output z_d"),
+    Variable("w0", "Real", "parameter", "fixed", 0.0, None, None, None,
+             "Initial path variable w(0) (rad for circle and lemniscate, m for line and "
+             "waypoints)"),
     # 0.005 s: k_eso dt = 0.05 for the paper's largest k = 10 (0.1 at 0.01 s made the y_e MAE of
     # case 3, ELOS k = 10, change 2.7 % when the step was halved; at 0.005 s it is within 1.3 %
     # of the dt -> 0 value); it divides the SSPs' 0.01 s step and its half, so halving the
     # communication step leaves the guidance's integration unchanged (README "Choices").
-    ("dt_internal", "Real", "parameter", "fixed", 0.005, "s", 0.0, None,
-     "Fixed internal (explicit Euler) step, > 0; a communication step h uses "
-     "ceil(h/dt_internal - 1e-9) equal sub-steps"),
-    ("eso_heading", "Integer", "parameter", "fixed", 0, None, 0, 1,
-     "Heading used by the ESO (eq. 8) and its division: 0 desired psi_d (as printed), 1 measured psi"),
-    ("eso_min_denominator", "Real", "parameter", "tunable", 0.05, "m/s", 0.0, None,
-     "Guard on D = U cos(psi_ref - alpha) in beta_hat = g_hat/D: a smaller magnitude of D is raised to this, sign kept, > 0"),
-    ("td_step", "Real", "parameter", "fixed", 0.0, "s", 0.0, None,
-     "Integration step of the tracking differentiator, 0 = the internal step; else 0 < td_step "
-     "<= dt_internal (the TD then sub-steps each internal step)"),
+    Variable("dt_internal", "Real", "parameter", "fixed", 0.005, "s", 0.0, None,
+             "Fixed internal (explicit Euler) step, > 0; a communication step h uses "
+             "ceil(h/dt_internal - 1e-9) equal sub-steps"),
+    Variable("eso_heading", "Integer", "parameter", "fixed", 0, None, 0, 1,
+             "Heading used by the ESO (eq. 8) and its division: 0 desired psi_d (as printed), 1 "
+             "measured psi"),
+    Variable("eso_min_denominator", "Real", "parameter", "tunable", 0.05, "m/s", 0.0, None,
+             "Guard on D = U cos(psi_ref - alpha) in beta_hat = g_hat/D: a smaller magnitude of "
+             "D is raised to this, sign kept, > 0"),
+    Variable("td_step", "Real", "parameter", "fixed", 0.0, "s", 0.0, None,
+             "Integration step of the tracking differentiator, 0 = the internal step; else 0 < "
+             "td_step <= dt_internal (the TD then sub-steps each internal step)"),
     # ---- inputs
-    ("x", "Real", "input", "continuous", 0.0, "m", None, None, "North position of the vehicle"),
-    ("y", "Real", "input", "continuous", 0.0, "m", None, None, "East position of the vehicle"),
-    ("psi", "Real", "input", "continuous", 0.0, "rad", None, None, "Heading (yaw) of the vehicle"),
-    ("u", "Real", "input", "continuous", 0.0, "m/s", None, None, "Surge velocity over ground"),
-    ("v", "Real", "input", "continuous", 0.0, "m/s", None, None, "Sway velocity over ground"),
+    Variable("x", "Real", "input", "continuous", 0.0, "m", None, None,
+             "North position of the vehicle"),
+    Variable("y", "Real", "input", "continuous", 0.0, "m", None, None,
+             "East position of the vehicle"),
+    Variable("psi", "Real", "input", "continuous", 0.0, "rad", None, None,
+             "Heading (yaw) of the vehicle"),
+    Variable("u", "Real", "input", "continuous", 0.0, "m/s", None, None,
+             "Surge velocity over ground"),
+    Variable("v", "Real", "input", "continuous", 0.0, "m/s", None, None,
+             "Sway velocity over ground"),
     # ---- outputs (SPEC section 2 contract first, then diagnostics)
-    ("psi_d", "Real", "output", "continuous", 0.0, "rad", -math.pi, math.pi,
-     "Desired heading, wrapped to (-pi, pi]"),
-    ("U_d", "Real", "output", "continuous", 0.5, "m/s", None, None, "Desired speed (= U_ref)"),
-    ("z_d", "Real", "output", "continuous", 0.0, "m", None, None, "Desired depth (= z_ref)"),
-    ("x_e", "Real", "output", "continuous", 0.0, "m", None, None, "Along-track error (eq. 2)"),
-    ("y_e", "Real", "output", "continuous", 0.0, "m", None, None,
-     "Cross-track error (eq. 2), > 0 right of the path direction"),
-    ("beta_hat", "Real", "output", "continuous", 0.0, "rad", None, None,
-     "Sideslip estimate used in psi_d: LOS 0, ALOS beta_alos, ILOS sigma_ilos*y_int/Delta, "
-     "ELOS ESO estimate, IELOS beta_sat"),
-    ("alpha", "Real", "output", "continuous", 0.0, "rad", -math.pi, math.pi,
-     "Path-tangential angle atan2(y_k', x_k'), wrapped to (-pi, pi]"),
-    ("w_path", "Real", "output", "continuous", 0.0, None, None, None, "Path variable w"),
-    ("x_p", "Real", "output", "continuous", 0.0, "m", None, None, "North coordinate of the path point"),
-    ("y_p", "Real", "output", "continuous", 0.0, "m", None, None, "East coordinate of the path point"),
-    ("beta_eso", "Real", "output", "continuous", 0.0, "rad", None, None,
-     "Raw ESO sideslip estimate g_hat/D (ELOS and IELOS; 0 for the other laws)"),
-    ("beta_td", "Real", "output", "continuous", 0.0, "rad", None, None,
-     "Tracking-differentiator output beta* before saturation (IELOS; 0 for the other laws)"),
-    ("g_hat", "Real", "output", "continuous", 0.0, "m/s", None, None,
-     "ESO estimate of g = U cos(psi - alpha) beta (eq. 8; ELOS and IELOS, 0 otherwise)"),
-    ("u_p", "Real", "output", "continuous", 0.0, "m/s", None, None,
-     "Speed of the path point u_p = U cos(psi_d - alpha) + kappa x_e (eq. 14)"),
+    Variable("psi_d", "Real", "output", "continuous", 0.0, "rad", -math.pi, math.pi,
+             "Desired heading, wrapped to (-pi, pi]"),
+    Variable("U_d", "Real", "output", "continuous", 0.5, "m/s", None, None,
+             "Desired speed (= U_ref)"),
+    Variable("z_d", "Real", "output", "continuous", 0.0, "m", None, None,
+             "Desired depth (= z_ref)"),
+    Variable("x_e", "Real", "output", "continuous", 0.0, "m", None, None,
+             "Along-track error (eq. 2)"),
+    Variable("y_e", "Real", "output", "continuous", 0.0, "m", None, None,
+             "Cross-track error (eq. 2), > 0 right of the path direction"),
+    Variable("beta_hat", "Real", "output", "continuous", 0.0, "rad", None, None,
+             "Sideslip estimate used in psi_d: LOS 0, ALOS beta_alos, ILOS "
+             "sigma_ilos*y_int/Delta, ELOS ESO estimate, IELOS beta_sat"),
+    Variable("alpha", "Real", "output", "continuous", 0.0, "rad", -math.pi, math.pi,
+             "Path-tangential angle atan2(y_k', x_k'), wrapped to (-pi, pi]"),
+    Variable("w_path", "Real", "output", "continuous", 0.0, None, None, None, "Path variable w"),
+    Variable("x_p", "Real", "output", "continuous", 0.0, "m", None, None,
+             "North coordinate of the path point"),
+    Variable("y_p", "Real", "output", "continuous", 0.0, "m", None, None,
+             "East coordinate of the path point"),
+    Variable("beta_eso", "Real", "output", "continuous", 0.0, "rad", None, None,
+             "Raw ESO sideslip estimate g_hat/D (ELOS and IELOS; 0 for the other laws)"),
+    Variable("beta_td", "Real", "output", "continuous", 0.0, "rad", None, None,
+             "Tracking-differentiator output beta* before saturation (IELOS; 0 for the other "
+             "laws)"),
+    Variable("g_hat", "Real", "output", "continuous", 0.0, "m/s", None, None,
+             "ESO estimate of g = U cos(psi - alpha) beta (eq. 8; ELOS and IELOS, 0 otherwise)"),
+    Variable("u_p", "Real", "output", "continuous", 0.0, "m/s", None, None,
+             "Speed of the path point u_p = U cos(psi_d - alpha) + kappa x_e (eq. 14)"),
     # ---- internal states (restoring these and the outputs restores the model exactly)
-    ("w", "Real", "local", "continuous", 0.0, None, None, None, "Path variable (state)"),
-    ("beta_alos", "Real", "local", "continuous", 0.0, "rad", None, None, "ALOS sideslip estimate (state)"),
-    ("y_int", "Real", "local", "continuous", 0.0, "s", None, None, "ILOS integral of the cross-track error (state)"),
-    ("p_eso", "Real", "local", "continuous", 0.0, "m/s", None, None, "ESO auxiliary state p (eq. 8)"),
-    ("td_v1", "Real", "local", "continuous", 0.0, "rad", None, None, "TD state v1 = beta* (eq. 9)"),
-    ("td_v2", "Real", "local", "continuous", 0.0, "rad/s", None, None, "TD state v2 = d(beta*)/dt (eq. 9)"),
-    ("los_angle_prev", "Real", "local", "continuous", 0.0, "rad", None, None,
-     "psi_d - alpha of the previous internal step (ELOS with eso_heading = 0 divides by U cos of it)"),
+    Variable("w", "Real", "local", "continuous", 0.0, None, None, None, "Path variable (state)"),
+    Variable("beta_alos", "Real", "local", "continuous", 0.0, "rad", None, None,
+             "ALOS sideslip estimate (state)"),
+    Variable("y_int", "Real", "local", "continuous", 0.0, "s", None, None,
+             "ILOS integral of the cross-track error (state)"),
+    Variable("p_eso", "Real", "local", "continuous", 0.0, "m/s", None, None,
+             "ESO auxiliary state p (eq. 8)"),
+    Variable("td_v1", "Real", "local", "continuous", 0.0, "rad", None, None,
+             "TD state v1 = beta* (eq. 9)"),
+    Variable("td_v2", "Real", "local", "continuous", 0.0, "rad/s", None, None,
+             "TD state v2 = d(beta*)/dt (eq. 9)"),
+    Variable("los_angle_prev", "Real", "local", "continuous", 0.0, "rad", None, None,
+             "psi_d - alpha of the previous internal step (ELOS with eso_heading = 0 divides by "
+             "U cos of it)"),
 )
 
 # For each output: the inputs its value at initialization depends on (InitialUnknowns). At the

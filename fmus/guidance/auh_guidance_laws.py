@@ -15,14 +15,42 @@ y_e_dot = U sin(psi - alpha + beta) - alpha_dot x_e, is
 (the paper's eq. 7 prints a minus before the beta term). With g = U cos(psi - alpha) beta the ESO
 below estimates g and every law compensates +beta by subtracting it inside the arctangent.
 
-Standard library only (``math``).
+Standard library only (``math``, ``enum``).
 """
+import enum
 import math
 
 TWO_PI = 2.0 * math.pi
 
 
-def wrap_angle(angle):
+class GuidanceLaw(enum.IntEnum):
+    """The guidance laws by code: the values of guidance.fmu's Integer parameter ``law``."""
+
+    LOS = 0
+    ALOS = 1
+    ILOS = 2
+    ELOS = 3
+    IELOS = 4
+
+
+# Where each law comes from, for the description of ``law`` (law_description).
+LAW_SOURCES = {
+    GuidanceLaw.LOS: "eq. 30",
+    GuidanceLaw.ALOS: "eq. 31, Fossen 2015",
+    GuidanceLaw.ILOS: "Caharija 2016",
+    GuidanceLaw.ELOS: "ESO eq. 8, Liu 2016",
+    GuidanceLaw.IELOS: "ESO + TD + saturation, eqs. 8-13",
+}
+
+
+def law_description():
+    """The description of the FMU's ``law`` parameter: "Guidance law: 0 LOS (eq. 30), 1 ALOS
+    (...), ...". The studies read the codes from its "N NAME" pairs: keep that format."""
+    return "Guidance law: " + ", ".join(f"{int(law)} {law.name} ({LAW_SOURCES[law]})"
+                                        for law in GuidanceLaw)
+
+
+def wrap_to_pi(angle):
     """Wrap an angle [rad] to (-pi, pi] (math.remainder is exact, then -pi is mapped to +pi)."""
     wrapped = math.remainder(angle, TWO_PI)
     if wrapped <= -math.pi:

@@ -15,22 +15,29 @@ evaluated from the final states and the held inputs.
 """
 import math
 import operator
+from typing import NamedTuple
 
 import auh_guidance_interface as _interface
 import auh_guidance_laws as _laws
 import auh_guidance_td as _td
+from auh_guidance_laws import GuidanceLaw
 from auh_guidance_paths import parse_path
 
-LOS, ALOS, ILOS, ELOS, IELOS = 0, 1, 2, 3, 4
-LAW_NAMES = {LOS: "LOS", ALOS: "ALOS", ILOS: "ILOS", ELOS: "ELOS", IELOS: "IELOS"}
+# The law codes by name, defined in auh_guidance_laws.GuidanceLaw.
+LOS = GuidanceLaw.LOS
+ALOS = GuidanceLaw.ALOS
+ILOS = GuidanceLaw.ILOS
+ELOS = GuidanceLaw.ELOS
+IELOS = GuidanceLaw.IELOS
 
-PARAMETER_DEFAULTS = {row[0]: row[4] for row in _interface.VARIABLES if row[2] == "parameter"}
-TUNABLE_PARAMETERS = tuple(row[0] for row in _interface.VARIABLES
-                           if row[2] == "parameter" and row[3] == "tunable")
+# Names and defaults from the interface table, the single source (fmus/README.md).
+DEFAULT_PARAMETERS = {v.name: v.start for v in _interface.VARIABLES if v.causality == "parameter"}
+TUNABLE_PARAMETERS = tuple(v.name for v in _interface.VARIABLES
+                           if v.causality == "parameter" and v.variability == "tunable")
+STATE_NAMES = tuple(v.name for v in _interface.VARIABLES if v.causality == "local")
+INPUT_NAMES = tuple(v.name for v in _interface.VARIABLES if v.causality == "input")
+OUTPUT_NAMES = tuple(v.name for v in _interface.VARIABLES if v.causality == "output")
 _get_tunables = operator.itemgetter(*TUNABLE_PARAMETERS)
-STATE_NAMES = tuple(row[0] for row in _interface.VARIABLES if row[2] == "local")
-OUTPUT_NAMES = tuple(row[0] for row in _interface.VARIABLES if row[2] == "output")
-INPUT_NAMES = tuple(row[0] for row in _interface.VARIABLES if row[2] == "input")
 
 # Lower bounds of the Real parameters: (bound, strict). None: any finite value.
 _REAL_LOWER_BOUNDS = {
@@ -39,13 +46,46 @@ _REAL_LOWER_BOUNDS = {
     "beta_max": (0.0, True), "U_ref": (0.0, False), "z_ref": None, "w0": None,
     "dt_internal": (0.0, True), "eso_min_denominator": (0.0, True), "td_step": (0.0, False),
 }
-_INTEGER_CHOICES = {"law": (LOS, ALOS, ILOS, ELOS, IELOS), "eso_heading": (0, 1)}
+_INTEGER_CHOICES = {"law": tuple(int(law) for law in GuidanceLaw), "eso_heading": (0, 1)}
 # Explicit Euler on z_dot = -c z is stable only for c dt < 2 (|1 - c dt| < 1): the ESO error
 # decays as g_hat_dot = -k_eso (g_hat - g), the along-track error as x_e_dot = -kappa x_e (eq. 16).
 _EULER_STABILITY_LIMIT = 2.0
+_SUBSTEP_ROUNDING = 1e-9   # h = n dt_internal up to rounding gives n sub-steps, not n + 1
 
 
-def _check_parameter(name, value):
+def substep_count(h, dt):
+    """n = ceil(h/dt - 1e-9): the equal sub-steps of at most dt [s] in a step of h [s]. It is 0
+    for h <= 1e-9 dt; the model takes at least one for h > 0."""
+    return math.ceil(h / dt - _SUBSTEP_ROUNDING)
+
+
+class HeldInputs(NamedTuple):
+    """The inputs, held over a communication step."""
+
+    x: float     # north position [m]
+    y: float     # east position [m]
+    psi: float   # heading [rad]
+    U: float     # speed over ground sqrt(u^2 + v^2) [m/s]
+
+
+class Evaluation(NamedTuple):
+    """Everything the states' rates and the outputs need at one instant (see _evaluate)."""
+
+    x_k: float         # path point, north [m]
+    y_k: float         # path point, east [m]
+    alpha: float       # path-tangential angle [rad], not wrapped
+    x_e: float         # along-track error [m]
+    y_e: float         # cross-track error [m]
+    los_angle: float   # psi_d - alpha [rad]
+    beta_used: float   # the sideslip estimate in psi_d (output beta_hat) [rad]
+    beta_eso: float    # raw ESO estimate g_hat/D [rad] (ELOS, IELOS; else 0)
+    g_hat: float       # ESO estimate of g [m/s] (ELOS, IELOS; else 0)
+    u_p: float         # path-point speed (eq. 14) [m/s]
+    w_dot: float       # rate of the path variable [unit of w / s]
+    alpha_dot: float   # rate of alpha [rad/s]
+
+
+def check_parameter(name, value):
     """Return the checked value of one parameter or raise ValueError naming it and its value."""
     if name in _INTEGER_CHOICES:
         choices = _INTEGER_CHOICES[name]
@@ -98,12 +138,12 @@ class GuidanceModel:
         start() or step() on (set_parameter does the same at once)."""
         self.params = params
         for name in params:
-            if name not in PARAMETER_DEFAULTS:
+            if name not in DEFAULT_PARAMETERS:
                 raise ValueError(f"parameter {name} = {params[name]!r}: unknown parameter "
-                                 f"(expected one of {', '.join(PARAMETER_DEFAULTS)})")
+                                 f"(expected one of {', '.join(DEFAULT_PARAMETERS)})")
         values = {}
-        for name, default in PARAMETER_DEFAULTS.items():
-            values[name] = _check_parameter(name, params.get(name, default))
+        for name, default in DEFAULT_PARAMETERS.items():
+            values[name] = check_parameter(name, params.get(name, default))
         _check_combination(values)
         self._values = values
         self.path = values["path"]
@@ -120,7 +160,7 @@ class GuidanceModel:
             return _get_tunables(self.params)
         except KeyError:
             params = self.params
-            return tuple(params.get(name, PARAMETER_DEFAULTS[name]) for name in TUNABLE_PARAMETERS)
+            return tuple(params.get(name, DEFAULT_PARAMETERS[name]) for name in TUNABLE_PARAMETERS)
 
     def _follow_params(self):
         """Take up tunable values written straight into the params dict (the adapter restores
@@ -132,7 +172,7 @@ class GuidanceModel:
         candidate = dict(self._values)
         for name, value, previous in zip(TUNABLE_PARAMETERS, seen, self._tunables_seen):
             if value != previous:
-                candidate[name] = _check_parameter(name, value)
+                candidate[name] = check_parameter(name, value)
         _check_combination(candidate)
         self._values = candidate
         self._tunables_seen = seen
@@ -156,11 +196,11 @@ class GuidanceModel:
 
     def set_parameter(self, name, value):
         """Change a tunable parameter between steps, with the checks of __init__."""
-        if name not in PARAMETER_DEFAULTS:
+        if name not in DEFAULT_PARAMETERS:
             raise ValueError(f"parameter {name} = {value!r}: unknown parameter")
         if name not in TUNABLE_PARAMETERS:
             raise ValueError(f"parameter {name} = {value!r}: fixed, cannot change after start")
-        checked = _check_parameter(name, value)
+        checked = check_parameter(name, value)
         candidate = dict(self._values)
         candidate[name] = checked
         _check_combination(candidate)
@@ -171,17 +211,15 @@ class GuidanceModel:
 
     # ------------------------------------------------------------------ evaluation
 
-    def _evaluate(self, x, y, psi, U, w, beta_alos, y_int, p_eso, td_v1, los_angle_prev):
-        """Everything the states' rates and the outputs need at one instant.
-
-        Returns (x_k, y_k, alpha, x_e, y_e, los_angle, beta_used, beta_eso, g_hat, u_p,
-        w_dot, alpha_dot), with los_angle = psi_d - alpha.
-        """
-        x_k, y_k, dx_k, dy_k, dalpha_dw = self.path.evaluate(w)
-        alpha = math.atan2(dy_k, dx_k)
-        x_e, y_e = _laws.path_errors(x, y, x_k, y_k, alpha)
+    def _evaluate(self, held, w, beta_alos, y_int, p_eso, td_v1, los_angle_prev):
+        """Everything the states' rates and the outputs need at one instant, as an Evaluation,
+        from the held inputs and the states (los_angle = psi_d - alpha)."""
+        point = self.path.evaluate(w)
+        alpha = math.atan2(point.dy_k, point.dx_k)
+        x_e, y_e = _laws.path_errors(held.x, held.y, point.x_k, point.y_k, alpha)
         law = self.law
         Delta = self.Delta
+        U = held.U
         beta_eso = 0.0
         g_hat = 0.0
         if law == LOS:
@@ -197,7 +235,7 @@ class GuidanceModel:
         elif law == ELOS:
             g_hat = _laws.eso_disturbance_estimate(p_eso, y_e, self.k_eso)
             # psi_d depends on beta_hat here, so the division uses psi_d of the previous step.
-            heading_angle = los_angle_prev if self.eso_heading == 0 else psi - alpha
+            heading_angle = los_angle_prev if self.eso_heading == 0 else held.psi - alpha
             beta_eso = _laws.eso_beta_estimate(g_hat, U, heading_angle, self.eso_min_denominator)
             beta_used = beta_eso
             los_angle = _laws.los_angle_compensated(y_e, Delta, beta_used)
@@ -205,37 +243,35 @@ class GuidanceModel:
             beta_used = _td.sat(td_v1, self.beta_max)
             los_angle = _laws.los_angle_compensated(y_e, Delta, beta_used)
             g_hat = _laws.eso_disturbance_estimate(p_eso, y_e, self.k_eso)
-            heading_angle = los_angle if self.eso_heading == 0 else psi - alpha
+            heading_angle = los_angle if self.eso_heading == 0 else held.psi - alpha
             beta_eso = _laws.eso_beta_estimate(g_hat, U, heading_angle, self.eso_min_denominator)
         u_p = _laws.path_point_speed(U, los_angle, x_e, self.kappa)
-        w_dot = _laws.path_variable_rate(u_p, math.hypot(dx_k, dy_k))
-        alpha_dot = w_dot * dalpha_dw
-        return (x_k, y_k, alpha, x_e, y_e, los_angle, beta_used, beta_eso, g_hat, u_p,
-                w_dot, alpha_dot)
+        w_dot = _laws.path_variable_rate(u_p, math.hypot(point.dx_k, point.dy_k))
+        alpha_dot = w_dot * point.dalpha_dw
+        return Evaluation(point.x_k, point.y_k, alpha, x_e, y_e, los_angle, beta_used, beta_eso,
+                          g_hat, u_p, w_dot, alpha_dot)
 
-    def _write_outputs(self, evaluation, w, td_v1):
-        (x_k, y_k, alpha, x_e, y_e, los_angle, beta_used, beta_eso, g_hat, u_p,
-         _w_dot, _alpha_dot) = evaluation
+    def _update_outputs(self, evaluation, w, td_v1):
         outputs = self.outputs
-        outputs["psi_d"] = _laws.wrap_angle(alpha + los_angle)
+        outputs["psi_d"] = _laws.wrap_to_pi(evaluation.alpha + evaluation.los_angle)
         outputs["U_d"] = self.U_ref
         outputs["z_d"] = self.z_ref
-        outputs["x_e"] = x_e
-        outputs["y_e"] = y_e
-        outputs["beta_hat"] = beta_used
-        outputs["alpha"] = _laws.wrap_angle(alpha)
+        outputs["x_e"] = evaluation.x_e
+        outputs["y_e"] = evaluation.y_e
+        outputs["beta_hat"] = evaluation.beta_used
+        outputs["alpha"] = _laws.wrap_to_pi(evaluation.alpha)
         outputs["w_path"] = w
-        outputs["x_p"] = x_k
-        outputs["y_p"] = y_k
-        outputs["beta_eso"] = beta_eso
+        outputs["x_p"] = evaluation.x_k
+        outputs["y_p"] = evaluation.y_k
+        outputs["beta_eso"] = evaluation.beta_eso
         outputs["beta_td"] = td_v1
-        outputs["g_hat"] = g_hat
-        outputs["u_p"] = u_p
+        outputs["g_hat"] = evaluation.g_hat
+        outputs["u_p"] = evaluation.u_p
 
     @staticmethod
-    def _read_inputs(inputs):
+    def _held_inputs(inputs):
         u, v = inputs["u"], inputs["v"]
-        return inputs["x"], inputs["y"], inputs["psi"], math.hypot(u, v)
+        return HeldInputs(inputs["x"], inputs["y"], inputs["psi"], math.hypot(u, v))
 
     # ------------------------------------------------------------------ model API
 
@@ -244,10 +280,11 @@ class GuidanceModel:
         p(0) = -k_eso y_e(0) so that g_hat(0) = 0 (SPEC section 3). Every sideslip estimate is
         therefore 0 and psi_d(0) = alpha(w0) + atan(-y_e(0)/Delta) for all laws."""
         self._follow_params()
-        x, y, psi, U = self._read_inputs(inputs)
+        held = self._held_inputs(inputs)
         w = self._values["w0"]
-        x_k, y_k, dx_k, dy_k, _ = self.path.evaluate(w)
-        _, y_e = _laws.path_errors(x, y, x_k, y_k, math.atan2(dy_k, dx_k))
+        point = self.path.evaluate(w)
+        _, y_e = _laws.path_errors(held.x, held.y, point.x_k, point.y_k,
+                                   math.atan2(point.dy_k, point.dx_k))
         states = self.states
         states["w"] = w
         states["beta_alos"] = 0.0
@@ -256,9 +293,9 @@ class GuidanceModel:
         states["td_v1"] = 0.0
         states["td_v2"] = 0.0
         states["los_angle_prev"] = 0.0
-        evaluation = self._evaluate(x, y, psi, U, w, 0.0, 0.0, states["p_eso"], 0.0, 0.0)
-        states["los_angle_prev"] = evaluation[5]
-        self._write_outputs(evaluation, w, 0.0)
+        evaluation = self._evaluate(held, w, 0.0, 0.0, states["p_eso"], 0.0, 0.0)
+        states["los_angle_prev"] = evaluation.los_angle
+        self._update_outputs(evaluation, w, 0.0)
 
     def step(self, inputs, h):
         """Advance h seconds with the inputs held (zero-order hold), in
@@ -266,7 +303,17 @@ class GuidanceModel:
         if not h >= 0.0 or not math.isfinite(h):
             raise ValueError(f"step size h = {h!r}: must be finite and >= 0")
         self._follow_params()
-        x, y, psi, U = self._read_inputs(inputs)
+        held = self._held_inputs(inputs)
+        substeps = max(1, substep_count(h, self.dt_internal)) if h > 0.0 else 0
+        self._integrate(held, h / substeps if substeps else 0.0, substeps)
+        states = self.states
+        evaluation = self._evaluate(held, states["w"], states["beta_alos"], states["y_int"],
+                                    states["p_eso"], states["td_v1"], states["los_angle_prev"])
+        self._update_outputs(evaluation, states["w"], states["td_v1"])
+
+    def _integrate(self, held, dt, substeps):
+        """Advance the states by `substeps` explicit-Euler sub-steps of dt [s], every state from
+        its value at the start of the sub-step (module docstring)."""
         states = self.states
         w = states["w"]
         beta_alos = states["beta_alos"]
@@ -275,13 +322,10 @@ class GuidanceModel:
         td_v1 = states["td_v1"]
         td_v2 = states["td_v2"]
         los_angle_prev = states["los_angle_prev"]
-
-        substeps = max(1, math.ceil(h / self.dt_internal - 1e-9)) if h > 0.0 else 0
-        dt = h / substeps if substeps else 0.0
         law = self.law
         evaluate = self._evaluate
         if law == IELOS:
-            td_substeps = max(1, math.ceil(dt / self.td_step - 1e-9)) if self.td_step > 0.0 else 1
+            td_substeps = max(1, substep_count(dt, self.td_step)) if self.td_step > 0.0 else 1
             td_dt = dt / td_substeps
             r_td, h_td = self.r_td, self.h_td
             td_update = _td.td_update
@@ -290,24 +334,25 @@ class GuidanceModel:
             eso_rate = _laws.eso_auxiliary_rate
             use_desired_heading = self.eso_heading == 0
         Delta = self.Delta
+        U = held.U
 
         for _ in range(substeps):
-            (_x_k, _y_k, alpha, x_e, y_e, los_angle, _beta_used, beta_eso, _g_hat, _u_p,
-             w_dot, alpha_dot) = evaluate(x, y, psi, U, w, beta_alos, y_int, p_eso, td_v1,
-                                          los_angle_prev)
-            w += dt * w_dot
+            now = evaluate(held, w, beta_alos, y_int, p_eso, td_v1, los_angle_prev)
+            y_e = now.y_e
+            w += dt * now.w_dot
             if law == ALOS:
                 beta_alos += dt * _laws.alos_beta_rate(y_e, U, Delta, beta_alos, self.l_alos)
             elif law == ILOS:
                 y_int += dt * _laws.ilos_integral_rate(y_e, y_int, Delta, self.sigma_ilos)
             elif law >= ELOS:
-                heading_angle = los_angle if use_desired_heading else psi - alpha
-                p_eso += dt * eso_rate(p_eso, y_e, U, heading_angle, alpha_dot, x_e, k_eso)
+                heading_angle = now.los_angle if use_desired_heading else held.psi - now.alpha
+                p_eso += dt * eso_rate(p_eso, y_e, U, heading_angle, now.alpha_dot, now.x_e,
+                                       k_eso)
                 if law == IELOS:
                     for _ in range(td_substeps):  # the ESO estimate is held over the TD steps
-                        td_v1, td_v2 = td_update(td_v1, td_v2, beta_eso, r_td, h_td, td_dt)
+                        td_v1, td_v2 = td_update(td_v1, td_v2, now.beta_eso, r_td, h_td, td_dt)
                 else:
-                    los_angle_prev = los_angle
+                    los_angle_prev = now.los_angle
 
         states["w"] = w
         states["beta_alos"] = beta_alos
@@ -316,5 +361,3 @@ class GuidanceModel:
         states["td_v1"] = td_v1
         states["td_v2"] = td_v2
         states["los_angle_prev"] = los_angle_prev
-        evaluation = evaluate(x, y, psi, U, w, beta_alos, y_int, p_eso, td_v1, los_angle_prev)
-        self._write_outputs(evaluation, w, td_v1)

@@ -27,7 +27,7 @@ Path types (positional order = the order listed; every argument in metres unless
   |y_k - cy| <= a/2; it starts at the centre heading north-east (alpha = pi/4). a > 0.
   Its speed |p'| = a sqrt(cos^2 w + cos^2 2w) never vanishes (cos w = 0 gives cos 2w = -1).
 
-Every path object has ``evaluate(w) -> (x_k, y_k, dx_k, dy_k, dalpha_dw)`` with
+Every path object has ``evaluate(w) -> PathPoint(x_k, y_k, dx_k, dy_k, dalpha_dw)`` with
 dx_k = x_k'(w), dy_k = y_k'(w) and dalpha_dw = (x_k' y_k'' - y_k' x_k'') / (x_k'^2 + y_k'^2),
 the rate of the path-tangential angle alpha = atan2(y_k', x_k') along w (signed curvature times
 |p'|), so that alpha_dot = w_dot * dalpha_dw.
@@ -37,12 +37,23 @@ Any error raises ValueError "parameter path = '<text>': <reason>".
 import bisect
 import math
 import re
+from typing import NamedTuple
 
 _TOKEN = re.compile(
     r"\s*(?:(?P<number>[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)"
     r"|(?P<name>[A-Za-z_][A-Za-z_0-9]*)|(?P<punct>[(),=]))"
 )
 PATH_TYPES = ("circle", "line", "waypoints", "lemniscate")
+
+
+class PathPoint(NamedTuple):
+    """A path's point, its first derivatives and the rate of its tangential angle at one w."""
+
+    x_k: float         # north coordinate [m]
+    y_k: float         # east coordinate [m]
+    dx_k: float        # x_k'(w) [m per unit of w]
+    dy_k: float        # y_k'(w) [m per unit of w]
+    dalpha_dw: float   # d(alpha)/dw [rad per unit of w]
 
 
 class CirclePath:
@@ -62,8 +73,8 @@ class CirclePath:
         radius_cos = self.radius * math.cos(w)
         radius_sin = self.radius * math.sin(w)
         sense = self.direction
-        return (self.cx + radius_cos, self.cy + sense * radius_sin,
-                -radius_sin, sense * radius_cos, sense)
+        return PathPoint(self.cx + radius_cos, self.cy + sense * radius_sin,
+                         -radius_sin, sense * radius_cos, sense)
 
 
 class LinePath:
@@ -80,7 +91,7 @@ class LinePath:
 
     def evaluate(self, w):
         """Path point, first derivatives and dalpha/dw at arc length w [m]."""
-        return self.x0 + w * self.ux, self.y0 + w * self.uy, self.ux, self.uy, 0.0
+        return PathPoint(self.x0 + w * self.ux, self.y0 + w * self.uy, self.ux, self.uy, 0.0)
 
 
 class WaypointPath:
@@ -117,7 +128,7 @@ class WaypointPath:
         x_start, y_start = self.points[index]
         ux, uy = self.directions[index]
         along = w - self.starts[index]
-        return x_start + along * ux, y_start + along * uy, ux, uy, 0.0
+        return PathPoint(x_start + along * ux, y_start + along * uy, ux, uy, 0.0)
 
 
 class LemniscatePath:
@@ -139,8 +150,8 @@ class LemniscatePath:
         sin_2w, cos_2w = 2.0 * sin_w * cos_w, cos_w * cos_w - sin_w * sin_w
         a = self.a
         dalpha_dw = (sin_w * cos_2w - 2.0 * cos_w * sin_2w) / (cos_w * cos_w + cos_2w * cos_2w)
-        return (self.cx + a * sin_w, self.cy + a * sin_w * cos_w,
-                a * cos_w, a * cos_2w, dalpha_dw)
+        return PathPoint(self.cx + a * sin_w, self.cy + a * sin_w * cos_w,
+                         a * cos_w, a * cos_2w, dalpha_dw)
 
 
 # ---------------------------------------------------------------- parsing

@@ -26,50 +26,21 @@ like RK4, to which RK4 reduces for a pure quadrature).
 Standard library only (math).
 """
 import math
+from typing import NamedTuple
 
-# Vehicle coefficients (fmus/vehicle/README.md "Coefficients") behind the default time
-# constants; repeated here because each FMU ships only its own modules.
-_VEHICLE_M11_KG = 875.6716               # m + A11 = 750 + 125.67 (surge = sway)
-_VEHICLE_D1_N_S_M = 20.0                 # linear horizontal damping
-_VEHICLE_D2_KG_M = 590.4                 # quadratic horizontal damping 0.5 rho Cd A
-_VEHICLE_M33_KG = 2612.976               # m + A33 = 750 + 1862.98
-_VEHICLE_D1Z_N_S_M = 40.0                # linear heave damping
-_VEHICLE_D2Z_KG_M = 1173.74              # quadratic heave damping
-_DESIGN_SPEED_M_S = 0.5                  # paper: desired speed of the simulation cases
-_DESIGN_HEAVE_SPEED_M_S = 0.1            # a depth change of 1 m in about 10 s
+import auh_kinvehicle_interface as _interface
 
-DEFAULT_PARAMETERS = {
-    "x0": 0.0, "y0": 0.0, "z0": 0.0, "psi0": 0.0,
-    "U0": 0.0,                           # m/s, initial speed through water (course = heading)
-    # Heading: about the smallest T_psi for which the commanded rate |wrap(.)|/T_psi <= pi/T_psi
-    # never exceeds the vehicle's steady yaw rate at full torque 2 x 200 N x 0.6 m = 240 N.m
-    # (119.56 r^2 + 30 r = 240 -> r = 1.297 rad/s): pi / 1.297 = 2.42 s, rounded up to 2.5 s.
-    "T_psi": 2.5,
-    # Course: the sway relaxation time of the disk m11 / (d1 + d2 U) at U = 0.5 m/s
-    # = 875.67 / (20 + 295.2) = 2.778 s (README "Sideslip").
-    "T_chi": _VEHICLE_M11_KG / (_VEHICLE_D1_N_S_M + _VEHICLE_D2_KG_M * _DESIGN_SPEED_M_S),
-    # Speed: the linearized surge time constant m11 / (d1 + 2 d2 U) at U = 0.5 m/s = 1.43 s.
-    "T_U": _VEHICLE_M11_KG / (_VEHICLE_D1_N_S_M + 2.0 * _VEHICLE_D2_KG_M * _DESIGN_SPEED_M_S),
-    # Depth: the linearized heave time constant m33 / (d1z + 2 d2z w) at w = 0.1 m/s = 9.5 s.
-    "T_z": _VEHICLE_M33_KG / (_VEHICLE_D1Z_N_S_M
-                              + 2.0 * _VEHICLE_D2Z_KG_M * _DESIGN_HEAVE_SPEED_M_S),
-    "follow_z_d": False,                 # False: z stays z0 and the input z_d is ignored
-    "current_speed": 0.0,                # m/s
-    "current_direction": 0.0,            # rad, direction it flows towards, from north
-    "dt_max": 0.01,                      # s, SPEC section 4
-}
+# Names and defaults from the interface table, the single source (fmus/README.md).
+DEFAULT_PARAMETERS = {v.name: v.start for v in _interface.VARIABLES if v.causality == "parameter"}
+TUNABLE_PARAMETERS = tuple(v.name for v in _interface.VARIABLES
+                           if v.causality == "parameter" and v.variability == "tunable")
+STATE_NAMES = tuple(v.name for v in _interface.VARIABLES if v.causality == "local")
+INPUT_NAMES = tuple(v.name for v in _interface.VARIABLES if v.causality == "input")
+OUTPUT_NAMES = tuple(v.name for v in _interface.VARIABLES if v.causality == "output")
 
 _BOOLEAN = frozenset(("follow_z_d",))
 _STRICTLY_POSITIVE = frozenset(("T_psi", "T_U", "T_z", "dt_max"))
 _NON_NEGATIVE = frozenset(("T_chi", "current_speed"))
-TUNABLE_PARAMETERS = frozenset(("current_speed", "current_direction"))
-
-STATE_NAMES = ("state_x", "state_y", "state_z", "state_psi_unwrapped",
-               "state_chi_unwrapped", "state_U_r")
-INPUT_NAMES = ("psi_d", "U_d", "z_d")
-OUTPUT_NAMES = ("x", "y", "z", "psi", "u", "v", "w", "r", "U", "beta",
-                "chi", "U_r", "beta_r")
-
 _SUBSTEP_ROUNDING = 1e-9   # h = n dt_max up to rounding gives n sub-steps, not n + 1
 _OPTIONAL_INPUT_DEFAULTS = {"z_d": 0.0}   # only read when follow_z_d
 
@@ -82,9 +53,10 @@ def wrap_to_pi(angle_rad):
     return wrapped
 
 
-def substep_count(h, dt_max):
-    """Number of equal sub-steps n = ceil(h/dt_max - 1e-9) (at least 1 for h > 0)."""
-    return max(1, math.ceil(h / dt_max - _SUBSTEP_ROUNDING))
+def substep_count(h, dt):
+    """n = ceil(h/dt - 1e-9): the equal sub-steps of at most dt [s] in a step of h [s]. It is 0
+    for h <= 1e-9 dt; the model takes at least one for h > 0."""
+    return math.ceil(h / dt - _SUBSTEP_ROUNDING)
 
 
 def check_parameter(name, value):
@@ -104,6 +76,35 @@ def check_parameter(name, value):
         raise ValueError(f"parameter {name} = {value!r}: must be > 0")
     if name in _NON_NEGATIVE and value < 0.0:
         raise ValueError(f"parameter {name} = {value!r}: must be >= 0")
+
+
+class HeldInputs(NamedTuple):
+    """The inputs, held over a communication step."""
+
+    psi_d: float   # desired heading [rad]
+    U_d: float     # desired speed through water [m/s]
+    z_d: float     # desired depth [m] (read only if follow_z_d)
+
+
+class LagStates(NamedTuple):
+    """Heading, course and speed through water, depth: the states the lags move."""
+
+    psi: float     # heading [rad], not wrapped
+    chi: float     # course through water [rad], not wrapped
+    speed: float   # speed through water [m/s]
+    z: float       # depth [m]
+
+
+class SubstepStart(NamedTuple):
+    """The lag states at the start of a sub-step and the two wrapped angles, whose branches
+    stay fixed over the sub-step."""
+
+    psi: float
+    chi: float
+    speed: float
+    z: float
+    heading_error: float   # wrap(psi_d - psi) [rad]
+    heading_lead: float    # wrap(psi - chi) [rad]
 
 
 def _exponential_difference(a, b, t):
@@ -162,9 +163,9 @@ class KinematicVehicleModel:
     def _held_inputs(inputs):
         held = dict(_OPTIONAL_INPUT_DEFAULTS)
         held.update(inputs)
-        return (float(held["psi_d"]), float(held["U_d"]), float(held["z_d"]))
+        return HeldInputs(float(held["psi_d"]), float(held["U_d"]), float(held["z_d"]))
 
-    def _lag_states(self, t, start, psi_d, U_d, z_d):
+    def _lag_states(self, t, start, held):
         """Exact psi, chi, U, z [rad, rad, m/s, m] a time t [s] into a sub-step.
 
         With e_psi = wrap(psi_d - psi0) and g = psi - chi (branch of the wrap fixed at the
@@ -175,7 +176,8 @@ class KinematicVehicleModel:
         U and z relax exponentially to U_d and z_d.
         """
         p = self.params
-        psi0, chi0, speed0, z0, heading_error0, heading_lead0 = start
+        psi0, chi0, heading_error0, heading_lead0 = (start.psi, start.chi, start.heading_error,
+                                                     start.heading_lead)
         psi_decay = math.exp(-t / p["T_psi"])
         psi = psi0 + heading_error0 * (1.0 - psi_decay)
         if p["T_chi"] > 0.0:
@@ -185,9 +187,10 @@ class KinematicVehicleModel:
             chi = chi0 + (psi - psi0) - (lead - heading_lead0)
         else:
             chi = psi                                  # no sideslip: course = heading
-        speed = U_d + (speed0 - U_d) * math.exp(-t / p["T_U"])
-        z = z_d + (z0 - z_d) * math.exp(-t / p["T_z"]) if p["follow_z_d"] else z0
-        return psi, chi, speed, z
+        speed = held.U_d + (start.speed - held.U_d) * math.exp(-t / p["T_U"])
+        z = (held.z_d + (start.z - held.z_d) * math.exp(-t / p["T_z"]) if p["follow_z_d"]
+             else start.z)
+        return LagStates(psi, chi, speed, z)
 
     def step(self, inputs, h):
         """Advance h [s] with psi_d, U_d (and z_d) held, in n = ceil(h/dt_max - 1e-9) equal
@@ -195,29 +198,32 @@ class KinematicVehicleModel:
         if not math.isfinite(h) or h < 0.0:
             raise ValueError(f"communication step h = {h!r}: must be finite and >= 0")
         held = self._held_inputs(inputs)
-        psi_d, U_d, z_d = held
         p = self.params
         current_north = p["current_speed"] * math.cos(p["current_direction"])
         current_east = p["current_speed"] * math.sin(p["current_direction"])
         s = self.states
-        x, y, z, psi, chi, speed = (s[name] for name in STATE_NAMES)
+        x, y = s["state_x"], s["state_y"]
+        lags = LagStates(s["state_psi_unwrapped"], s["state_chi_unwrapped"], s["state_U_r"],
+                         s["state_z"])
         if h > 0.0:
-            count = substep_count(h, p["dt_max"])
-            dt = h / count
-            for _ in range(count):
-                start = (psi, chi, speed, z, wrap_to_pi(psi_d - psi), wrap_to_pi(psi - chi))
-                course_start, speed_start = chi, speed
-                course_mid, speed_mid = self._lag_states(0.5 * dt, start, psi_d, U_d, z_d)[1:3]
-                psi, chi, speed, z = self._lag_states(dt, start, psi_d, U_d, z_d)
+            substeps = max(1, substep_count(h, p["dt_max"]))
+            dt = h / substeps
+            for _ in range(substeps):
+                start = SubstepStart(lags.psi, lags.chi, lags.speed, lags.z,
+                                     wrap_to_pi(held.psi_d - lags.psi),
+                                     wrap_to_pi(lags.psi - lags.chi))
+                middle = self._lag_states(0.5 * dt, start, held)
+                lags = self._lag_states(dt, start, held)
                 # Simpson: Int_0^dt U cos(chi) dt ~ dt/6 (f(0) + 4 f(dt/2) + f(dt))
-                x += dt / 6.0 * (speed_start * math.cos(course_start)
-                                 + 4.0 * speed_mid * math.cos(course_mid)
-                                 + speed * math.cos(chi)) + dt * current_north
-                y += dt / 6.0 * (speed_start * math.sin(course_start)
-                                 + 4.0 * speed_mid * math.sin(course_mid)
-                                 + speed * math.sin(chi)) + dt * current_east
-        for name, value in zip(STATE_NAMES, (x, y, z, psi, chi, speed)):
-            s[name] = value
+                x += dt / 6.0 * (start.speed * math.cos(start.chi)
+                                 + 4.0 * middle.speed * math.cos(middle.chi)
+                                 + lags.speed * math.cos(lags.chi)) + dt * current_north
+                y += dt / 6.0 * (start.speed * math.sin(start.chi)
+                                 + 4.0 * middle.speed * math.sin(middle.chi)
+                                 + lags.speed * math.sin(lags.chi)) + dt * current_east
+        s["state_x"], s["state_y"], s["state_z"] = x, y, lags.z
+        s["state_psi_unwrapped"], s["state_chi_unwrapped"] = lags.psi, lags.chi
+        s["state_U_r"] = lags.speed
         self._update_outputs(held)
 
     def _update_outputs(self, held):
@@ -225,7 +231,6 @@ class KinematicVehicleModel:
         u = x_dot cos psi + y_dot sin psi, v = -x_dot sin psi + y_dot cos psi (inverse of paper
         eq. (1)); U, beta = atan2(v, u) (0 when U = 0); r = wrap(psi_d - psi)/T_psi;
         chi = wrap(psi + beta) the course over ground; beta_r = wrap(chi_r - psi)."""
-        psi_d, U_d, z_d = held
         p = self.params
         s = self.states
         psi = s["state_psi_unwrapped"]
@@ -248,8 +253,8 @@ class KinematicVehicleModel:
         o["psi"] = wrap_to_pi(psi)
         o["u"] = u
         o["v"] = v
-        o["w"] = (z_d - s["state_z"]) / p["T_z"] if p["follow_z_d"] else 0.0
-        o["r"] = wrap_to_pi(psi_d - psi) / p["T_psi"]
+        o["w"] = (held.z_d - s["state_z"]) / p["T_z"] if p["follow_z_d"] else 0.0
+        o["r"] = wrap_to_pi(held.psi_d - psi) / p["T_psi"]
         o["U"] = speed
         o["beta"] = sideslip
         o["chi"] = wrap_to_pi(psi + sideslip)

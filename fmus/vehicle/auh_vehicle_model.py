@@ -25,103 +25,16 @@ Standard library only (math): this module is loaded by the vehicle.fmu in any Py
 """
 import math
 
-# ---------------------------------------------------------------------------------------------
-# Geometry and fluid: the grounds of the default coefficients (README "Coefficients")
-# ---------------------------------------------------------------------------------------------
-AUH_MASS_KG = 750.0            # paper, Table "Specification" (Weight 750 kg)
-AUH_RADIUS_M = 0.9             # paper, Table "Specification" (Diameter 1.8 m)
-AUH_HEIGHT_M = 1.6             # paper, Table "Specification" (Height 1.6 m)
-SEAWATER_DENSITY = 1025.0      # kg/m3: sea water of salinity 35 g/kg near 15 C (1025 to 1026);
-                               # a fresh-water pool has 1000 (README "Water density")
+import auh_vehicle_interface as _interface
 
-# Equivalent oblate spheroid: equatorial semi-axis a = AUH radius, polar semi-axis c such that
-# rho (4/3) pi a^2 c = m (neutrally buoyant: displacement = mass; SPEC section 4).
-SPHEROID_POLAR_SEMI_AXIS_M = AUH_MASS_KG / (SEAWATER_DENSITY * 4.0 / 3.0 * math.pi
-                                            * AUH_RADIUS_M ** 2)
-
-# Drag coefficients (README "Coefficients", damping):
-HORIZONTAL_DRAG_COEFFICIENT = 0.4   # on the side silhouette D x H = 1.8 x 1.6 m: below a short
-                                    # cylinder broadside (Cd 0.63 at l/d = 1; Hoerner 1965,
-                                    # Fluid-Dynamic Drag, tabulated in Carvill, Aeronautical
-                                    # Engineer's Data Book, section 5.9) for the faired rim
-HEAVE_DRAG_COEFFICIENT = 0.9        # on the plan disk pi a^2: short cylinder in axial flow,
-                                    # l/d ~ 1 (Cd 0.91, same table), below a thin flat plate
-                                    # normal to the flow (1.17, same table)
-YAW_APPENDAGE_DRAG_AREA_M2 = 0.32   # Cd A of thrusters, housings and frame at the rim radius:
-                                    # d2r = 0.5 rho (Cd A) a^3 = 120 N.m.s2 (SPEC section 4)
-YAW_ADDED_INERTIA_FRACTION = 0.10   # of Iz: appendage added inertia (README: about 33 kg.m2)
-
-
-def oblate_spheroid_lamb_coefficients(a_m, c_m):
-    """Lamb's coefficients (alpha0, gamma0) of an oblate spheroid, semi-axes a = b > c [m].
-
-    Lamb 1932 (Hydrodynamics, 6th ed., ch. V, translation of an ellipsoid), Korotkin 2009
-    (Added Masses of Ship Structures, ch. 2, ellipsoids), with e^2 = 1 - c^2/a^2:
-        gamma0 = (2/e^2) (1 - sqrt(1 - e^2) arcsin(e) / e)       (motion along the axis c)
-        alpha0 = beta0 = (2 - gamma0)/2
-               = sqrt(1 - e^2) arcsin(e) / e^3 - (1 - e^2)/e^2   (motion along a or b)
-    from alpha0 = a b c Int_0^inf dl / ((a^2 + l) Delta), Delta = sqrt((a^2+l)(b^2+l)(c^2+l)),
-    and alpha0 + beta0 + gamma0 = 2.
-    """
-    if not (a_m > c_m > 0.0):
-        raise ValueError(f"oblate spheroid needs a > c > 0, got a = {a_m!r}, c = {c_m!r}")
-    eccentricity_sq = 1.0 - (c_m / a_m) ** 2
-    eccentricity = math.sqrt(eccentricity_sq)
-    root = math.sqrt(1.0 - eccentricity_sq)
-    gamma0 = 2.0 / eccentricity_sq * (1.0 - root * math.asin(eccentricity) / eccentricity)
-    alpha0 = 0.5 * (2.0 - gamma0)
-    return alpha0, gamma0
-
-
-def oblate_spheroid_added_mass(a_m, c_m, density):
-    """Added masses (A11 = A22 along a, A33 along c) [kg] of an oblate spheroid in potential flow.
-
-    Lamb 1932 (ch. V) / Newman 1977 (Marine Hydrodynamics, ch. 4): translation along an
-    axis with Lamb coefficient alpha gives k = alpha/(2 - alpha) and A = k rho V,
-    V = (4/3) pi a^2 c. Limits: sphere k = 1/2; thin disk A33 -> (8/3) rho a^3, A11 -> 0.
-    """
-    alpha0, gamma0 = oblate_spheroid_lamb_coefficients(a_m, c_m)
-    displaced_mass = density * 4.0 / 3.0 * math.pi * a_m * a_m * c_m
-    k_horizontal = alpha0 / (2.0 - alpha0)
-    k_axial = gamma0 / (2.0 - gamma0)
-    return k_horizontal * displaced_mass, k_axial * displaced_mass
-
-
-_ADDED_MASS_HORIZONTAL_KG, _ADDED_MASS_HEAVE_KG = oblate_spheroid_added_mass(
-    AUH_RADIUS_M, SPHEROID_POLAR_SEMI_AXIS_M, SEAWATER_DENSITY)   # 125.67 kg, 1862.98 kg
-_IZ_KG_M2 = 0.5 * AUH_MASS_KG * AUH_RADIUS_M ** 2                  # uniform disk: 303.75 kg.m2
-_D2_HORIZONTAL = 0.5 * SEAWATER_DENSITY * HORIZONTAL_DRAG_COEFFICIENT * (
-    2.0 * AUH_RADIUS_M * AUH_HEIGHT_M)                             # 590.4 kg/m
-_D2_HEAVE = 0.5 * SEAWATER_DENSITY * HEAVE_DRAG_COEFFICIENT * (
-    math.pi * AUH_RADIUS_M ** 2)                                   # 1173.7 kg/m
-
-# Parameter defaults (names are the FMU's parameter names; README "Coefficients").
-DEFAULT_PARAMETERS = {
-    # initial state (velocities over ground, body axes)
-    "x0": 0.0, "y0": 0.0, "z0": 0.0, "psi0": 0.0,
-    "u0": 0.0, "v0": 0.0, "w0": 0.0, "r0": 0.0,
-    # ocean current, constant in NED; direction it flows towards, from north, clockwise
-    "current_speed": 0.0, "current_direction": 0.0,
-    # rigid body
-    "mass": AUH_MASS_KG,
-    "Iz": _IZ_KG_M2,
-    # added mass (potential flow, equivalent spheroid) and yaw added inertia (appendages)
-    "added_mass_surge_sway": _ADDED_MASS_HORIZONTAL_KG,
-    "added_mass_heave": _ADDED_MASS_HEAVE_KG,
-    "added_inertia_yaw": YAW_ADDED_INERTIA_FRACTION * _IZ_KG_M2,    # 30.375 kg.m2
-    # damping (positive magnitudes: Fossen's -X_u, -X_|u|u, ...)
-    "damping_surge_sway_linear": 20.0,                               # N.s/m, SPEC section 4
-    "damping_surge_sway_quadratic": _D2_HORIZONTAL,                  # kg/m
-    # N.s/m: linear = quadratic at SPEC's surge crossover speed 20/600 = 1/30 m/s:
-    # 1173.7 kg/m / 30 = 39, rounded
-    "damping_heave_linear": 40.0,
-    "damping_heave_quadratic": _D2_HEAVE,                            # kg/m
-    "damping_yaw_linear": 30.0,                                      # N.m.s, SPEC section 4
-    "damping_yaw_quadratic": 0.5 * SEAWATER_DENSITY * YAW_APPENDAGE_DRAG_AREA_M2
-                             * AUH_RADIUS_M ** 3,                    # 119.6 kg.m2 (N.m.s2)
-    # integration
-    "dt_max": 0.01,                                                  # s, SPEC section 4
-}
+# Names and defaults from the interface table, the single source (fmus/README.md); the
+# coefficients among the defaults are derived in auh_vehicle_coefficients.
+DEFAULT_PARAMETERS = {v.name: v.start for v in _interface.VARIABLES if v.causality == "parameter"}
+TUNABLE_PARAMETERS = tuple(v.name for v in _interface.VARIABLES
+                           if v.causality == "parameter" and v.variability == "tunable")
+STATE_NAMES = tuple(v.name for v in _interface.VARIABLES if v.causality == "local")
+INPUT_NAMES = tuple(v.name for v in _interface.VARIABLES if v.causality == "input")
+OUTPUT_NAMES = tuple(v.name for v in _interface.VARIABLES if v.causality == "output")
 
 # Parameter classes for the checks ("any finite" needs no entry).
 _STRICTLY_POSITIVE = frozenset(("mass", "Iz", "dt_max"))
@@ -130,17 +43,10 @@ _NON_NEGATIVE = frozenset((
     "damping_surge_sway_linear", "damping_surge_sway_quadratic", "damping_heave_linear",
     "damping_heave_quadratic", "damping_yaw_linear", "damping_yaw_quadratic"))
 
-# The current can change between steps (a changing environment); everything else is a property
-# of the vehicle or an initial value, fixed after initialization.
-TUNABLE_PARAMETERS = frozenset(("current_speed", "current_direction"))
-
-STATE_NAMES = ("state_x", "state_y", "state_z", "state_psi_unwrapped",
-               "state_u_r", "state_v_r", "state_w_r", "state_r")
-INPUT_NAMES = ("tau_X", "tau_Z", "tau_N")
-OUTPUT_NAMES = ("x", "y", "z", "psi", "u", "v", "w", "r", "U", "beta",
-                "u_r", "v_r", "w_r", "U_r", "chi")
-
 _SUBSTEP_ROUNDING = 1e-9   # h = n dt_max up to rounding gives n sub-steps, not n + 1
+# The order of the RK4 state vector (x, y, z, psi, u_r, v_r, w_r, r) of derivatives().
+_STATE_VECTOR = ("state_x", "state_y", "state_z", "state_psi_unwrapped",
+                 "state_u_r", "state_v_r", "state_w_r", "state_r")
 
 
 def wrap_to_pi(angle_rad):
@@ -151,9 +57,10 @@ def wrap_to_pi(angle_rad):
     return wrapped
 
 
-def substep_count(h, dt_max):
-    """Number of equal RK4 sub-steps n = ceil(h/dt_max - 1e-9) (at least 1 for h > 0)."""
-    return max(1, math.ceil(h / dt_max - _SUBSTEP_ROUNDING))
+def substep_count(h, dt):
+    """n = ceil(h/dt - 1e-9): the equal sub-steps of at most dt [s] in a step of h [s]. It is 0
+    for h <= 1e-9 dt; the model takes at least one for h > 0."""
+    return math.ceil(h / dt - _SUBSTEP_ROUNDING)
 
 
 def check_parameter(name, value):
@@ -296,22 +203,21 @@ class VehicleModel:
         current_north = p["current_speed"] * math.cos(p["current_direction"])
         current_east = p["current_speed"] * math.sin(p["current_direction"])
         s = self.states
-        state = (s["state_x"], s["state_y"], s["state_z"], s["state_psi_unwrapped"],
-                 s["state_u_r"], s["state_v_r"], s["state_w_r"], s["state_r"])
+        state = tuple(s[name] for name in _STATE_VECTOR)
         if h > 0.0:
-            count = substep_count(h, self._dt_max)
-            dt = h / count
+            substeps = max(1, substep_count(h, self._dt_max))
+            dt = h / substeps
             half = 0.5 * dt
             sixth = dt / 6.0
             f = self.derivatives
             forcing = (tau_X, tau_Z, tau_N, current_north, current_east)
-            for _ in range(count):
+            for _ in range(substeps):
                 k1 = f(state, *forcing)
                 k2 = f(_advanced(state, k1, half), *forcing)
                 k3 = f(_advanced(state, k2, half), *forcing)
                 k4 = f(_advanced(state, k3, dt), *forcing)
                 state = _rk4_combined(state, k1, k2, k3, k4, sixth)
-        for name, value in zip(STATE_NAMES, state):
+        for name, value in zip(_STATE_VECTOR, state):
             s[name] = value
         self._update_outputs()
 

@@ -117,29 +117,29 @@ def test_bad_communication_step_is_refused():
 
 
 def test_interface_table_matches_the_model():
-    rows = {row[0]: row for row in interface.VARIABLES}
-    assert len(rows) == len(interface.VARIABLES)            # unique names
+    names = [v.name for v in interface.VARIABLES]
+    assert len(set(names)) == len(names)                      # unique names
     model = ap.AutopilotModel({})
     model.start(_inputs())
-    outputs = {n for n, r in rows.items() if r[2] == "output"}
-    inputs = {n for n, r in rows.items() if r[2] == "input"}
+    by_causality = lambda c: {v.name for v in interface.VARIABLES if v.causality == c}
+    outputs = by_causality("output")
+    inputs = by_causality("input")
     assert set(model.outputs) == outputs
-    assert set(model.states) == {n for n, r in rows.items() if r[2] == "local"}
+    assert set(model.states) == by_causality("local")
     # The SPEC section 2 contract.
     assert {"psi_d", "U_d", "z_d", "psi", "r", "u", "z", "w"} <= inputs
     assert {"tau_X", "tau_Z", "tau_N"} | {f"thrust_{i}" for i in range(1, 7)} <= outputs
     assert set(interface.INITIAL_DEPENDENCIES) == outputs
-    for name, row in rows.items():
-        assert len(row) == 9
-        if row[2] == "parameter":
-            ap.AutopilotModel({name: row[4]})                # every default passes validation
+    for variable in interface.VARIABLES:
+        if variable.causality == "parameter":
+            ap.AutopilotModel({variable.name: variable.start})  # every default passes validation
 
 
 def test_initial_dependencies_are_exactly_the_inputs_that_matter():
     """Perturb each input at generic operating points: an output changes only with a declared
     input, and each declared input changes it somewhere (saturated or not)."""
     rng = np.random.default_rng(5)
-    inputs_names = [r[0] for r in interface.VARIABLES if r[2] == "input"]
+    inputs_names = [v.name for v in interface.VARIABLES if v.causality == "input"]
     changed = {name: set() for name in interface.INITIAL_DEPENDENCIES}
     for _ in range(60):
         base = {n: float(rng.uniform(-1.0, 1.0)) for n in inputs_names}

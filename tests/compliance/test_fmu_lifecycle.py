@@ -6,9 +6,12 @@ from pathlib import Path
 
 import pytest
 from fmpy import read_model_description
+from fmpy.fmi1 import FMICallException
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: fmi_driver
 from fmi_driver import Instance, fmutool_check  # noqa: E402
+
+from auh_guidance_laws import GuidanceLaw  # noqa: E402
 
 # Inputs that make every FMU move (units per its interface table).
 INPUTS = {
@@ -41,7 +44,8 @@ def test_a_bad_parameter_is_refused_with_a_logged_reason(fmu):
     name, path = fmu
     parameter, value, words = BAD[name]
     instance = Instance(path)
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException,
+                       match=r"^fmi2ExitInitializationMode failed with status 4 \(fatal\)"):
         instance.start({parameter: value}, INPUTS[name])
     logged = instance.messages(0)
     for word in words:
@@ -54,7 +58,8 @@ def test_a_bad_parameter_is_refused_with_a_logged_reason(fmu):
 def test_guidance_refuses_a_path_that_does_not_parse(built):
     instance = Instance(built["fmus"]["guidance.fmu"])
     instance.slave.setString([instance.vr["path"]], ["circel(R=10)"])
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException,
+                       match=r"^fmi2ExitInitializationMode failed with status 4 \(fatal\)"):
         instance.start({}, INPUTS["guidance.fmu"])
     logged = instance.messages(0)
     assert "path" in logged and "circel" in logged, logged  # left unfreed: see above
@@ -177,7 +182,7 @@ def test_a_fixed_parameter_set_after_initialization_is_refused_and_ignored(built
     instance = Instance(path)
     instance.start({}, INPUTS["guidance.fmu"])
     before = instance.slave.getInteger([instance.vr["law"]])
-    instance.slave.setInteger([instance.vr["law"]], [0])
+    instance.slave.setInteger([instance.vr["law"]], [GuidanceLaw.LOS])  # default: IELOS
     assert instance.slave.getInteger([instance.vr["law"]]) == before
     assert any("law is fixed" in m for _status, m in instance.log)
     instance.slave.setReal([instance.vr["Delta"]], [-1.0])  # tunable, but out of range
@@ -192,9 +197,8 @@ def test_do_step_before_initialization_is_answered_with_a_status_not_a_crash(fmu
     logged Error (pythonfmu cannot return fmi2Error)."""
     _name, path = fmu
     instance = Instance(path)
-    with pytest.raises(Exception) as error:
+    with pytest.raises(FMICallException, match=r"^fmi2DoStep failed with status 2 \(discard\)"):
         instance.slave.doStep(0.0, 0.1)
-    assert "discard" in str(error.value).lower()
     assert any("before initialization" in m for _status, m in instance.log)
     instance.start({}, {})  # the instance is still usable
     instance.run(0.0, 2)

@@ -19,6 +19,8 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
+from auh_guidance_laws import GuidanceLaw
+
 STEP_S = 0.05          # communication step: 5 internal steps of 0.01 s per step
 WINDOW_S = 30.0        # the final window over which convergence is judged
 
@@ -153,7 +155,7 @@ def _final(times, values):
 
 def test_los_keeps_the_offset_derived_from_the_plant_lags(built):
     predicted, guidance, plant = lag_offset(built)
-    times, result = run_circle(built, law=0, stop=150.0)
+    times, result = run_circle(built, law=GuidanceLaw.LOS, stop=150.0)
     assert result["guidance.y_e"][0] == pytest.approx(CIRCLE_RADIUS_M)   # from the centre
     # d = 2 tan(0.05 x 5.28) = 0.51 m for the defaults: larger than Delta tan|beta| = 0.27 m of
     # the sideslip alone, because LOS lags the heading response (T_psi) as well
@@ -189,12 +191,14 @@ def alos_settling_time(built):
 # error with gain k_eso; linearised around the circle, the loop is stable only for k_eso below
 # about 0.2 1/s (docs/reproduction.md, section 4). They are tried at
 # k_eso = 0.1, inside that range; the paper's k = 2 is pinned separately below.
-STABLE_K_ESO = {3: 0.1, 4: 0.1}
+STABLE_K_ESO = {GuidanceLaw.ELOS: 0.1, GuidanceLaw.IELOS: 0.1}
 
 
-@pytest.mark.parametrize("law, name", [(1, "ALOS"), (2, "ILOS"), (3, "ELOS"), (4, "IELOS")])
-def test_compensating_laws_bring_the_vehicle_onto_the_circle(built, law, name):
-    stop = alos_settling_time(built)[1] if name == "ALOS" else 150.0
+@pytest.mark.parametrize("law", [GuidanceLaw.ALOS, GuidanceLaw.ILOS, GuidanceLaw.ELOS,
+                                 GuidanceLaw.IELOS], ids=lambda law: law.name)
+def test_compensating_laws_bring_the_vehicle_onto_the_circle(built, law):
+    name = law.name
+    stop = alos_settling_time(built)[1] if law == GuidanceLaw.ALOS else 150.0
     extra = {"k_eso": STABLE_K_ESO[law]} if law in STABLE_K_ESO else {}
     times, result = run_circle(built, law=law, stop=stop, **extra)
     y_e = _final(times, result["guidance.y_e"])
@@ -298,11 +302,12 @@ def test_autopilot_brings_the_vehicle_to_its_set_points(built, psi0_deg, psi_d_d
     assert np.max(np.abs(heading_error)) <= 1.25 * abs(heading_step)
 
 
-@pytest.mark.parametrize("law, name", [(3, "ELOS"), (4, "IELOS")])
-def test_at_the_papers_k_eso_of_2_elos_and_ielos_keep_oscillating(built, law, name):
+@pytest.mark.parametrize("law", [GuidanceLaw.ELOS, GuidanceLaw.IELOS], ids=lambda law: law.name)
+def test_at_the_papers_k_eso_of_2_elos_and_ielos_keep_oscillating(built, law):
     """The finding of docs/reproduction.md, pinned: at k_eso = 2 (above the ~0.2 1/s limit of
     the linearised loop) the cross-track error does not settle but keeps swinging, while the
     same law at k_eso = 0.1 settles."""
+    name = law.name
     times, oscillating = run_circle(built, law=law, stop=150.0, k_eso=2.0)
     _, settled = run_circle(built, law=law, stop=150.0, k_eso=0.1)
     swing = np.ptp(_final(times, oscillating["guidance.y_e"]))

@@ -8,7 +8,8 @@ import math
 import pytest
 
 import auh_guidance_laws as laws
-from auh_guidance_model import GuidanceModel
+from auh_guidance_laws import GuidanceLaw
+from auh_guidance_model import ALOS, ELOS, IELOS, ILOS, LOS, GuidanceModel
 
 SPEED = 0.5   # m/s, the paper's desired speed
 STEP = 0.05   # s, communication step
@@ -16,7 +17,7 @@ STEP = 0.05   # s, communication step
 # y_e_dot = U(-y_e/Delta - beta_hat + beta)), the slow pole l U Delta = 0.005 1/s (200 s), too
 # slow to settle in a short test; l = 0.1 gives s^2 + (U/Delta) s + l U^2 with damping 0.79.
 FAST_ALOS = 0.1
-LAWS = (0, 1, 2, 3, 4)
+LAWS = tuple(GuidanceLaw)
 
 
 def simulate(params, start, beta, duration, heading_lag=None, step=STEP):
@@ -32,7 +33,7 @@ def simulate(params, start, beta, duration, heading_lag=None, step=STEP):
         if heading_lag is None:
             psi = psi_d
         else:
-            psi += step / heading_lag * laws.wrap_angle(psi_d - psi)
+            psi += step / heading_lag * laws.wrap_to_pi(psi_d - psi)
         x += step * SPEED * math.cos(psi + beta)
         y += step * SPEED * math.sin(psi + beta)
         along.append(model.outputs["x_e"])
@@ -63,12 +64,12 @@ def test_los_keeps_the_analytic_steady_error_with_sideslip(beta):
     """Straight line alpha = 0, steady course psi + beta = 0 and psi = psi_d = atan(-y_e/Delta):
     y_e = Delta tan(beta)."""
     Delta = 2.0
-    _, _, cross = simulate({"law": 0, "path": "line(0, 0, 100, 0)", "Delta": Delta},
+    _, _, cross = simulate({"law": LOS, "path": "line(0, 0, 100, 0)", "Delta": Delta},
                            (0.0, 5.0, 0.0), beta, 100.0)
     assert cross[-1] == pytest.approx(Delta * math.tan(beta), abs=1e-6)
 
 
-@pytest.mark.parametrize("law", (1, 2, 3, 4))
+@pytest.mark.parametrize("law", (ALOS, ILOS, ELOS, IELOS))
 @pytest.mark.parametrize("beta", [0.2, -0.3])
 @pytest.mark.parametrize("heading_lag", [None, 1.0])
 def test_sideslip_compensating_laws_remove_the_steady_error(law, beta, heading_lag):
@@ -85,7 +86,7 @@ def run_elos_with_sign(monkeypatch, sign, path, start, beta, heading_lag):
         corrected = laws.eso_beta_estimate
         monkeypatch.setattr(laws, "eso_beta_estimate",
                             lambda *args: -corrected(*args))  # the paper's eq. (7) sign
-    _, _, cross = simulate({"law": 3, "path": path}, start, beta, 150.0, heading_lag)
+    _, _, cross = simulate({"law": ELOS, "path": path}, start, beta, 150.0, heading_lag)
     monkeypatch.undo()
     return mean_absolute(cross)
 
@@ -99,7 +100,7 @@ def test_corrected_sign_beats_los_and_the_flipped_sign_loses(monkeypatch, path, 
     """SPEC section 3 item 1: with the corrected '+' the ELOS beats LOS on MAE y_e; the same
     ESO with the sign of beta_hat flipped (the paper's printed eq. 7) is worse than LOS."""
     beta = 0.2
-    _, _, los_cross = simulate({"law": 0, "path": path}, start, beta, 150.0, heading_lag)
+    _, _, los_cross = simulate({"law": LOS, "path": path}, start, beta, 150.0, heading_lag)
     los_mae = mean_absolute(los_cross)
     elos_mae = run_elos_with_sign(monkeypatch, +1, path, start, beta, heading_lag)
     flipped_mae = run_elos_with_sign(monkeypatch, -1, path, start, beta, heading_lag)
@@ -107,7 +108,8 @@ def test_corrected_sign_beats_los_and_the_flipped_sign_loses(monkeypatch, path, 
     assert flipped_mae > 1.1 * los_mae
 
 
-@pytest.mark.parametrize("law, eso_heading", [(0, 0), (1, 0), (2, 0), (3, 0), (3, 1), (4, 0), (4, 1)])
+@pytest.mark.parametrize("law, eso_heading", [
+    (LOS, 0), (ALOS, 0), (ILOS, 0), (ELOS, 0), (ELOS, 1), (IELOS, 0), (IELOS, 1)])
 def test_rotating_the_whole_scenario_across_plus_minus_pi_changes_nothing(law, eso_heading):
     """The closed loop is invariant under a rotation of the plane: a line heading north
     (alpha = 0) and the same scenario rotated by pi (alpha = pi, headings near +-pi, wrapping on
@@ -146,15 +148,15 @@ def test_heading_outputs_near_plus_minus_pi():
         assert abs(south.outputs["alpha"]) == pytest.approx(math.pi, abs=1e-15)
         psi_d_south = south.outputs["psi_d"]
         assert -math.pi < psi_d_south <= math.pi
-        assert laws.wrap_angle(psi_d_south - north.outputs["psi_d"] - math.pi) == pytest.approx(0.0, abs=1e-12)
+        assert laws.wrap_to_pi(psi_d_south - north.outputs["psi_d"] - math.pi) == pytest.approx(0.0, abs=1e-12)
 
 
 @pytest.mark.parametrize("angle, expected", [
     (math.pi, math.pi), (-math.pi, math.pi), (3 * math.pi, math.pi), (-0.5, -0.5),
     (2 * math.pi + 0.25, 0.25), (-2 * math.pi - 0.25, -0.25), (math.pi + 0.1, -math.pi + 0.1)])
-def test_wrap_angle_range(angle, expected):
-    assert laws.wrap_angle(angle) == pytest.approx(expected, abs=1e-12)
-    assert -math.pi < laws.wrap_angle(angle) <= math.pi
+def test_wrap_to_pi_range(angle, expected):
+    assert laws.wrap_to_pi(angle) == pytest.approx(expected, abs=1e-12)
+    assert -math.pi < laws.wrap_to_pi(angle) <= math.pi
 
 
 @pytest.mark.parametrize("law", LAWS)
@@ -167,7 +169,7 @@ def test_waypoint_path_is_followed_past_its_last_waypoint(law):
     assert model.outputs["w_path"] > 70.0
     assert abs(model.outputs["alpha"]) == pytest.approx(math.pi, abs=1e-12)
     assert model.outputs["y_p"] == pytest.approx(20.0, abs=1e-9)
-    expected = 2.0 * math.tan(0.2) if law == 0 else 0.0
+    expected = 2.0 * math.tan(0.2) if law == LOS else 0.0
     assert cross[-1] == pytest.approx(expected, abs=1e-3)
 
 

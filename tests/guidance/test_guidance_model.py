@@ -6,11 +6,14 @@ import re
 import pytest
 
 import auh_guidance_interface as interface
-from auh_guidance_model import GuidanceModel
+import auh_guidance_laws as laws
+from auh_guidance_laws import GuidanceLaw
+from auh_guidance_model import ALOS, ELOS, IELOS, ILOS, LOS, GuidanceModel
 
 PAPER_START = {"x": 0.0, "y": 0.0, "psi": 0.0, "u": 0.5, "v": 0.0}
-REAL_PARAMETERS = [row[0] for row in interface.VARIABLES if row[2] == "parameter" and row[1] == "Real"]
-TUNABLE = [row[0] for row in interface.VARIABLES if row[2] == "parameter" and row[3] == "tunable"]
+PARAMETERS = [v for v in interface.VARIABLES if v.causality == "parameter"]
+REAL_PARAMETERS = [v.name for v in PARAMETERS if v.type == "Real"]
+TUNABLE = [v.name for v in PARAMETERS if v.variability == "tunable"]
 
 
 def drive(model, steps, step_size, t0=0.0):
@@ -24,7 +27,7 @@ def drive(model, steps, step_size, t0=0.0):
 # ------------------------------------------------------------------ start
 
 
-@pytest.mark.parametrize("law", [0, 1, 2, 3, 4])
+@pytest.mark.parametrize("law", list(GuidanceLaw))
 def test_start_at_the_papers_initial_condition(law):
     """(0,0) at the centre of the R = 10 ccw circle, w0 = 0: x_e = 0, y_e = 10, alpha = pi/2,
     path point (10, 0); every sideslip estimate is 0, so psi_d = pi/2 + atan(-10/2) for all laws;
@@ -54,7 +57,7 @@ def test_pass_through_set_points_and_w0():
     assert model.outputs["U_d"] == 0.7
 
 
-@pytest.mark.parametrize("law", [0, 1, 2, 3, 4])
+@pytest.mark.parametrize("law", list(GuidanceLaw))
 @pytest.mark.parametrize("eso_heading", [0, 1])
 def test_initial_outputs_depend_only_on_the_declared_inputs(law, eso_heading):
     """INITIAL_DEPENDENCIES: changing an input not listed for an output leaves it unchanged."""
@@ -121,9 +124,25 @@ def test_unknown_parameter_name_is_refused():
         GuidanceModel({"Delta_typo": 2.0})
 
 
-def test_dt_internal_can_be_raised_for_large_gains():
-    GuidanceModel({"k_eso": 150.0, "dt_internal": 0.01})
-    GuidanceModel({"k_eso": 300.0, "dt_internal": 0.005})
+@pytest.mark.parametrize("k_eso, dt_internal", [(150.0, 0.01), (300.0, 0.005)])
+def test_dt_internal_can_be_raised_for_large_gains(k_eso, dt_internal):
+    """Explicit Euler on the ESO is stable for k_eso dt_internal < 2: a gain far above the
+    paper's runs at a step that keeps k dt = 1.5 (error factor |1 - k dt| = 0.5 per step) and
+    its estimate agrees with a run at a quarter of the step; twice the step (k dt = 3) is
+    refused, naming the gain."""
+    estimates = []
+    for step in (dt_internal, dt_internal / 4.0):
+        model = GuidanceModel({"law": ELOS, "k_eso": k_eso, "dt_internal": step})
+        assert (model.k_eso, model.dt_internal) == (k_eso, step)
+        model.start(PAPER_START)
+        drive(model, 200, 0.05)
+        assert all(math.isfinite(value) for value in model.outputs.values())
+        estimates.append(model.outputs["g_hat"])
+    assert abs(estimates[0]) > 0.1  # a disturbance is being estimated
+    assert estimates[0] == pytest.approx(estimates[1], rel=1e-2)
+    with pytest.raises(ValueError, match=rf"^parameter k_eso = {k_eso!r}: k_eso \* dt_internal "
+                                         r"must be < 2\.0"):
+        GuidanceModel({"law": ELOS, "k_eso": k_eso, "dt_internal": 2.0 * dt_internal})
 
 
 @pytest.mark.parametrize("name", TUNABLE)
@@ -140,10 +159,10 @@ def test_tunable_parameters_are_checked_on_set(name):
 
 
 def interface_start(name):
-    return next(row[4] for row in interface.VARIABLES if row[0] == name)
+    return next(v.start for v in interface.VARIABLES if v.name == name)
 
 
-@pytest.mark.parametrize("name, value", [("law", 0), ("path", "circle(R=5)"), ("dt_internal", 0.02),
+@pytest.mark.parametrize("name, value", [("law", LOS), ("path", "circle(R=5)"), ("dt_internal", 0.02),
                                          ("w0", 1.0), ("eso_heading", 1), ("td_step", 0.005)])
 def test_fixed_parameters_cannot_be_set(name, value):
     model = GuidanceModel({})
@@ -168,13 +187,13 @@ def test_negative_step_is_refused():
 # ------------------------------------------------------------------ sub-stepping and restore
 
 SCENARIOS = [
-    {"law": 4},
-    {"law": 4, "eso_heading": 1, "k_eso": 10.0, "td_step": 0.0025},
-    {"law": 3},
-    {"law": 3, "eso_heading": 1},
-    {"law": 2, "path": "waypoints((0,0), (3,0), (3,4), (-2,6))"},
-    {"law": 1, "path": "lemniscate(a=6)", "l_alos": 0.1},
-    {"law": 0, "path": "line(0, 1, 5, 2)"},
+    {"law": IELOS},
+    {"law": IELOS, "eso_heading": 1, "k_eso": 10.0, "td_step": 0.0025},
+    {"law": ELOS},
+    {"law": ELOS, "eso_heading": 1},
+    {"law": ILOS, "path": "waypoints((0,0), (3,0), (3,4), (-2,6))"},
+    {"law": ALOS, "path": "lemniscate(a=6)", "l_alos": 0.1},
+    {"law": LOS, "path": "line(0, 1, 5, 2)"},
 ]
 
 
@@ -202,8 +221,8 @@ def test_substep_count_rule():
     """A step that is not a multiple of dt_internal uses ceil(h/dt) equal sub-steps: 0.025 s with
     dt_internal = 0.01 is three steps of 1/120 s; compare with a model whose dt_internal is 1/120."""
     inputs = {"x": 1.0, "y": 2.0, "psi": 0.4, "u": 0.5, "v": 0.15}
-    rule = GuidanceModel({"law": 4, "dt_internal": 0.01})
-    explicit = GuidanceModel({"law": 4, "dt_internal": 0.025 / 3})
+    rule = GuidanceModel({"law": IELOS, "dt_internal": 0.01})
+    explicit = GuidanceModel({"law": IELOS, "dt_internal": 0.025 / 3})
     rule.start(inputs)
     explicit.start(inputs)
     for _ in range(20):
@@ -232,14 +251,14 @@ def test_restoring_states_and_outputs_continues_bit_for_bit(params, call_start):
 
 
 def test_zero_step_keeps_the_states_and_refreshes_the_outputs():
-    model = GuidanceModel({"law": 3})
+    model = GuidanceModel({"law": ELOS})
     model.start(PAPER_START)
     drive(model, 10, 0.05)
     states = dict(model.states)
     moved = dict(PAPER_START, x=1.0)
     model.step(moved, 0.0)
     assert model.states == states
-    check = GuidanceModel({"law": 3})
+    check = GuidanceModel({"law": ELOS})
     check.states.update(states)
     check.step(moved, 0.0)
     assert model.outputs == check.outputs and model.outputs["y_e"] != 0.0
@@ -252,7 +271,7 @@ def test_td_step_subdivides_the_tracking_differentiator_only(td_step, td_substep
     states; stepping again with the same inputs must apply exactly those TD updates to it."""
     import auh_guidance_td as td
     inputs = {"x": 0.0, "y": 0.0, "psi": 0.3, "u": 0.5, "v": 0.1}
-    model = GuidanceModel({"law": 4, "td_step": td_step, "dt_internal": 0.01})  # one internal step per 0.01 s
+    model = GuidanceModel({"law": IELOS, "td_step": td_step, "dt_internal": 0.01})  # one internal step per 0.01 s
     model.start(inputs)
     for _ in range(30):
         model.step(inputs, 0.01)
@@ -269,20 +288,21 @@ def test_td_step_subdivides_the_tracking_differentiator_only(td_step, td_substep
 
 
 def test_interface_table_is_consistent_with_the_model():
-    names = [row[0] for row in interface.VARIABLES]
+    names = [v.name for v in interface.VARIABLES]
     assert len(names) == len(set(names))
-    for row in interface.VARIABLES:
-        assert len(row) == 9
-        name, kind, causality, variability, start = row[:5]
-        assert kind in ("Real", "Integer", "Boolean", "String")
-        assert causality in ("parameter", "input", "output", "local")
-        if causality == "parameter":
-            assert variability in ("fixed", "tunable")
+    for variable in interface.VARIABLES:
+        assert variable._fields == ("name", "type", "causality", "variability", "start", "unit",
+                                    "min", "max", "description")
+        assert variable.type in ("Real", "Integer", "Boolean", "String")
+        assert variable.causality in ("parameter", "input", "output", "local")
+        if variable.causality == "parameter":
+            assert variable.variability in ("fixed", "tunable")
         else:
-            assert variability == ("continuous" if kind == "Real" else "discrete")
+            assert variable.variability == ("continuous" if variable.type == "Real"
+                                            else "discrete")
     model = GuidanceModel({})
     model.start(PAPER_START)
-    by_causality = lambda c: {row[0] for row in interface.VARIABLES if row[2] == c}
+    by_causality = lambda c: {v.name for v in interface.VARIABLES if v.causality == c}
     assert set(model.outputs) == by_causality("output")
     assert set(model.states) == by_causality("local")
     assert set(interface.INITIAL_DEPENDENCIES) == by_causality("output")
@@ -296,15 +316,27 @@ def test_interface_table_is_consistent_with_the_model():
     assert spec_parameters <= by_causality("parameter")
 
 
+def test_law_codes_are_listed_in_the_description_of_law():
+    """The studies read the law codes from the "N NAME" pairs of this description."""
+    law = next(v for v in interface.VARIABLES if v.name == "law")
+    assert law.description == (
+        "Guidance law: 0 LOS (eq. 30), 1 ALOS (eq. 31, Fossen 2015), 2 ILOS (Caharija 2016), "
+        "3 ELOS (ESO eq. 8, Liu 2016), 4 IELOS (ESO + TD + saturation, eqs. 8-13)")
+    assert re.findall(r"(\d) ([A-Z]+) \(", law.description) == [
+        (str(int(code)), code.name) for code in GuidanceLaw]
+    assert (law.start, law.min, law.max) == (IELOS, LOS, IELOS)
+    assert set(laws.LAW_SOURCES) == set(GuidanceLaw)
+
+
 def test_readme_documents_every_variable():
     from pathlib import Path
     readme = (Path(interface.__file__).parent / "README.md").read_text()
-    for row in interface.VARIABLES:
-        assert f"| `{row[0]}` |" in readme, row[0]
+    for variable in interface.VARIABLES:
+        assert f"| `{variable.name}` |" in readme, variable.name
 
 
 def full_parameter_dict(**changes):
-    params = {row[0]: row[4] for row in interface.VARIABLES if row[2] == "parameter"}
+    params = {v.name: v.start for v in PARAMETERS}
     params.update(changes)
     return params
 
@@ -313,7 +345,7 @@ def full_parameter_dict(**changes):
 def test_tunable_written_into_params_acts_like_set_parameter(make_params):
     """The adapter keeps the params dict the model refers to and writes into it directly when
     it restores an FMU state; the model takes such values up at the next step."""
-    direct, via_api = GuidanceModel(make_params(law=4)), GuidanceModel(make_params(law=4))
+    direct, via_api = GuidanceModel(make_params(law=IELOS)), GuidanceModel(make_params(law=IELOS))
     for model in (direct, via_api):
         model.start(PAPER_START)
         drive(model, 20, 0.05)
@@ -338,11 +370,11 @@ def test_bad_value_written_into_params_fails_the_next_step():
 def test_restore_after_a_tunable_change_continues_bit_for_bit():
     """Save (params, states, outputs), change Delta and run on, then put the saved values back
     the way the adapter does (plain dict writes): the run continues as if nothing happened."""
-    reference = GuidanceModel(full_parameter_dict(law=3))
+    reference = GuidanceModel(full_parameter_dict(law=ELOS))
     reference.start(PAPER_START)
     drive(reference, 30, 0.05)
     saved = (dict(reference.params), dict(reference.states), dict(reference.outputs))
-    model = GuidanceModel(full_parameter_dict(law=3))
+    model = GuidanceModel(full_parameter_dict(law=ELOS))
     model.start(PAPER_START)
     drive(model, 30, 0.05)
     model.set_parameter("Delta", 6.0)

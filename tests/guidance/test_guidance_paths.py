@@ -13,10 +13,10 @@ ALL_PATHS = ("circle(cx=1, cy=-2, R=10, dir=ccw)", "circle(3, 4, 7.5, cw)", "lin
 
 
 def errors_at(path, w, x, y):
-    x_k, y_k, dx_k, dy_k, _ = path.evaluate(w)
-    alpha = math.atan2(dy_k, dx_k)
-    x_e, y_e = laws.path_errors(x, y, x_k, y_k, alpha)
-    return x_k, y_k, alpha, x_e, y_e
+    point = path.evaluate(w)
+    alpha = math.atan2(point.dy_k, point.dx_k)
+    x_e, y_e = laws.path_errors(x, y, point.x_k, point.y_k, alpha)
+    return point.x_k, point.y_k, alpha, x_e, y_e
 
 
 def test_paper_start_on_the_r10_circle():
@@ -53,7 +53,8 @@ def test_line_hand_computed_errors():
     assert alpha == pytest.approx(math.atan2(4.0, 3.0), abs=1e-15)
     assert (x_e, y_e) == pytest.approx((1.0, 2.0), abs=1e-14)
     # Behind the start (w < 0) the line continues.
-    assert parse_path("line(1, 2, 4, 6)").evaluate(-5.0)[:2] == pytest.approx((-2.0, -2.0), abs=1e-14)
+    behind = parse_path("line(1, 2, 4, 6)").evaluate(-5.0)
+    assert (behind.x_k, behind.y_k) == pytest.approx((-2.0, -2.0), abs=1e-14)
 
 
 @pytest.mark.parametrize("w, point, alpha", [
@@ -67,33 +68,34 @@ def test_line_hand_computed_errors():
 ])
 def test_waypoint_switching_rule(w, point, alpha):
     path = parse_path("waypoints((0,0), (10,0), (10,10))")
-    x_k, y_k, dx_k, dy_k, dalpha_dw = path.evaluate(w)
-    assert (x_k, y_k) == pytest.approx(point, abs=1e-12)
-    assert math.atan2(dy_k, dx_k) == pytest.approx(alpha, abs=1e-15)
-    assert math.hypot(dx_k, dy_k) == pytest.approx(1.0, abs=1e-15)  # w is arc length
-    assert dalpha_dw == 0.0
+    at = path.evaluate(w)
+    assert (at.x_k, at.y_k) == pytest.approx(point, abs=1e-12)
+    assert math.atan2(at.dy_k, at.dx_k) == pytest.approx(alpha, abs=1e-15)
+    assert math.hypot(at.dx_k, at.dy_k) == pytest.approx(1.0, abs=1e-15)  # w is arc length
+    assert at.dalpha_dw == 0.0
 
 
 def test_waypoint_arc_length_over_several_segments():
     path = parse_path("waypoints((0,0), (3,4), (3,-1), (-5,-1))")  # lengths 5, 5, 8
     assert path.total_length == 18.0
-    assert path.evaluate(7.5)[:2] == pytest.approx((3.0, 1.5), abs=1e-14)
-    assert path.evaluate(14.0)[:2] == pytest.approx((-1.0, -1.0), abs=1e-14)
-    assert path.evaluate(20.0)[:2] == pytest.approx((-7.0, -1.0), abs=1e-14)
+    for w, point in ((7.5, (3.0, 1.5)), (14.0, (-1.0, -1.0)), (20.0, (-7.0, -1.0))):
+        at = path.evaluate(w)
+        assert (at.x_k, at.y_k) == pytest.approx(point, abs=1e-14)
 
 
 def test_lemniscate_hand_computed_points():
     path = parse_path("lemniscate(cx=2, cy=1, a=10)")
-    x_k, y_k, dx_k, dy_k, _ = path.evaluate(0.0)  # at the centre, heading north-east
-    assert (x_k, y_k) == (2.0, 1.0)
-    assert math.atan2(dy_k, dx_k) == pytest.approx(math.pi / 4, abs=1e-15)
-    x_k, y_k, dx_k, dy_k, _ = path.evaluate(math.pi / 2)  # the tip: (cx + a, cy), heading -y
-    assert (x_k, y_k) == pytest.approx((12.0, 1.0), abs=1e-14)
-    assert math.atan2(dy_k, dx_k) == pytest.approx(-math.pi / 2, abs=1e-14)
+    centre = path.evaluate(0.0)  # heading north-east
+    assert (centre.x_k, centre.y_k) == (2.0, 1.0)
+    assert math.atan2(centre.dy_k, centre.dx_k) == pytest.approx(math.pi / 4, abs=1e-15)
+    tip = path.evaluate(math.pi / 2)  # (cx + a, cy), heading -y
+    assert (tip.x_k, tip.y_k) == pytest.approx((12.0, 1.0), abs=1e-14)
+    assert math.atan2(tip.dy_k, tip.dx_k) == pytest.approx(-math.pi / 2, abs=1e-14)
     # y_k = cy + (a/2) sin 2w peaks at w = pi/4 with a/2 = 5.
-    assert path.evaluate(math.pi / 4)[1] == pytest.approx(6.0, abs=1e-14)
+    assert path.evaluate(math.pi / 4).y_k == pytest.approx(6.0, abs=1e-14)
     # Closed with period 2 pi.
-    assert path.evaluate(1.234 + 2 * math.pi)[:2] == pytest.approx(path.evaluate(1.234)[:2], abs=1e-12)
+    later, now = path.evaluate(1.234 + 2 * math.pi), path.evaluate(1.234)
+    assert (later.x_k, later.y_k) == pytest.approx((now.x_k, now.y_k), abs=1e-12)
 
 
 @pytest.mark.parametrize("text", ALL_PATHS)
@@ -105,17 +107,18 @@ def test_derivatives_and_alpha_rate_agree_with_finite_differences(text):
     for w in np.linspace(-3.0, 40.0, 173):
         if text.startswith("waypoints") and min(abs(w - s) for s in (0.0, 10.0, 20.0, 38.0)) < 1e-3:
             continue
-        _, _, dx_k, dy_k, dalpha_dw = path.evaluate(w)
+        at = path.evaluate(w)
         ahead, behind = path.evaluate(w + step), path.evaluate(w - step)
-        assert (ahead[0] - behind[0]) / (2 * step) == pytest.approx(dx_k, abs=1e-6)
-        assert (ahead[1] - behind[1]) / (2 * step) == pytest.approx(dy_k, abs=1e-6)
-        alpha_change = laws.wrap_angle(math.atan2(ahead[3], ahead[2]) - math.atan2(behind[3], behind[2]))
-        assert alpha_change / (2 * step) == pytest.approx(dalpha_dw, abs=1e-5)
+        assert (ahead.x_k - behind.x_k) / (2 * step) == pytest.approx(at.dx_k, abs=1e-6)
+        assert (ahead.y_k - behind.y_k) / (2 * step) == pytest.approx(at.dy_k, abs=1e-6)
+        alpha_change = laws.wrap_to_pi(math.atan2(ahead.dy_k, ahead.dx_k)
+                                       - math.atan2(behind.dy_k, behind.dx_k))
+        assert alpha_change / (2 * step) == pytest.approx(at.dalpha_dw, abs=1e-5)
 
 
 def test_lemniscate_has_varying_signed_curvature():
     path = parse_path("lemniscate()")
-    rates = [path.evaluate(w)[4] for w in np.linspace(0.0, 2 * math.pi, 400)]
+    rates = [path.evaluate(w).dalpha_dw for w in np.linspace(0.0, 2 * math.pi, 400)]
     assert min(rates) < -0.5 and max(rates) > 0.5  # turns both ways: a figure eight
 
 
@@ -125,7 +128,7 @@ def test_lemniscate_has_varying_signed_curvature():
     "lemniscate()", "lemniscate(1, 2, a=5)"])
 def test_valid_path_texts_parse(text):
     path = parse_path(text)
-    assert len(path.evaluate(0.3)) == 5
+    assert all(math.isfinite(value) for value in path.evaluate(0.3))
 
 
 @pytest.mark.parametrize("text, reason", [

@@ -236,21 +236,23 @@ def test_set_parameter_and_step_checks():
 
 
 def test_interface_table_covers_the_model():
-    rows = {row[0]: row for row in ki.VARIABLES}
-    assert len(rows) == len(ki.VARIABLES)
-    by_causality = lambda c: {name for name, row in rows.items() if row[2] == c}
+    variables = {v.name: v for v in ki.VARIABLES}
+    assert len(variables) == len(ki.VARIABLES)
+    by_causality = lambda c: {v.name for v in ki.VARIABLES if v.causality == c}
     assert by_causality("parameter") == set(km.DEFAULT_PARAMETERS)
     assert by_causality("input") == set(km.INPUT_NAMES)
     assert by_causality("output") == set(km.OUTPUT_NAMES)
     assert by_causality("local") == set(km.STATE_NAMES)
     for name, default in km.DEFAULT_PARAMETERS.items():
-        assert rows[name][4] == default
-        assert rows[name][1] == ("Boolean" if isinstance(default, bool) else "Real")
+        assert variables[name].start == default
+        assert variables[name].type == ("Boolean" if isinstance(default, bool) else "Real")
+        km.check_parameter(name, default)                   # every default is accepted
+    assert set(km.TUNABLE_PARAMETERS) == {"current_speed", "current_direction"}
     assert {"x", "y", "z", "psi", "u", "v", "w", "r", "U", "beta"} <= set(km.OUTPUT_NAMES)
     assert set(ki.INITIAL_DEPENDENCIES) == set(km.OUTPUT_NAMES)
     for deps in ki.INITIAL_DEPENDENCIES.values():
         assert set(deps) <= set(km.INPUT_NAMES)
     # the vehicle and the kinematic vehicle are interchangeable plants for the guidance
-    vehicle_outputs = {row[0] for row in __import__("auh_vehicle_interface").VARIABLES
-                       if row[2] == "output"}
+    vehicle_outputs = {v.name for v in __import__("auh_vehicle_interface").VARIABLES
+                       if v.causality == "output"}
     assert {"x", "y", "z", "psi", "u", "v", "w", "r", "U", "beta", "chi"} <= vehicle_outputs

@@ -5,6 +5,7 @@ import math
 import pytest
 from scipy.integrate import quad
 
+import auh_vehicle_coefficients as vc
 import auh_vehicle_model as vm
 
 
@@ -20,7 +21,7 @@ def lamb_integral(a, c, along):
 def test_closed_form_lamb_coefficients_match_quadrature(c_over_a):
     a = 0.9
     c = c_over_a * a
-    alpha0, gamma0 = vm.oblate_spheroid_lamb_coefficients(a, c)
+    alpha0, gamma0 = vc.oblate_spheroid_lamb_coefficients(a, c)
     assert alpha0 == pytest.approx(lamb_integral(a, c, a), rel=1e-9)
     assert gamma0 == pytest.approx(lamb_integral(a, c, c), rel=1e-9)
     assert 2.0 * alpha0 + gamma0 == pytest.approx(2.0, rel=1e-12)   # alpha0 + beta0 + gamma0 = 2
@@ -31,7 +32,7 @@ def test_sphere_limit_gives_half_the_displaced_mass():
     a, rho = 0.9, 1025.0
     c = a * (1.0 - 1e-6)
     displaced = rho * 4.0 / 3.0 * math.pi * a * a * c
-    a11, a33 = vm.oblate_spheroid_added_mass(a, c, rho)
+    a11, a33 = vc.oblate_spheroid_added_mass(a, c, rho)
     assert a11 / displaced == pytest.approx(0.5, abs=1e-5)
     assert a33 / displaced == pytest.approx(0.5, abs=1e-5)
 
@@ -40,17 +41,17 @@ def test_thin_disk_limit():
     """A thin circular disk: A33 -> (8/3) rho a^3 broadside, A11 -> 0 edgewise (classical
     potential-flow result, e.g. Newman 1977, ch. 4)."""
     a, rho = 0.9, 1025.0
-    a11, a33 = vm.oblate_spheroid_added_mass(a, 1e-5 * a, rho)
+    a11, a33 = vc.oblate_spheroid_added_mass(a, 1e-5 * a, rho)
     assert a33 == pytest.approx(8.0 / 3.0 * rho * a ** 3, rel=1e-4)
     assert a11 < 1e-3
 
 
 def test_default_spheroid_is_neutrally_buoyant_and_defaults_use_it():
-    c = vm.SPHEROID_POLAR_SEMI_AXIS_M
-    displaced = vm.SEAWATER_DENSITY * 4.0 / 3.0 * math.pi * 0.9 ** 2 * c
+    c = vc.SPHEROID_POLAR_SEMI_AXIS_M
+    displaced = vc.SEAWATER_DENSITY * 4.0 / 3.0 * math.pi * 0.9 ** 2 * c
     assert displaced == pytest.approx(750.0, rel=1e-14)
     defaults = vm.DEFAULT_PARAMETERS
-    a11, a33 = vm.oblate_spheroid_added_mass(0.9, c, 1025.0)
+    a11, a33 = vc.oblate_spheroid_added_mass(0.9, c, 1025.0)
     assert defaults["added_mass_surge_sway"] == a11
     assert defaults["added_mass_heave"] == a33
     # SPEC section 4 estimate (750 + 126, 750 + 1863) reproduced

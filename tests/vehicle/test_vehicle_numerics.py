@@ -47,7 +47,14 @@ def test_substep_count_rule():
     assert vm.substep_count(0.05, 0.01) == 5
     assert vm.substep_count(0.1, 0.01) == 10          # 0.1/0.01 = 10.000000000000002
     assert vm.substep_count(0.015, 0.01) == 2
-    assert vm.substep_count(1e-12, 0.01) == 1
+    assert vm.substep_count(1e-12, 0.01) == 0          # below 1e-9 dt_max: the model takes one
+
+
+def test_a_step_shorter_than_the_rounding_still_integrates():
+    model = vm.VehicleModel({"u0": 0.5})
+    model.start({})
+    model.step(FORCES, 1e-12)
+    assert model.states["state_x"] == pytest.approx(0.5e-12, rel=1e-6)
 
 
 def test_one_long_step_equals_five_short_ones():
@@ -162,20 +169,19 @@ def test_bad_values_caught_at_start_and_set_parameter():
 
 
 def test_interface_table_covers_the_model():
-    rows = {row[0]: row for row in vi.VARIABLES}
-    assert len(rows) == len(vi.VARIABLES)                    # unique names
-    for row in vi.VARIABLES:
-        assert len(row) == 9
-        assert row[1] in ("Real", "Integer", "Boolean", "String")
-    by_causality = lambda c: {name for name, row in rows.items() if row[2] == c}
+    variables = {v.name: v for v in vi.VARIABLES}
+    assert len(variables) == len(vi.VARIABLES)                    # unique names
+    for variable in vi.VARIABLES:
+        assert variable.type in ("Real", "Integer", "Boolean", "String")
+    by_causality = lambda c: {v.name for v in vi.VARIABLES if v.causality == c}
     assert by_causality("parameter") == set(vm.DEFAULT_PARAMETERS)
     assert by_causality("input") == set(vm.INPUT_NAMES)
     assert by_causality("output") == set(vm.OUTPUT_NAMES)
     assert by_causality("local") == set(vm.STATE_NAMES)
+    assert set(vm.TUNABLE_PARAMETERS) == {"current_speed", "current_direction"}
     for name, default in vm.DEFAULT_PARAMETERS.items():
-        assert rows[name][4] == default
-        expected = "tunable" if name in vm.TUNABLE_PARAMETERS else "fixed"
-        assert rows[name][3] == expected
+        assert variables[name].start == default
+        vm.check_parameter(name, default)                         # every default is accepted
     spec_outputs = {"x", "y", "z", "psi", "u", "v", "w", "r", "U", "beta"}   # SPEC section 2
     assert spec_outputs <= set(vm.OUTPUT_NAMES)
     assert {"tau_X", "tau_Z", "tau_N"} == set(vm.INPUT_NAMES)

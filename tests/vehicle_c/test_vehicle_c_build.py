@@ -39,9 +39,9 @@ def test_the_build_makes_it_from_the_c_block_folder(built, project):
     assert build.fmu_targets(project)["vehicle_c.fmu"] == ROOT / "fmus" / "vehicle_c"
     assert build.builder(ROOT / "fmus" / "vehicle_c") is cbuild
     sources = cbuild.source_files(ROOT / "fmus" / "vehicle_c")
-    # the Python table and the model defaults it imports make the FMU stale too
+    # the Python table and the coefficients it imports make the FMU stale too
     for path in ("fmus/vehicle_c/vehicle_c.c", "fmus/vehicle/auh_vehicle_interface.py",
-                 "fmus/vehicle/auh_vehicle_model.py", "orchestrator/builder/cbuild.py"):
+                 "fmus/vehicle/auh_vehicle_coefficients.py", "orchestrator/builder/cbuild.py"):
         assert ROOT / path in sources, path
 
 

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2FMUstate, fmi2Real, fmi2ValueReference
 
 import auh_vehicle_model as python_plant
@@ -24,7 +25,8 @@ def fmu(built):
 
 def test_a_bad_parameter_is_refused_with_a_logged_reason(fmu):
     instance = Instance(fmu, "vehicle")
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException,
+                       match=r"^fmi2ExitInitializationMode failed with status 3 \(error\)"):
         instance.start({"mass": -750.0}, INPUTS)
     assert instance.log[-1] == (FMI2_ERROR,
                                 "vehicle: cannot initialise: parameter mass = -750.0: must be > 0")
@@ -249,7 +251,8 @@ def test_a_null_instance_is_refused_by_every_call_without_crashing(fmu):
 
 
 def test_instantiation_checks_the_guid_and_the_fmu_type(fmu):
-    with pytest.raises(Exception):
+    # fmpy raises a bare Exception when fmi2Instantiate returns NULL
+    with pytest.raises(Exception, match="^Failed to instantiate model$"):
         Instance(fmu, "c", guid="{00000000-0000-0000-0000-000000000000}")
     instance = Instance(fmu, "c")
     log = []
