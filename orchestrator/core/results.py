@@ -24,6 +24,7 @@ from .errors import OutputError
 
 COMPLETE_NAME = "results.csv"
 INCOMPLETE_NAME = "results.incomplete.csv"
+SUMMARY_NAME = "summary.json"
 _READ_CHUNK_ROWS = 4096  # rows converted at a time by read_csv
 _COUNT_CHUNK_BYTES = 1 << 20
 
@@ -37,9 +38,13 @@ class CsvWriter:
             self.folder.mkdir(parents=True, exist_ok=True)
         except OSError as error:
             raise self._error("cannot create the output folder", error) from None
-        for stale in (COMPLETE_NAME, INCOMPLETE_NAME):
-            try:
-                (self.folder / stale).unlink(missing_ok=True)
+        for stale in (COMPLETE_NAME, INCOMPLETE_NAME, SUMMARY_NAME):
+            path = self.folder / stale
+            if path.is_dir() and not path.is_symlink():
+                raise OutputError(f"{stale} is a folder: the run could not write it",
+                                  file=self.folder, element="output folder", value=stale)
+            try:   # a link is removed, never followed: nothing is written outside the folder
+                path.unlink(missing_ok=True)
             except OSError as error:
                 raise self._error(f"cannot remove the previous {stale}", error) from None
         self.path = self.folder / INCOMPLETE_NAME
@@ -238,8 +243,8 @@ def find_column(columns: dict, variable: str, preferred: tuple[str, ...] = ()) -
 
 def write_summary(folder: Path, summary: dict) -> Path:
     """summary.json, written whole or not at all (a temporary file renamed over it)."""
-    path = Path(folder) / "summary.json"
-    partial = path.with_name("summary.json.partial")
+    path = Path(folder) / SUMMARY_NAME
+    partial = path.with_name(SUMMARY_NAME + ".partial")
     try:
         partial.write_text(json.dumps(summary, indent=2) + "\n")
         partial.replace(path)

@@ -1,5 +1,5 @@
-"""Interrupting a run (Ctrl-C, SIGTERM): the results so far are flushed and marked incomplete,
-the FMUs are freed, the temporary folders removed, and the command exits with 130.
+"""Interrupting a run (Ctrl-C, SIGTERM, SIGHUP): the results so far are flushed and marked
+incomplete, the FMUs are freed, the temporary folders removed, and the command exits with 130.
 
 `orchestrator simulate ssp/circle.ssp -o out` runs in a subprocess (through robust_driver.py,
 which records the FMI life-cycle calls and every path written); once results.incomplete.csv
@@ -22,7 +22,7 @@ CIRCLE_STOP_S = 150.0  # the circle's DefaultExperiment stopTime
 WAIT_LIMIT_S = 120.0
 
 
-@pytest.fixture(scope="module", params=["SIGINT", "SIGTERM"])
+@pytest.fixture(scope="module", params=["SIGINT", "SIGTERM", "SIGHUP"])
 def interrupted(request, circle, tmp_path_factory):
     """(signal name, the run, its folder) of a circle run interrupted mid-way."""
     folder = tmp_path_factory.mktemp(f"interrupted_{request.param}")

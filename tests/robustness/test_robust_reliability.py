@@ -1,0 +1,119 @@
+"""Never a wrong result with exit 0: a user's archive is never rewritten, two runs never share
+an output folder, results are complete only when the run reached its stop time, and what
+cannot be simulated is refused up front; each with the command a user would type."""
+import json
+import shutil
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import pytest
+
+sys.path.append(str(Path(__file__).parent))  # robust_support (pytest runs importlib mode)
+from robust_support import finish, last_time, leftover_temporary_folders, run_cli, start  # noqa: E402
+
+from orchestrator.core.errors import ParameterError  # noqa: E402
+from orchestrator.core.run import default_output_dir  # noqa: E402
+
+
+def one_error_line(run, *fragments, code=2):
+    assert run.returncode == code, run.text
+    assert "Traceback" not in run.text
+    errors = [line for line in run.stderr.splitlines() if line.startswith("error: ")]
+    assert len(errors) == 1, run.stderr
+    for fragment in fragments:
+        assert fragment in errors[0], (fragment, errors[0])
+
+
+def test_a_users_archive_with_a_newer_folder_beside_it_is_run_as_it_is(built, tmp_path):
+    """The user unpacked my.ssp into my/ to read it: my/ is not a source to rebuild from."""
+    demo = tmp_path / "demo"
+    demo.mkdir()
+    archive = Path(shutil.copy2(built["ssp"]["circle"], demo / "my.ssp"))
+    before = archive.read_bytes()
+    with zipfile.ZipFile(archive) as zf:
+        zf.extractall(demo / "my")
+    time.sleep(0.01)
+    (demo / "my" / "SystemStructure.ssd").touch()
+    run = run_cli(["simulate", "my.ssp", "-o", "out", "--no-plots", "--stop-time", "2"], demo)
+    assert run.returncode == 0, run.text
+    assert "packing" not in run.text and "building" not in run.text
+    assert archive.read_bytes() == before
+    summary = json.loads((demo / "out" / "summary.json").read_text())
+    assert summary["complete"] and summary["simulated_time_s"] == 2.0
+
+
+def test_a_second_run_into_a_folder_in_use_is_refused_and_the_first_is_untouched(
+        built, circle, tmp_path):
+    first_case, second_case = tmp_path / "a", tmp_path / "b"
+    for case in (first_case, second_case):
+        case.mkdir()
+    output = tmp_path / "out"
+    started = time.monotonic()
+    first = start(["simulate", circle, "-p", "case1", "-o", output, "--no-plots",
+                   "--stop-time", "30"], first_case)
+    while (last_time(output / "results.incomplete.csv") or 0.0) <= 0.0:
+        assert first.poll() is None and time.monotonic() - started < 120
+        time.sleep(0.02)
+    second = run_cli(["simulate", circle, "-p", "case6", "-o", output, "--no-plots",
+                      "--stop-time", "30"], second_case)
+    one_error_line(second, "in use by another run", "pid ")
+    first_run = finish(first, first_case, started)
+    assert first_run.returncode == 0, first_run.text
+    summary = json.loads((output / "summary.json").read_text())
+    assert summary["parameter_set"] == "case1" and summary["complete"]
+    assert summary["simulated_time_s"] == 30.0
+
+
+def test_runs_that_differ_get_different_default_folders():
+    plain = default_output_dir(Path("ssp/circle.ssp"), None)
+    assert plain == Path("results/circle")
+    assert default_output_dir(Path("ssp/circle.ssp"), "case1") == Path("results/circle-case1")
+    variants = {default_output_dir(Path("ssp/circle.ssp"), None, overrides, **options)
+                for overrides, options in [
+                    (["guidance.Delta=3"], {}), (["guidance.Delta=4"], {}),
+                    ((), {"stop_time": 10.0}), ((), {"algorithm": "jacobi"})]}
+    assert len(variants) == 4 and plain not in variants
+    assert default_output_dir(Path("ssp/circle.ssp"), None, (), algorithm="gauss-seidel") == \
+        plain
+
+
+@pytest.mark.parametrize("options, fragments", [
+    (["--step-size", "1e-320"], ["step_size", "more than", "steps"]),
+    (["--stop-time", "1e308"], ["step_size", "more than", "steps"]),
+    (["--set", "guidance.path=circle(\udcff"], ["guidance.path", "not valid UTF-8"]),
+])
+def test_what_cannot_be_simulated_is_refused_before_any_step(circle, tmp_path, options,
+                                                             fragments):
+    run = run_cli(["simulate", circle, "-o", "out", "--no-plots", *options], tmp_path)
+    one_error_line(run, *fragments)
+    assert not (tmp_path / "out" / "results.csv").exists()
+    assert leftover_temporary_folders(tmp_path) == []
+
+
+def test_a_time_the_step_cannot_resolve_is_bad_input(circle, tmp_path):
+    from orchestrator import simulate
+    with pytest.raises(ParameterError, match="cannot be represented"):
+        simulate(circle, start_time=1e17, stop_time=1e17 + 32, output_dir=tmp_path / "out",
+                 make_plots=False, log=lambda _m: None)
+
+
+@pytest.mark.parametrize("make_bad", ["folder", "dangling symlink"])
+def test_a_summary_path_that_cannot_be_a_file_is_refused_before_the_run(circle, tmp_path,
+                                                                        make_bad):
+    output = tmp_path / "out"
+    output.mkdir()
+    elsewhere = tmp_path / "elsewhere.json"
+    if make_bad == "folder":
+        (output / "summary.json").mkdir()
+    else:
+        (output / "summary.json").symlink_to(elsewhere)
+    run = run_cli(["simulate", circle, "-o", output, "--no-plots", "--stop-time", "1"],
+                  tmp_path)
+    if make_bad == "folder":
+        one_error_line(run, "summary.json")
+        assert not (output / "results.csv").exists()
+    else:   # the stale link is removed, never followed: nothing is written outside
+        assert run.returncode == 0, run.text
+        assert not elsewhere.exists() and not (output / "summary.json").is_symlink()
