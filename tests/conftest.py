@@ -13,7 +13,7 @@ import pytest  # noqa: E402
 
 from orchestrator.core import pythonfmu_exit  # noqa: E402
 
-# the test process loads pythonfmu FMUs itself: guard its exit (orchestrator/pythonfmu_exit.py)
+# the test process loads pythonfmu FMUs itself: guard its exit (orchestrator/core/pythonfmu_exit.py)
 pythonfmu_exit.install()
 
 

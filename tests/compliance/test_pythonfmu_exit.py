@@ -1,5 +1,5 @@
 """pythonfmu 0.7.0's export library releases its interpreter state twice at process exit
-(orchestrator/pythonfmu_exit.py says how); the intermittent "corrupted double-linked list"
+(orchestrator/core/pythonfmu_exit.py says how); the intermittent "corrupted double-linked list"
 abort of `orchestrator crosscheck` and the segfaults of third-party hosts at exit were this.
 
 Whether the double release crashes depends on the heap, so a crash cannot be provoked at

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from orchestrator.core import pythonfmu_exit
 
-pythonfmu_exit.install()   # pythonfmu 0.7.0's exit-time fault (orchestrator/pythonfmu_exit.py)
+pythonfmu_exit.install()   # pythonfmu 0.7.0's exit-time fault (orchestrator/core/pythonfmu_exit.py)
 
 
 def preload_tbb():

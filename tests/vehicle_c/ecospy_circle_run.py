@@ -10,7 +10,7 @@ import sys
 
 from orchestrator.core import pythonfmu_exit
 
-pythonfmu_exit.install()   # pythonfmu 0.7.0's exit-time fault (orchestrator/pythonfmu_exit.py)
+pythonfmu_exit.install()   # pythonfmu 0.7.0's exit-time fault (orchestrator/core/pythonfmu_exit.py)
 
 
 def trajectory(archive, stop_time, step_size, variables):

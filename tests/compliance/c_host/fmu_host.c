@@ -99,7 +99,7 @@ int main(int argc, char **argv)
     fmi2FreeInstance(c);
     /* pythonfmu 0.7.0 releases its interpreter state twice at exit (static destructor, then
        its ELF destructor finalizePythonInterpreter): calling that function first, while the
-       state is intact, leaves nothing for exit to release (orchestrator/pythonfmu_exit.py) */
+       state is intact, leaves nothing for exit to release (orchestrator/core/pythonfmu_exit.py) */
     void (*finalize)(void) = (void (*)(void))dlsym(library, "finalizePythonInterpreter");
     if (finalize) finalize();
     free(outputs);
