@@ -99,7 +99,7 @@ def load_interface(folder: Path):
     path = folder / f"{prefix}interface.py"
     spec = importlib.util.spec_from_file_location(f"{prefix}interface", path)
     module = importlib.util.module_from_spec(spec)
-    sys.path.insert(0, str(folder))  # the table may import its model's defaults
+    sys.path.insert(0, str(folder))  # the table may import the block's other modules
     try:
         spec.loader.exec_module(module)
     finally:
@@ -110,16 +110,17 @@ def load_interface(folder: Path):
 def complete_model_description(xml: bytes, interface) -> ET.Element:
     """Add units, ranges, descriptions and the ModelStructure to pythonfmu's description."""
     root = ET.fromstring(xml)
-    table = {row[0]: row for row in interface.VARIABLES}
+    table = {row.name: row for row in interface.VARIABLES}
     variables = root.find("ModelVariables")
     index = {}
     used_units = []
     for i, sv in enumerate(variables.findall("ScalarVariable"), start=1):
         name = sv.get("name")
         index[name] = i
-        _n, _type, _causality, _var, start, unit, vmin, vmax, text = table[name]
-        if text:
-            sv.set("description", text)
+        row = table[name]
+        start, unit = row.start, row.unit
+        if row.description:
+            sv.set("description", row.description)
         typed = sv[0]
         if typed.get("start") is not None and typed.tag == "Real":
             # pythonfmu writes 16 significant digits; repr round-trips the float exactly
@@ -130,7 +131,7 @@ def complete_model_description(xml: bytes, interface) -> ET.Element:
                 used_units.append(unit)
         if typed.tag in ("Real", "Integer"):
             convert = float if typed.tag == "Real" else int
-            for key, bound in (("min", vmin), ("max", vmax)):
+            for key, bound in (("min", row.min), ("max", row.max)):
                 if bound is not None:
                     typed.set(key, repr(convert(bound)))
     # UnitDefinitions come right after CoSimulation (FMI 2.0 schema order).
@@ -144,7 +145,7 @@ def complete_model_description(xml: bytes, interface) -> ET.Element:
     structure = root.find("ModelStructure")
     for child in list(structure):
         structure.remove(child)
-    outputs = [r[0] for r in interface.VARIABLES if r[2] == "output"]
+    outputs = [row.name for row in interface.VARIABLES if row.causality == "output"]
     if outputs:
         # No direct feed-through: outputs change only in do_step (pythonfmu), so at a
         # communication point they depend on no input.
