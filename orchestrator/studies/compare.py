@@ -1,9 +1,10 @@
 """`orchestrator compare`: one system, several guidance laws, side by side.
 
 Every law runs the same SSP archive with the same parameter set, overrides and experiment; only
-the guidance's `law` parameter differs (guidance.fmu: 0 LOS, 1 ALOS, 2 ILOS, 3 ELOS, 4 IELOS;
-each law reads its own gains, `l_alos`, `sigma_ilos`, `k_eso`, `r_td`, `h_td`, from the set).
-The guidance component is the one whose FMU declares an Integer parameter `law`.
+the guidance's `law` parameter differs (each law reads its own gains, `l_alos`, `sigma_ilos`,
+`k_eso`, `r_td`, `h_td`, from the set). The guidance component is the one whose FMU declares an
+Integer parameter `law`; the laws and their codes are the ones that parameter's description
+lists (guidance_laws.law_codes; for guidance.fmu: los, alos, ilos, elos, ielos).
 
 Output folder: one sub-folder per law with that run's results.csv and summary.json (as
 `simulate` writes them), then compare.md (table and figures), compare.json (every number) and
@@ -14,18 +15,17 @@ import json
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
-from fmpy import read_model_description
+from typing import NamedTuple
 
 from .. import api
-from ..core import master, parameters, results, ssp
-from . import workers
+from ..core import master, parameters, ssp
+from ..core.modeldescription import model_description
+from . import measures, workers
+from .guidance_laws import law_codes, law_parameter
 from ..core.errors import (InitializationRefused, OrchestratorError, ParameterError, RunInterrupted,
                      SimulationError)
-from .workers import run_each
+from .workers import check_worker_count, run_each
 
-LAW_CODES = {"los": 0, "alos": 1, "ilos": 2, "elos": 3, "ielos": 4}  # guidance.fmu's `law`
 MAX_SERIES_POINTS = 3000   # per law, for the figures
 
 
@@ -44,97 +44,84 @@ class LawRun:
     plots: bool
 
 
+class Guidance(NamedTuple):
+    """The system's guidance component and the laws its FMU declares (name -> `law` code)."""
+    component: str
+    law_codes: dict[str, int]
+
+
 def parse_laws(text: str) -> list[str]:
-    """'los,ielos' -> ['los', 'ielos']; unknown or repeated names are refused."""
+    """'los,ielos' -> ['los', 'ielos']; an empty or repeated name is refused (unknown names by
+    `check_laws`, once the guidance FMU's laws are known)."""
     laws = [name.strip().lower() for name in text.split(",") if name.strip()]
-    unknown = [name for name in laws if name not in LAW_CODES]
-    if unknown or not laws:
-        raise ParameterError(f"unknown guidance law(s) {', '.join(unknown) or '(none)'}: "
-                             f"choose from {', '.join(LAW_CODES)}", element="--laws", value=text)
+    if not laws:
+        raise ParameterError("no guidance law named", element="--laws", value=text)
     if len(set(laws)) != len(laws):
         raise ParameterError("a law is named twice", element="--laws", value=text)
     return laws
 
 
-def guidance_component(archive: Path, parameter_set, overrides, settings: dict) -> str:
-    """The component whose FMU has an Integer parameter `law`. The set, the overrides and the
-    experiment settings are checked here, once, so that bad input stops before any run."""
+def check_laws(laws: list[str], codes: dict[str, int]) -> None:
+    """Refuse the laws the guidance FMU does not declare."""
+    unknown = [name for name in laws if name not in codes]
+    if unknown:
+        raise ParameterError(f"unknown guidance law(s) {', '.join(unknown)}: "
+                             f"choose from {', '.join(codes)}", element="--laws",
+                             value=",".join(laws))
+
+
+def guidance_component(archive: Path, parameter_set, overrides, settings: dict) -> Guidance:
+    """The component whose FMU has an Integer parameter `law`, with its law codes. The set, the
+    overrides and the experiment settings are checked here, once, so that bad input stops
+    before any run."""
     with tempfile.TemporaryDirectory(prefix="orchestrator_ssp_") as workdir:
         system = ssp.load_ssp(archive, Path(workdir))
         parameters.resolve_parameters(system, parameter_set, list(overrides))
         api.experiment_settings(system, **settings)
-        found = []
-        for name, component in system.components.items():
-            description = read_model_description(str(component.fmu_path))
-            if any(v.name == "law" and v.causality == "parameter" and v.type == "Integer"
-                   for v in description.modelVariables):
-                found.append(name)
+        found = [name for name, component in system.components.items()
+                 if law_parameter(model_description(component.fmu_path)) is not None]
+        if len(found) == 1:
+            component = system.components[found[0]]
+            codes = law_codes(component.fmu_path, label=f"{archive}: {component.source}")
     if len(found) != 1:
         what = "no component has" if not found else f"{len(found)} components have"
         raise OrchestratorError(f"{what} an Integer parameter 'law' (a guidance FMU): compare "
                                 f"needs exactly one", file=archive, value=found or None)
-    guidance = found[0]
     for override in overrides:
-        if override.split("=", 1)[0].strip() == f"{guidance}.law":
+        if override.split("=", 1)[0].strip() == f"{found[0]}.law":
             raise ParameterError("compare sets the law itself: use --laws", element="--set",
                                  value=override)
-    return guidance
+    return Guidance(found[0], codes)
 
 
-def downsampled(columns: dict, names: dict) -> dict:
-    """A few thousand samples of the columns the figures use ({key: variable})."""
-    t = columns.get("time")
-    if t is None or len(t) == 0:
-        return {}
-    every = max(1, int(np.ceil(len(t) / MAX_SERIES_POINTS)))
-    out = {"time": t[::every].tolist()}
-    for key, (variable, preferred) in names.items():
-        column = results.find_column(columns, variable, preferred)
-        if column is not None:
-            out[key] = columns[column][::every].tolist()
-    return out
-
-
-SERIES = {"x": ("x", ("vehicle",)), "y": ("y", ("vehicle",)), "x_p": ("x_p", ("guidance",)),
-          "y_p": ("y_p", ("guidance",)), "x_e": ("x_e", ("guidance",)),
-          "y_e": ("y_e", ("guidance",)), "tau_N": ("tau_N", ("autopilot",))}
-
-
-def yaw_rate_std_settled(columns: dict, settling_time: float) -> float | None:
-    """Standard deviation of the yaw rate after the settling time [deg/s]: 0 in a steady turn,
-    large when the heading keeps oscillating."""
-    t, name = columns.get("time"), results.find_column(columns, "r", ("vehicle",))
-    if t is None or len(t) == 0 or name is None:
-        return None
-    settled = t >= t[0] + settling_time
-    return float(np.degrees(np.std(columns[name][settled]))) if settled.any() else None
+SERIES = {key: measures.Column(key, component) for key, component in (
+    ("x", "vehicle"), ("y", "vehicle"), ("x_p", "guidance"), ("y_p", "guidance"),
+    ("x_e", "guidance"), ("y_e", "guidance"), ("tau_N", "autopilot"))}
 
 
 def execute(run: LawRun) -> dict:
     """Run one law (in a worker process of its own); its summary, measures and series."""
     outcome = {"law": run.law, "folder": run.folder}
-    folder = Path(run.folder)
     # Ctrl-C reaches the workers too: as in `simulate`, it asks the master to stop between
     # steps, never inside an FMU's code (in a pythonfmu FMU that would be a Fatal error)
     stop_request = workers.stop_request()
     try:
         done = api.simulate(run.archive, run.parameter_set, stop_time=run.stop_time,
                             step_size=run.step_size, algorithm=run.algorithm,
-                            overrides=list(run.overrides), output_dir=folder,
+                            overrides=list(run.overrides), output_dir=Path(run.folder),
                             make_plots=run.plots, settling_time=run.settling_time,
                             log=lambda _message: None, stop_request=stop_request)
-        columns = done.columns
-        outcome["summary"] = done.summary
-    except (SimulationError, InitializationRefused) as error:
+    except (SimulationError, InitializationRefused) as error:   # RunInterrupted included
         outcome["error"] = str(error)
         outcome["exit_code"] = error.exit_code
-        partial = folder / results.INCOMPLETE_NAME
-        columns = results.read_csv(partial) if partial.exists() else {}
-        summary_path = folder / "summary.json"   # the failed run's, written by simulate
-        if summary_path.exists():
-            outcome["summary"] = json.loads(summary_path.read_text())
-    outcome["r_std_settled_deg_s"] = yaw_rate_std_settled(columns, run.settling_time)
-    outcome["series"] = downsampled(columns, SERIES)
+        done = error.results   # what the run computed up to the failure (None: no run)
+    columns = {} if done is None else done.columns
+    if done is not None:
+        outcome["summary"] = done.summary
+    outcome["r_std_settled_deg_s"] = measures.yaw_rate_std_deg_s(
+        columns, measures.after_settling(run.settling_time))
+    outcome["series"] = measures.downsampled(
+        columns, SERIES, measures.stride_for_points(columns, MAX_SERIES_POINTS))
     return outcome
 
 
@@ -153,26 +140,32 @@ def run_in_workers(runs: list[LawRun], workers: int, log) -> tuple[dict[str, dic
             for run, outcome in zip(runs, outcomes)}, interrupted
 
 
-def compare(ssp_path, laws, *, parameter_set=None, overrides=(), output_dir,
+def compare(ssp_path, laws=None, *, parameter_set=None, overrides=(), output_dir,
             stop_time=None, step_size=None, algorithm="gauss-seidel",
             settling_time=api.DEFAULT_SETTLING_TIME, workers=2, plots=False, log=print) -> dict:
-    """Run `laws` on the archive; write the comparison into `output_dir`; return its numbers.
+    """Run `laws` (names; None: every law the guidance FMU declares) on the archive; write the
+    comparison into `output_dir`; return its numbers.
     If a law's run failed, raises after writing everything: SimulationError (exit 3),
     InitializationRefused (exit 2: the FMU refused the values) or RunInterrupted (exit 130)."""
+    check_worker_count(workers)
     archive = api.ensure_built(Path(ssp_path), log=log)   # once, before the workers start
     guidance = guidance_component(archive, parameter_set, overrides, {
         "stop_time": stop_time, "step_size": step_size, "algorithm": algorithm})
+    laws = list(guidance.law_codes) if laws is None else list(laws)
+    check_laws(laws, guidance.law_codes)
     folder = Path(output_dir)
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise OrchestratorError(f"cannot create the output folder: {error}", file=folder) \
             from None
+    log(f"comparing {', '.join(laws)} on {ssp_path} ({workers} worker processes)")
     runs = [LawRun(law, str(archive), parameter_set,
-                   (*overrides, f"{guidance}.law={LAW_CODES[law]}"), str(folder / law),
+                   (*overrides, f"{guidance.component}.law={guidance.law_codes[law]}"),
+                   str(folder / law),
                    stop_time, step_size, algorithm, settling_time, plots) for law in laws]
     outcomes, interrupted = run_in_workers(runs, workers, log)
-    report = {"ssp": str(archive), "guidance": guidance, "parameter_set": parameter_set,
+    report = {"ssp": str(archive), "guidance": guidance.component, "parameter_set": parameter_set,
               "overrides": list(overrides), "algorithm": algorithm,
               "settling_time_s": settling_time,
               "laws": {law: {k: v for k, v in outcomes[law].items() if k != "series"}
@@ -311,12 +304,9 @@ def _save(fig, folder: Path, name: str, plt) -> str:
 
 def cmd_compare(args) -> int:
     log = args.log
-    if args.workers < 1:
-        raise ParameterError("must be >= 1", element="--workers", value=args.workers)
-    laws = parse_laws(args.laws)
+    laws = None if args.laws is None else parse_laws(args.laws)
     folder = args.output or str(api.default_output_dir(Path(args.ssp), args.parameter_set)) \
         + "-compare"
-    log(f"comparing {', '.join(laws)} on {args.ssp} ({args.workers} worker processes)")
     try:
         report = compare(args.ssp, laws, parameter_set=args.parameter_set,
                          overrides=args.set or [], output_dir=folder,
@@ -338,8 +328,9 @@ def add_parser(subparsers) -> None:
     p = subparsers.add_parser("compare", help="run one system under several guidance laws "
                               "and compare them (table, figures)")
     p.add_argument("ssp", help="the .ssp archive (built first if missing or out of date)")
-    p.add_argument("--laws", default=",".join(LAW_CODES),
-                   help=f"comma-separated laws (default: {','.join(LAW_CODES)})")
+    p.add_argument("--laws", help="comma-separated laws, e.g. los,ielos (default: every law "
+                   "the guidance FMU's `law` parameter lists: los,alos,ilos,elos,ielos for "
+                   "guidance.fmu)")
     p.add_argument("-p", "--parameter-set", help="named parameter set, the same for every law "
                    "(default: each component's first set)")
     p.add_argument("--set", action="append", metavar="COMPONENT.VARIABLE=VALUE",

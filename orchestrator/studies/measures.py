@@ -1,34 +1,191 @@
 """The measures of one AUH run, in one place: what `simulate`, `compare` and `reproduce`
-report (the core writes the time series; what they mean for path following is here)."""
+report (the core writes the time series; what they mean for path following is here).
+
+Every measure takes the run's result columns (component.variable -> samples on the run's
+uniform time grid) and a `Window` of those samples. Each study's window is part of its
+definition: `simulate` and `compare` measure after a settling time from the start
+(`after_settling`), the reproduction over the last 50 s (`last`). A measure whose column is
+absent, or whose window holds no sample, is None.
+"""
+from dataclasses import dataclass
+from typing import NamedTuple
+
 import numpy as np
 
 from ..core.results import find_column
 
 
+@dataclass(frozen=True)
+class Window:
+    """The samples a measure is taken over: those at least `after_start_s` after the first
+    sample, or those within `before_end_s` of the last one; neither given: every sample."""
+
+    after_start_s: float | None = None
+    before_end_s: float | None = None
+
+    def mask(self, t: np.ndarray) -> np.ndarray | None:
+        """Which samples of the time grid `t` [s] are in the window (None: all of them)."""
+        if self.after_start_s is not None:
+            return t >= t[0] + self.after_start_s
+        if self.before_end_s is not None:
+            return t >= t[-1] - self.before_end_s
+        return None
+
+
+WHOLE_RUN = Window()
+
+
+def after_settling(settling_time_s: float) -> Window:
+    """The samples from `settling_time_s` after the start of the run on."""
+    return Window(after_start_s=settling_time_s)
+
+
+def last(duration_s: float) -> Window:
+    """The samples of the last `duration_s` of the run."""
+    return Window(before_end_s=duration_s)
+
+
+class Column(NamedTuple):
+    """Where a measured variable is found: the output `variable`, preferably of `component`
+    (results.find_column), so that another plant with the same connector names works too."""
+
+    variable: str
+    component: str
+
+
+X_E = Column("x_e", "guidance")        # along-track error [m]
+Y_E = Column("y_e", "guidance")        # cross-track error [m]
+YAW_RATE = Column("r", "vehicle")      # [rad/s]
+TAU_N = Column("tau_N", "autopilot")   # realized yaw moment [N.m]
+TAU_N_DEMAND = Column("tau_N_demand", "autopilot")   # the heading controller's demand [N.m]
+
+
+def samples(columns: dict, column: Column, window: Window = WHOLE_RUN) -> np.ndarray | None:
+    """The column's samples in the window; None if the run has no such column or the window
+    holds no sample."""
+    t = columns.get("time")
+    name = find_column(columns, column.variable, (column.component,))
+    if t is None or len(t) == 0 or name is None:
+        return None
+    mask = window.mask(t)
+    if mask is None:
+        return columns[name]
+    return columns[name][mask] if mask.any() else None
+
+
+def mean_abs(columns: dict, column: Column, window: Window = WHOLE_RUN) -> float | None:
+    """Mean of |value| over the window's samples (the paper's MAE, section 4.2 / eq. 33)."""
+    values = samples(columns, column, window)
+    return None if values is None else float(np.mean(np.abs(values)))
+
+
+def max_abs(columns: dict, column: Column, window: Window = WHOLE_RUN) -> float | None:
+    """Largest |value| over the window's samples."""
+    values = samples(columns, column, window)
+    return None if values is None else float(np.max(np.abs(values)))
+
+
+def mae_m(columns: dict, error: Column, window: Window = WHOLE_RUN) -> float | None:
+    """MAE [m] of a path-following error (X_E or Y_E) over the window."""
+    return mean_abs(columns, error, window)
+
+
+def max_abs_y_e_m(columns: dict, window: Window = WHOLE_RUN) -> float | None:
+    """Largest |y_e| [m] over the window."""
+    return max_abs(columns, Y_E, window)
+
+
+def yaw_rate_std_deg_s(columns: dict, window: Window) -> float | None:
+    """Standard deviation of the yaw rate r over the window [deg/s]: 0 in a steady turn,
+    large when the heading keeps oscillating."""
+    values = samples(columns, YAW_RATE, window)
+    return None if values is None else float(np.degrees(np.std(values)))
+
+
+def mean_abs_tau_N_Nm(columns: dict, window: Window = WHOLE_RUN) -> float | None:
+    """Mean |tau_N| [N.m], the realized yaw moment: the control effort."""
+    return mean_abs(columns, TAU_N, window)
+
+
+def tau_N_saturated_fraction(columns: dict, window: Window = WHOLE_RUN,
+                             tolerance_Nm: float = 1e-6) -> float | None:
+    """Share of the samples where the heading controller asked for more yaw moment than the
+    propellers gave (|demand| > |realized| + tolerance)."""
+    realized = samples(columns, TAU_N, window)
+    demand = samples(columns, TAU_N_DEMAND, window)
+    if realized is None or demand is None:
+        return None
+    return float(np.mean(np.abs(demand) > np.abs(realized) + tolerance_Nm))
+
+
+def max_rate_deg_s(t, angle_rad, valid) -> float:
+    """Largest |d angle/dt| [deg/s] between consecutive samples (times `t` [s]) where both are
+    valid; the angle is unwrapped first (atan2 jumps by 2 pi are not rates)."""
+    rate = np.diff(np.unwrap(angle_rad)) / np.diff(t)
+    both = valid[1:] & valid[:-1]
+    return float(np.degrees(np.max(np.abs(rate[both])))) if both.any() else 0.0
+
+
+# ----------------------------------------------------------------------------------------------
+# Series for figures
+# ----------------------------------------------------------------------------------------------
+
+def stride_for_points(columns: dict, max_points: int) -> int:
+    """Every how many samples to keep so that at most `max_points` remain."""
+    t = columns.get("time")
+    return 1 if t is None else max(1, int(np.ceil(len(t) / max_points)))
+
+
+def stride_for_period(columns: dict, period_s: float) -> int:
+    """Every how many samples to keep for one sample every `period_s` [s] (the run's grid is
+    uniform: its first interval is its step)."""
+    t = columns.get("time")
+    if t is None or len(t) < 2:
+        return 1
+    return max(1, int(round(period_s / float(t[1] - t[0]))))
+
+
+def downsampled(columns: dict, series: dict[str, Column], stride: int) -> dict:
+    """Every `stride`-th sample of the time ("time") and of each column found ({key: Column}),
+    as lists for the figures; empty if the run has no sample."""
+    t = columns.get("time")
+    if t is None or len(t) == 0:
+        return {}
+    out = {"time": t[::stride].tolist()}
+    for key, column in series.items():
+        name = find_column(columns, column.variable, (column.component,))
+        if name is not None:
+            out[key] = columns[name][::stride].tolist()
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# The summary of `simulate`
+# ----------------------------------------------------------------------------------------------
+
 def summarize(columns: dict, settling_time: float) -> dict:
-    """MAE of x_e and y_e over the run and after `settling_time`, max |y_e| after settling,
+    """MAE of x_e and y_e over the run and after `settling_time` [s], max |y_e| after settling,
     mean |tau_N| (paper section 4.2: MAE = mean of |e| over samples on a uniform time grid)."""
     t = columns.get("time")
     out: dict = {"samples": 0 if t is None else int(len(t))}
     if t is None or len(t) == 0:
         return out
-    settled = t >= t[0] + settling_time
+    settled = after_settling(settling_time)
     out["settling_time_s"] = settling_time
-    for variable in ("x_e", "y_e"):
-        name = find_column(columns, variable, ("guidance",))
-        if name is None:
+    for variable, error in (("x_e", X_E), ("y_e", Y_E)):
+        whole = mae_m(columns, error)
+        if whole is None:
             continue
-        magnitude = np.abs(columns[name])
-        out[f"mae_{variable}_m"] = float(np.mean(magnitude))
-        if settled.any():
-            out[f"mae_{variable}_settled_m"] = float(np.mean(magnitude[settled]))
-            if variable == "y_e":
-                out["max_abs_y_e_settled_m"] = float(np.max(magnitude[settled]))
-    name = find_column(columns, "tau_N", ("autopilot",))
-    if name is not None:
-        out["mean_abs_tau_N_Nm"] = float(np.mean(np.abs(columns[name])))
+        out[f"mae_{variable}_m"] = whole
+        settled_mae = mae_m(columns, error, settled)
+        if settled_mae is not None:
+            out[f"mae_{variable}_settled_m"] = settled_mae
+            if error is Y_E:
+                out["max_abs_y_e_settled_m"] = max_abs_y_e_m(columns, settled)
+    tau = mean_abs_tau_N_Nm(columns)
+    if tau is not None:
+        out["mean_abs_tau_N_Nm"] = tau
     return out
-
 
 
 def format_summary(summary: dict) -> str:

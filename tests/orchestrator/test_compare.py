@@ -146,3 +146,32 @@ def test_ctrl_c_at_any_moment_of_the_workers_life_shows_no_traceback(built, tmp_
     assert process.returncode in (130, 0), stderr   # 0: every run ended before the signal
     if process.returncode == 130:
         assert "interrupted" in stderr
+
+
+def test_the_laws_and_their_codes_come_from_the_guidance_fmus_description(built):
+    """The codes of guidance.fmu's `law` parameter (fmus/guidance/README.md): the numbers in
+    brackets of its description ("eq. 31, Fossen 2015") are not codes."""
+    from orchestrator.studies.guidance_laws import law_codes
+    assert law_codes(built["fmus"]["guidance.fmu"]) == {
+        "los": 0, "alos": 1, "ilos": 2, "elos": 3, "ielos": 4}
+
+
+def test_a_law_description_without_codes_is_refused_naming_file_element_and_value(
+        built, tmp_path):
+    import zipfile
+
+    from orchestrator.core.errors import OrchestratorError
+    from orchestrator.studies.guidance_laws import law_codes
+    folder = tmp_path / "guidance"          # an extracted FMU, its description without codes
+    with zipfile.ZipFile(built["fmus"]["guidance.fmu"]) as fmu:
+        fmu.extractall(folder)
+    description = folder / "modelDescription.xml"
+    text = description.read_text()
+    start = text.index('description="Guidance law:')
+    end = text.index('"', start + len('description="'))
+    description.write_text(text[:start] + 'description="Guidance law"' + text[end + 1:])
+    with pytest.raises(OrchestratorError) as error:
+        law_codes(folder)
+    message = str(error.value)
+    assert str(folder) in message and "ScalarVariable 'law'" in message
+    assert "(value: 'Guidance law')" in message
