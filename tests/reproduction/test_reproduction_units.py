@@ -220,3 +220,56 @@ def test_alos_adaptation_time_is_the_slow_root_of_its_linearisation():
     """s^2 + (U/Delta) s + l U^2: for l U Delta^2 << 1 the slow root is about l U Delta."""
     time_s = reproduce.alos_adaptation_time_s(0.005, 0.5, 2.0)
     assert time_s == pytest.approx(1.0 / (0.005 * 0.5 * 2.0), rel=0.03)
+
+
+# ------------------------------------------------------------------ one set of run measures
+
+
+def test_each_study_keeps_its_own_window_of_the_shared_measures():
+    """`simulate`/`compare` measure after a settling time from the start, the reproduction over
+    the last 50 s: on y_e = t/100 m over 0..200 s the settled MAE after 50 s is the mean of
+    0.5..2 (1.25 m), the last-50-s MAE the mean of 1.5..2 (1.75 m), max |y_e| 2 m in both."""
+    from orchestrator.studies import measures
+    t = np.arange(0.0, 200.0 + 1e-9, 0.01)
+    columns = synthetic_columns(t, **{"guidance.y_e": t / 100.0,
+                                      "vehicle.r": np.where(t < 140.0, 0.0, 0.1)})
+    summary = measures.summarize(columns, 50.0)
+    metrics = reproduce.run_metrics(columns)
+    assert summary["mae_y_e_settled_m"] == pytest.approx(1.25, rel=1e-4)
+    assert metrics["mae_y_e_last_m"] == pytest.approx(1.75, rel=1e-4)
+    assert summary["mae_y_e_m"] == metrics["mae_y_e_m"] == pytest.approx(1.0, rel=1e-4)
+    assert summary["max_abs_y_e_settled_m"] == metrics["max_abs_y_e_last_m"]
+    assert metrics["max_abs_y_e_last_m"] == pytest.approx(2.0, rel=1e-12)
+    # r steps to 0.1 rad/s at 140 s: constant over the last 50 s; after 50 s, 40 % of the
+    # samples at 0.1, so its std is 0.1 sqrt(0.4 x 0.6)
+    assert metrics["r_std_last_deg_s"] == pytest.approx(0.0, abs=1e-9)
+    settled_std = measures.yaw_rate_std_deg_s(columns, measures.after_settling(50.0))
+    assert settled_std == pytest.approx(math.degrees(0.1 * math.sqrt(0.4 * 0.6)), rel=1e-3)
+
+
+def test_series_for_figures_are_downsampled_by_period_or_by_count():
+    from orchestrator.studies import measures
+    t = np.arange(0.0, 10.0, 0.01)                  # 1000 samples
+    columns = synthetic_columns(t, **{"guidance.y_e": t})
+    series = {"y_e": measures.Y_E, "nosuch": measures.Column("nosuch", "guidance")}
+    by_period = measures.downsampled(columns, series,
+                                     measures.stride_for_period(columns, 0.1))
+    assert len(by_period["time"]) == 100 and by_period["y_e"][1] == pytest.approx(0.1)
+    assert "nosuch" not in by_period
+    by_count = measures.downsampled(columns, series, measures.stride_for_points(columns, 300))
+    assert len(by_count["time"]) == 250            # every 4th: no more than 300
+    assert measures.downsampled({}, series, 1) == {}
+
+
+def test_workers_below_one_is_the_same_bad_input_for_compare_and_reproduce(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2]
+    for command in (["reproduce", "--quick"], ["compare", "ssp/circle.ssp"]):
+        run = subprocess.run([sys.executable, "-m", "orchestrator", *command, "--workers", "0",
+                              "-o", str(tmp_path / command[0])], cwd=root,
+                             capture_output=True, text=True, timeout=300)
+        assert run.returncode == 2, run.stderr
+        assert "error: --workers: must be >= 1 (value: 0)" in run.stderr
+        assert not (tmp_path / command[0]).exists()

@@ -1,0 +1,208 @@
+"""The run plan: which simulations the report needs (`plan`), each a `RunSpec`.
+
+The six cases of the paper (ssp/circle.ssp, sets case1..case6, 150 s) at the SSD's step h and
+at h/2; ELOS/IELOS with the ESO fed the measured heading; a sweep of the ESO bandwidth k for
+ELOS and IELOS; the laws (with ILOS) in ocean currents; the pool scenario (ssp/pool.ssp) from
+several start points of its 3 m x 5 m start patch; and, in the full report only, the start at
+rest, a heading loop of twice the bandwidth, and the guidance driving the kinematic plant with a
+near-ideal heading (ssp/circle_kinematic.ssp, the paper's Assumption 1). `--quick` keeps the six
+cases and their step halving unchanged (the criteria are about them) and takes fewer sweep
+points, currents and pool start points: the CI version.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import NamedTuple
+
+from ... import api
+from ...builder import build
+from .paper import CASES
+
+CIRCLE_SSP = build.SSP_DIR / "circle.ssp"
+POOL_SSP = build.SSP_DIR / "pool.ssp"
+KINEMATIC_SSP = build.SSP_DIR / "circle_kinematic.ssp"   # guidance + kinematic plant, no autopilot
+ARCHIVES = {"circle": CIRCLE_SSP, "pool": POOL_SSP, "circle_kinematic": KINEMATIC_SSP}
+GUIDANCE_FMU = build.BUILD_DIR / "guidance.fmu"   # its `law` parameter lists the law codes
+
+SWEEP_K_FULL = {"ELOS": (0.1, 0.2, 0.5, 1.0, 2.0, 10.0), "IELOS": (0.1, 0.2, 0.5, 1.0, 2.0, 10.0)}
+SWEEP_K_QUICK = {"ELOS": (0.1, 2.0, 10.0), "IELOS": (2.0, 10.0)}   # IELOS: cases 6 and 5
+SWEEP_K_MEASURED_FULL = (0.1, 0.5, 2.0, 10.0)
+ESO_MEASURED_CASES_FULL = (3, 4, 5, 6)
+ESO_MEASURED_CASES_QUICK = (3, 6)
+CURRENT_SPEEDS_FULL = (0.1, 0.2)                   # m/s (0 is the cases themselves)
+CURRENT_SPEEDS_QUICK = (0.2,)
+CURRENT_DIRECTIONS_FULL_DEG = (0.0, 120.0, 240.0)  # towards, from north, clockwise
+CURRENT_DIRECTIONS_QUICK_DEG = (90.0,)
+
+
+class CurrentLaw(NamedTuple):
+    """A law run in currents: the paper's parameter set, with another law of the guidance FMU
+    (its name; None: the set's own)."""
+    parameter_set: str
+    law: str | None = None
+
+
+# Laws under current: the paper's sets (ILOS: case 1's Delta and kappa with the law ILOS).
+# ALOS is left out: with l = 0.005 it adapts in about 200 s and stays within 5 % of LOS.
+CURRENT_LAWS = {"LOS": CurrentLaw("case1"), "ILOS": CurrentLaw("case1", "ilos"),
+                "ELOS k=10": CurrentLaw("case3"), "IELOS k=2": CurrentLaw("case6")}
+CURRENT_LAWS_QUICK = ("LOS", "ILOS", "IELOS k=2")
+# Pool start points: the patch (ssp/pool/resources/vehicle_pool.ssv) is 3 m across the path
+# (north, x = 8.5 .. 11.5 m) by 5 m along it (east, y = -2.5 .. 2.5 m), centred on w(0) = 0.
+POOL_STARTS_FULL = {"centre": (10.0, 0.0), "inner-west": (8.5, -2.5), "outer-east": (11.5, 2.5),
+                    "inner-east": (8.5, 2.5), "outer-west": (11.5, -2.5)}
+POOL_STARTS_QUICK = ("centre",)
+POOL_STARTS_FULL_USED = ("centre", "inner-west", "outer-east")
+POOL_LAWS = ("LOS", "ALOS", "ELOS", "IELOS")
+# Near the paper's Assumption 1 (full mode): the guidance drives the kinematic plant
+# (ssp/circle_kinematic.ssp) whose heading follows psi_d with a lag of 0.1 s instead of its
+# default 2.5 s, while its course still lags the heading by the vehicle's 2.78 s
+# (fmus/kinematic_vehicle/README.md); it starts at 0.5 m/s like the circle's vehicle.
+NEAR_IDEAL_PLANT = ("vehicle.T_psi=0.1", "vehicle.U0=0.5")
+KINEMATIC_CASES = {1: ("los", ()), 3: ("elos", ()),
+                   4: ("elos", ("guidance.k_eso=2.0", "guidance.kappa=0.3")),
+                   5: ("ielos", ("guidance.k_eso=10.0",)), 6: ("ielos", ())}
+# A faster heading loop (full mode): the autopilot's own design rule (fmus/autopilot/README.md,
+# "Tuning": poles (s^2 + 2 zeta wn s + wn^2)(s + wn/10), zeta = 1, on m66 = 334.125 kg.m2 and
+# N_r = 30 N.m.s) at wn = 2 rad/s instead of 1: Kp = m66 (wn^2 + 2 zeta wn p), Ki = m66 wn^2 p,
+# Kd = m66 (2 zeta wn + p) - N_r with p = wn/10.
+HEADING_WN_FAST = 2.0
+_M66, _N_R, _P = 334.125, 30.0, HEADING_WN_FAST / 10.0
+_WN = HEADING_WN_FAST
+FAST_HEADING_GAINS = (f"autopilot.Kp_psi={_M66 * (_WN ** 2 + 2 * _WN * _P)!r}",   # 1603.8
+                      f"autopilot.Ki_psi={_M66 * _WN ** 2 * _P!r}",               # 267.3
+                      f"autopilot.Kd_psi={_M66 * (2 * _WN + _P) - _N_R!r}")       # 1373.3
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One simulation: an SSP, a parameter set, overrides, the step; hashable (runs are shared
+    between report items: the sweep's k = 10 point of ELOS is case 3 itself)."""
+
+    ssp: str                       # a key of ARCHIVES
+    parameter_set: str
+    overrides: tuple = ()
+    step_size: float | None = None  # [s]; None: the SSD's
+    series: bool = False           # keep downsampled time series for the figures
+
+    @property
+    def archive(self) -> Path:
+        return ARCHIVES[self.ssp]
+
+    def label(self) -> str:
+        extra = " ".join(self.overrides)
+        step = "" if self.step_size is None else f" h={self.step_size:g}"
+        return f"{self.ssp}:{self.parameter_set}{step}{(' ' + extra) if extra else ''}"
+
+    def identity(self) -> tuple:
+        """What makes two specs the same run (whether series are kept does not)."""
+        return (self.ssp, self.parameter_set, self.overrides, self.step_size)
+
+
+def _circle(parameter_set, *overrides, step=None, series=False) -> RunSpec:
+    return RunSpec("circle", parameter_set, tuple(overrides), step, series)
+
+
+def circle_step_size() -> float:
+    """The circle SSD's communication step [s] (osp:FixedStepAlgorithm baseStepSize)."""
+    return float(api.inspect(CIRCLE_SSP)["default_experiment"]["step_size"])
+
+
+def plan(quick: bool, step: float, law_codes: dict[str, int]) -> dict[str, dict[str, RunSpec]]:
+    """Report item -> {point -> RunSpec}. Identical RunSpecs run once. `step` [s] is the
+    circle's communication step, `law_codes` the guidance FMU's (guidance_laws.law_codes)."""
+    items: dict[str, dict[str, RunSpec]] = {}
+    items["cases"] = {str(c): _circle(f"case{c}", series=True) for c in CASES}
+    items["halved"] = {str(c): _circle(f"case{c}", step=step / 2.0) for c in CASES}
+    items["eso_measured"] = {str(c): _circle(f"case{c}", "guidance.eso_heading=1")
+                             for c in (ESO_MEASURED_CASES_QUICK if quick
+                                       else ESO_MEASURED_CASES_FULL)}
+    items["sweep"] = _sweep(quick)
+    items["currents"] = _currents(quick, law_codes)
+    items["pool"] = _pool_starts(quick)
+    if not quick:
+        items["start_at_rest"] = {str(c): _circle(f"case{c}", "vehicle.u0=0.0")
+                                  for c in (1, 2, 3, 6)}
+        items["fast_heading"] = {str(c): _circle(f"case{c}", *FAST_HEADING_GAINS)
+                                 for c in (1, 3, 4, 5, 6)}
+        items["near_ideal_heading"] = {
+            str(c): RunSpec("circle_kinematic", law, (*NEAR_IDEAL_PLANT, *extra))
+            for c, (law, extra) in KINEMATIC_CASES.items()}
+    return items
+
+
+def _sweep(quick: bool) -> dict[str, RunSpec]:
+    """The ESO bandwidth sweep: 'LAW/heading/k', heading psi_d (as printed) or psi."""
+    sweep = {}
+    for law, ks in (SWEEP_K_QUICK if quick else SWEEP_K_FULL).items():
+        for k in ks:
+            sweep[f"{law}/psi_d/{k:g}"] = _k_point("case3" if law == "ELOS" else "case5", k, 0)
+    if not quick:
+        for k in SWEEP_K_MEASURED_FULL:
+            sweep[f"ELOS/psi/{k:g}"] = _k_point("case3", k, 1)
+            sweep[f"IELOS/psi/{k:g}"] = _k_point("case5", k, 1)
+    return sweep
+
+
+def _currents(quick: bool, law_codes: dict[str, int]) -> dict[str, RunSpec]:
+    """The laws in constant currents: 'LAW/speed [m/s]/direction [deg]'."""
+    currents = {}
+    speeds = CURRENT_SPEEDS_QUICK if quick else CURRENT_SPEEDS_FULL
+    directions = CURRENT_DIRECTIONS_QUICK_DEG if quick else CURRENT_DIRECTIONS_FULL_DEG
+    for name, law in CURRENT_LAWS.items():
+        if quick and name not in CURRENT_LAWS_QUICK:
+            continue
+        extra = () if law.law is None else (f"guidance.law={law_codes[law.law]}",)
+        currents[f"{name}/0/0"] = _circle(law.parameter_set, *extra)
+        for speed in speeds:
+            for direction in directions:
+                currents[f"{name}/{speed:g}/{direction:g}"] = _circle(
+                    law.parameter_set, *extra, f"vehicle.current_speed={speed!r}",
+                    f"vehicle.current_direction={math.radians(direction)!r}")
+    return currents
+
+
+def _pool_starts(quick: bool) -> dict[str, RunSpec]:
+    """The pool scenario per law and start point: 'LAW/start'."""
+    pool = {}
+    starts = POOL_STARTS_QUICK if quick else POOL_STARTS_FULL_USED
+    for law in POOL_LAWS:
+        for start in starts:
+            pool[f"{law}/{start}"] = _pool(law.lower(), start, series=start == "centre")
+    if not quick:
+        for start in starts:
+            pool[f"ELOS-measured/{start}"] = _pool("elos", start, "guidance.eso_heading=1",
+                                                   series=start == "centre")
+        pool["ILOS/centre"] = _pool("ilos", "centre", series=True)
+    return pool
+
+
+def _k_point(parameter_set, k, eso_heading) -> RunSpec:
+    """ELOS (case 3's set) or IELOS (case 5's) with Delta = 2, kappa = 10 and the ESO gain k.
+    Written so that the paper's own points are the cases' RunSpecs (no second run)."""
+    own_k = {"case3": 10.0, "case5": 10.0}[parameter_set]
+    overrides = [] if k == own_k else [f"guidance.k_eso={k!r}"]
+    if parameter_set == "case5" and k == 2.0:
+        parameter_set, overrides = "case6", []        # case 6 is IELOS k = 2, kappa = 10
+    if eso_heading:
+        overrides.append("guidance.eso_heading=1")
+    return _circle(parameter_set, *overrides, series=False)
+
+
+def _pool(parameter_set, start, *overrides, series=False) -> RunSpec:
+    x0, y0 = POOL_STARTS_FULL[start]
+    position = () if start == "centre" else (f"vehicle.x0={x0!r}", f"vehicle.y0={y0!r}")
+    return RunSpec("pool", parameter_set, tuple(position) + tuple(overrides), None, series)
+
+
+def unique_runs(items) -> list[RunSpec]:
+    """The distinct runs of a plan; a RunSpec asked for with and without series keeps them."""
+    by_identity: dict[tuple, RunSpec] = {}
+    for points in items.values():
+        for spec in points.values():
+            known = by_identity.get(spec.identity())
+            if known is None or (spec.series and not known.series):
+                by_identity[spec.identity()] = spec
+    return list(by_identity.values())

@@ -1,0 +1,58 @@
+"""Running the plan: one worker process per simulation (workers.run_each), each returning the
+run's metrics, and its downsampled series when the figures need them."""
+import shutil
+import tempfile
+import time as clock
+from pathlib import Path
+
+from ... import api
+from ...core.errors import SimulationError
+from .. import measures, workers
+from .metrics import run_metrics
+from .plan import RunSpec
+
+FIGURE_SAMPLE_S = 0.1             # time series kept for the figures: one sample every 0.1 s
+SERIES = {variable: measures.Column(variable, component) for variable, component in (
+    ("x", "vehicle"), ("y", "vehicle"), ("z", "vehicle"), ("x_e", "guidance"),
+    ("y_e", "guidance"), ("beta", "vehicle"), ("beta_hat", "guidance"), ("tau_N", "autopilot"),
+    ("r", "vehicle"))}
+
+
+def execute(spec: RunSpec) -> dict:
+    """Run one simulation in a scratch folder; return its metrics (and series if asked).
+
+    Runs in a worker process: loading and unloading pythonfmu FMUs many times in one process is
+    fragile, so every run gets a fresh process (max_tasks_per_child=1)."""
+    started = clock.monotonic()
+    folder = Path(tempfile.mkdtemp(prefix="auh_reproduce_"))
+    outcome = {"label": spec.label(), "complete": True}
+    try:
+        try:
+            run = api.simulate(spec.archive, spec.parameter_set, step_size=spec.step_size,
+                               overrides=list(spec.overrides), output_dir=folder,
+                               make_plots=False, log=lambda _message: None,
+                               stop_request=workers.stop_request())
+        except SimulationError as error:   # a run that fails is a result (the paper's "crash")
+            outcome.update(complete=False, error=str(error))
+            run = error.results            # what it computed up to the failure (None: no run)
+        columns = {} if run is None else run.columns
+        outcome.update(run_metrics(columns))
+        if spec.series and columns:
+            outcome["series"] = measures.downsampled(
+                columns, SERIES, measures.stride_for_period(columns, FIGURE_SAMPLE_S))
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    outcome["wall_time_s"] = clock.monotonic() - started
+    return outcome
+
+
+def run_all(specs: list[RunSpec], workers_count: int, log=print) -> dict[tuple, dict]:
+    """Run the specs in `workers_count` processes (workers.run_each), longest first; their
+    outcomes by RunSpec.identity()."""
+    ordered = sorted(specs, key=lambda s: (s.ssp != "pool", s.step_size or 1.0))
+    results, interrupted = workers.run_each(
+        execute, ordered, workers_count, label=RunSpec.label,
+        status=lambda o: f" ({o['wall_time_s']:.1f} s)", log=log)
+    if interrupted:
+        raise KeyboardInterrupt   # the report needs every run: the CLI says "interrupted"
+    return {spec.identity(): outcome for spec, outcome in zip(ordered, results)}
