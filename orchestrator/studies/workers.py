@@ -52,9 +52,13 @@ def _worker(function, item, channel) -> None:
     """The body of a worker process: its signals, the run, and its outcome sent back."""
     _start_worker()
     try:
-        channel.send(("result", function(item)))
+        outcome = ("result", function(item))
     except OrchestratorError as error:   # bad input: the parent stops everything
-        channel.send(("bad input", error))
+        outcome = ("bad input", error)
+    try:
+        channel.send(outcome)
+    except OSError:
+        pass   # the parent stopped waiting (a second Ctrl-C): nobody to tell
     finally:
         channel.close()
 
@@ -99,6 +103,26 @@ def _collect(running: _Running):
     return kind, value
 
 
+_POLL_S = 0.2   # how soon a signal is acted on while the workers run
+
+
+class _SignalCount:
+    """While the runs go on, SIGINT, SIGTERM and SIGHUP are counted here instead of raising
+    KeyboardInterrupt wherever the parent happens to be (starting a worker, reading a result):
+    the first cancels what has not started, the second ends the running workers."""
+
+    def __init__(self):
+        self.count = 0
+        self._previous = {signum: signal.signal(signum, self._count) for signum in _STOP_SIGNALS}
+
+    def _count(self, _signum, _frame) -> None:
+        self.count += 1
+
+    def restore(self) -> None:
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
+
+
 def run_each(function, items: list, workers: int, *, label, status, log) -> tuple[list, bool]:
     """function(item) for every item in `workers` processes; returns the results in the
     items' order and whether Ctrl-C (or SIGTERM) interrupted the runs.
@@ -111,24 +135,23 @@ def run_each(function, items: list, workers: int, *, label, status, log) -> tupl
     context = multiprocessing.get_context("spawn")
     resource_tracker.ensure_running()   # starting it later would unblock the signals
     results = [None] * len(items)
-    waiting, running, done, interrupted = list(range(len(items))), {}, 0, False
+    waiting, running, done, cancelled = list(range(len(items))), {}, 0, False
+    signals = _SignalCount()
     try:
         while waiting or running:
-            while waiting and len(running) < max(1, workers) and not interrupted:
-                started = _start(context, function, items, waiting.pop(0))
-                running[started.channel] = started
-            try:
-                ready = wait(list(running))
-            except KeyboardInterrupt:
-                if interrupted:   # a second Ctrl-C: stop now (the finally below ends them)
-                    log("  interrupted again: ending the running workers")
-                    break
+            if signals.count and not cancelled:
                 log("  interrupted: cancelling the runs not started")
-                interrupted, waiting = True, []
+                waiting, cancelled = [], True
                 for worker in running.values():   # as Ctrl-C in a terminal would
                     if worker.process.is_alive():
                         os.kill(worker.process.pid, signal.SIGINT)
-                continue
+            if signals.count > 1:   # a second one: stop now (the finally below ends them)
+                log("  interrupted again: ending the running workers")
+                break
+            while waiting and len(running) < max(1, workers):
+                started = _start(context, function, items, waiting.pop(0))
+                running[started.channel] = started
+            ready = wait(list(running), timeout=_POLL_S)
             for channel in ready:
                 worker = running.pop(channel)
                 kind, value = _collect(worker)
@@ -142,7 +165,8 @@ def run_each(function, items: list, workers: int, *, label, status, log) -> tupl
                 results[worker.index] = value
                 log(f"  [{done:3d}/{len(items)}] {name}{status(value)}")
     finally:
+        signals.restore()
         for worker in running.values():   # bad input or a second Ctrl-C: end the others
             worker.process.kill()
             worker.process.join()
-    return results, interrupted
+    return results, signals.count > 0

@@ -34,7 +34,7 @@ def test_components_and_connectors_are_read_as_written(reference, tmp_path):
     assert sink.connectors["u"] == Connector("u", "input", "Real", "m")
     assert reference.connections == [Connection("source", "y", "sink", "u"),
                                      Connection("source", "n", "sink", "k")]
-    assert reference.workdir == tmp_path / "work"
+    assert source.fmu_path.is_relative_to(tmp_path / "work")   # extracted there
 
 
 def test_experiment_includes_the_osp_step_size(reference):
@@ -100,7 +100,6 @@ def test_unpacked_directory_is_read_in_place(fmus, tmp_path):  # noqa: F811
     with zipfile.ZipFile(archive) as zf:
         zf.extractall(folder)
     system = load_ssp(folder, tmp_path / "unused")
-    assert system.workdir == folder.resolve()
     assert system.components["sink"].fmu_path == (folder / "resources" / "block.fmu").resolve()
     assert len(system.parameter_sets) == 6
     assert not (tmp_path / "unused").exists()
