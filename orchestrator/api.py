@@ -5,7 +5,7 @@ import tempfile
 from pathlib import Path
 
 from .core import checks, master, modeldescription, parameters, ssp
-from .core.errors import OrchestratorError
+from .core.errors import OrchestratorError, ParameterError
 from .core.run import default_output_dir, experiment_settings
 from .studies.run import DEFAULT_SETTLING_TIME, ensure_built, simulate
 
@@ -35,23 +35,35 @@ def inspect(ssp_path) -> dict:
 
 
 def validate(path) -> list[str]:
-    """Static checks of an FMU or an SSP archive; returns the problems (empty: clean)."""
+    """Static checks of an FMU or an SSP archive: every problem found, as lines (empty:
+    clean). Warnings come as lines starting "warning: " after the problems, each once.
+
+    Raises OrchestratorError only when the input cannot be read at all (no such file, not an
+    SSP archive, an SSD that does not parse)."""
     path = Path(path)
     if not path.exists():
         raise OrchestratorError("no such file", file=path)
     if path.suffix.lower() == ".fmu":
         return [f"{path}: {p}" for p in modeldescription.validate_fmu(path)]
-    problems = []
+    problems: list[str] = []
+    warnings: list[str] = []
     with tempfile.TemporaryDirectory(prefix="orchestrator_ssp_") as workdir:
         system = ssp.load_ssp(path, Path(workdir))
         for component in system.components.values():
-            problems += [f"{path}: {component.name} ({component.source}): {p}"
+            problems += [f"{component.name} ({component.source}): {p}"
                          for p in modeldescription.validate_fmu(component.fmu_path)]
-        values = parameters.resolve_parameters(system, None, [])
-        for name in system.set_names():
-            values = parameters.resolve_parameters(system, name, [])
-            problems += [f"{path}: parameter set {name}: warning: {w}"
-                         for w in checks.check_system(system, values)]
-        if not system.set_names():
-            problems += [f"{path}: warning: {w}" for w in checks.check_system(system, values)]
-    return problems
+        for name in system.set_names() or [None]:
+            try:
+                values = parameters.resolve_parameters(system, name, [])
+            except OrchestratorError as error:
+                problems.append(str(error))
+                continue
+            findings = checks.find_problems(system, values)
+            for error in findings.errors:   # the system's own problems: the same in every set
+                text = str(error) if name is None or not isinstance(error, ParameterError) \
+                    else f"parameter set {name}: {error}"
+                if text not in problems:
+                    problems.append(text)
+            warnings += [w for w in findings.warnings if w not in warnings]
+    return [f"{path}: {p}" for p in problems] + [f"{path}: warning: {w}" for w in warnings]
+

@@ -104,14 +104,15 @@ def cmd_inspect(args) -> int:
 def cmd_validate(args) -> int:
     status = 0
     for path in args.paths:
-        problems = api.validate(path)
+        lines = api.validate(path)
+        problems = [line for line in lines if not line.startswith(f"{path}: warning: ")]
         if problems:
             status = 1
             print(f"{path}: {len(problems)} problem(s)")
-            for problem in problems:
-                print(f"  {problem}")
         else:
             print(f"{path}: no problems found")
+        for line in lines:   # under the path's own heading: without the path again
+            print(f"  {line.removeprefix(f'{path}: ')}")
     return status
 
 

@@ -12,7 +12,7 @@ one, and each input fed by one connection at most.
 Values: the variable exists with causality parameter or input (and is not constant), and its
 value coerces (`parameters.coerce_value`). Inputs no connection feeds are warnings, not errors.
 """
-from .errors import ParameterError, SspError
+from .errors import OrchestratorError, ParameterError, SspError
 from .modeldescription import model_description, variable_unit
 from .parameters import coerce_value
 from .system import ParameterValue, System
@@ -24,97 +24,159 @@ KIND_TO_CAUSALITY = {"input": "input", "output": "output", "parameter": "paramet
 SETTABLE_CAUSALITIES = ("parameter", "input")
 
 
+class Findings:
+    """What the checks found: errors (raised at once, or collected for `validate`) and
+    warnings."""
+
+    def __init__(self, collect: bool):
+        self.collect = collect
+        self.errors: list[OrchestratorError] = []
+        self.warnings: list[str] = []
+
+    def error(self, error: OrchestratorError) -> None:
+        if not self.collect:
+            raise error
+        self.errors.append(error)
+
+
 def check_system(system: System, values: list[ParameterValue]) -> list[str]:
-    """Check connectors, connections and parameter values against the FMUs; return warnings."""
-    ssd = f"{system.archive}/{SSD_NAME}"
-    variables: dict[str, dict] = {}
-    for component in system.components.values():
-        label = f"{system.archive}/{component.source}"
-        md = model_description(component.fmu_path, label)
-        if md.fmiVersion != "2.0":
-            raise SspError("only FMI 2.0 FMUs are supported", file=label,
-                           element=f"component {component.name}", value=md.fmiVersion)
-        if md.coSimulation is None:
-            raise SspError("the FMU has no CoSimulation interface", file=label,
-                           element=f"component {component.name}", value=md.modelName)
-        by_name = {variable.name: variable for variable in md.modelVariables}
-        variables[component.name] = by_name
-        for connector in component.connectors.values():
-            element = f'ssd:Connector name="{connector.name}" in ssd:Component ' \
-                      f'name="{component.name}"'
-            variable = by_name.get(connector.name)
-            if variable is None:
-                raise SspError(f"connector not found among the variables of {label}", file=ssd,
-                               element=element, value=connector.name)
-            causality = KIND_TO_CAUSALITY.get(connector.kind)
-            if causality is None:
-                raise SspError("connector kind not supported with FMI 2.0", file=ssd,
-                               element=element, value=connector.kind)
-            if variable.causality != causality:
-                raise SspError(f"connector kind does not match the FMU's causality "
-                               f"{variable.causality!r}", file=ssd, element=element,
-                               value=connector.kind)
-            if variable.type != connector.type:
-                raise SspError(f"connector type does not match the FMU's type "
-                               f"{variable.type!r}", file=ssd, element=element,
-                               value=connector.type)
-            fmu_unit = variable_unit(variable)
-            if connector.unit and fmu_unit and connector.unit != fmu_unit:
-                raise SspError(f"connector unit does not match the FMU's unit {fmu_unit!r}",
-                               file=ssd, element=element, value=connector.unit)
+    """Check connectors, connections and parameter values against the FMUs; raise the first
+    error found; return the warnings."""
+    return _check(system, values, Findings(collect=False)).warnings
 
-    fed_by: dict[tuple[str, str], str] = {}
-    for connection in system.connections:
-        ends = []
-        for component, connector, expected in (
-                (connection.start_component, connection.start_connector, "output"),
-                (connection.end_component, connection.end_connector, "input")):
-            variable = variables[component][connector]
-            if variable.causality != expected:
-                raise SspError(f"connections go output -> input; {component}.{connector} is "
-                               f"{variable.causality!r}", file=ssd, element=str(connection),
-                               value=f"{component}.{connector}")
-            unit = variable_unit(variable) or system.components[component].connectors[
-                connector].unit
-            ends.append((variable.type, unit))
-        (start_type, start_unit), (end_type, end_unit) = ends
-        if start_type != end_type:
-            raise SspError("connection joins different types", file=ssd,
-                           element=str(connection), value=f"{start_type} -> {end_type}")
-        if start_unit and end_unit and start_unit != end_unit:
-            raise SspError("connection joins different units", file=ssd,
-                           element=str(connection), value=f"{start_unit} -> {end_unit}")
-        key = (connection.end_component, connection.end_connector)
-        if key in fed_by:
-            raise SspError(f"input connected more than once (also by {fed_by[key]})", file=ssd,
-                           element=str(connection), value=f"{key[0]}.{key[1]}")
-        fed_by[key] = str(connection)
 
-    bound: set[tuple[str, str]] = set()
-    for value in values:
-        by_name = variables.get(value.component)
-        element = f"{value.component}.{value.variable}"
-        if by_name is None:
-            raise ParameterError("no such component in the system", file=value.origin,
-                                 element=element, value=value.value)
-        variable = by_name.get(value.variable)
-        if variable is None:
-            raise ParameterError(f"no such variable in the FMU of component "
-                                 f"{value.component!r}", file=value.origin, element=element,
-                                 value=value.value)
-        if variable.causality not in SETTABLE_CAUSALITIES or variable.variability == "constant":
-            raise ParameterError(f"not settable before initialization (causality "
-                                 f"{variable.causality!r}, variability {variable.variability!r})",
-                                 file=value.origin, element=element, value=value.value)
-        coerce_value(value, variable)
-        bound.add((value.component, value.variable))
+def find_problems(system: System, values: list[ParameterValue]) -> Findings:
+    """Every error and warning the checks can find, none raised (for `validate`). An FMU that
+    cannot be read is an error of its own; its connectors are then not checked."""
+    return _check(system, values, Findings(collect=True))
 
-    warnings = []
+
+def _check(system: System, values: list[ParameterValue], findings: Findings) -> Findings:
+    variables = _fmu_variables(system, findings)
+    fed_by = _check_connections(system, variables, findings)
+    bound = _check_values(values, variables, findings)
     for component, by_name in variables.items():
         for variable in by_name.values():
             key = (component, variable.name)
             # An input given a value by a parameter set is held there on purpose: no warning.
             if variable.causality == "input" and key not in fed_by and key not in bound:
-                warnings.append(f"input {component}.{variable.name} is not connected: held at "
-                                f"its start value {variable.start}")
-    return warnings
+                findings.warnings.append(f"input {component}.{variable.name} is not connected: "
+                                         f"held at its start value {variable.start}")
+    return findings
+
+
+def _fmu_variables(system: System, findings: Findings) -> dict[str, dict]:
+    """component -> {variable name: fmpy ModelVariable}, its connectors checked against them."""
+    variables: dict[str, dict] = {}
+    for component in system.components.values():
+        label = f"{system.archive}/{component.source}"
+        try:
+            md = model_description(component.fmu_path, label)
+        except OrchestratorError as error:
+            findings.error(error)
+            continue
+        if md.fmiVersion != "2.0":
+            findings.error(SspError("only FMI 2.0 FMUs are supported", file=label,
+                                    element=f"component {component.name}",
+                                    value=md.fmiVersion))
+            continue
+        if md.coSimulation is None:
+            findings.error(SspError("the FMU has no CoSimulation interface", file=label,
+                                    element=f"component {component.name}",
+                                    value=md.modelName))
+            continue
+        variables[component.name] = {v.name: v for v in md.modelVariables}
+        for connector in component.connectors.values():
+            problem = _connector_problem(connector, variables[component.name].get(
+                connector.name), label)
+            if problem is not None:
+                message, value = problem
+                findings.error(SspError(message, file=f"{system.archive}/{SSD_NAME}",
+                                        element=f'ssd:Connector name="{connector.name}" in '
+                                                f'ssd:Component name="{component.name}"',
+                                        value=value))
+    return variables
+
+
+def _connector_problem(connector, variable, label: str) -> tuple[str, object] | None:
+    """(message, value) of what is wrong with one SSD connector, or None."""
+    if variable is None:
+        return f"connector not found among the variables of {label}", connector.name
+    causality = KIND_TO_CAUSALITY.get(connector.kind)
+    if causality is None:
+        return "connector kind not supported with FMI 2.0", connector.kind
+    if variable.causality != causality:
+        return (f"connector kind does not match the FMU's causality {variable.causality!r}",
+                connector.kind)
+    if variable.type != connector.type:
+        return f"connector type does not match the FMU's type {variable.type!r}", connector.type
+    fmu_unit = variable_unit(variable)
+    if connector.unit and fmu_unit and connector.unit != fmu_unit:
+        return f"connector unit does not match the FMU's unit {fmu_unit!r}", connector.unit
+    return None
+
+
+def _check_connections(system: System, variables: dict, findings: Findings) -> dict:
+    """Check every connection; return {(component, input): the connection feeding it}."""
+    ssd = f"{system.archive}/{SSD_NAME}"
+    fed_by: dict[tuple[str, str], str] = {}
+    for connection in system.connections:
+        def error(message, value):
+            findings.error(SspError(message, file=ssd, element=str(connection), value=value))
+        if connection.start_component == connection.end_component:
+            findings.warnings.append(f"{connection} connects {connection.start_component} to "
+                                     f"itself: a loop inside one FMU, delayed by a step")
+        ends = []
+        for component, connector, expected in (
+                (connection.start_component, connection.start_connector, "output"),
+                (connection.end_component, connection.end_connector, "input")):
+            variable = variables.get(component, {}).get(connector)
+            if variable is None:
+                break   # its FMU or connector is already reported
+            if variable.causality != expected:
+                error(f"connections go output -> input; {component}.{connector} is "
+                      f"{variable.causality!r}", f"{component}.{connector}")
+            unit = variable_unit(variable) or \
+                system.components[component].connectors[connector].unit
+            ends.append((variable.type, unit))
+        if len(ends) == 2:
+            (start_type, start_unit), (end_type, end_unit) = ends
+            if start_type != end_type:
+                error("connection joins different types", f"{start_type} -> {end_type}")
+            if start_unit and end_unit and start_unit != end_unit:
+                error("connection joins different units", f"{start_unit} -> {end_unit}")
+        key = (connection.end_component, connection.end_connector)
+        if key in fed_by:
+            error(f"input connected more than once (also by {fed_by[key]})",
+                  f"{key[0]}.{key[1]}")
+        fed_by.setdefault(key, str(connection))
+    return fed_by
+
+
+def _check_values(values: list[ParameterValue], variables: dict, findings: Findings) -> set:
+    """Check every parameter value; return the (component, variable) pairs given one."""
+    bound: set[tuple[str, str]] = set()
+    for value in values:
+        by_name = variables.get(value.component)
+        element = f"{value.component}.{value.variable}"
+        try:
+            if by_name is None:
+                raise ParameterError("no such component in the system", file=value.origin,
+                                     element=element, value=value.value)
+            variable = by_name.get(value.variable)
+            if variable is None:
+                raise ParameterError(f"no such variable in the FMU of component "
+                                     f"{value.component!r}", file=value.origin,
+                                     element=element, value=value.value)
+            if variable.causality not in SETTABLE_CAUSALITIES or \
+                    variable.variability == "constant":
+                raise ParameterError(f"not settable before initialization (causality "
+                                     f"{variable.causality!r}, variability "
+                                     f"{variable.variability!r})", file=value.origin,
+                                     element=element, value=value.value)
+            coerce_value(value, variable)
+        except OrchestratorError as error:
+            findings.error(error)
+            continue
+        bound.add((value.component, value.variable))
+    return bound

@@ -117,3 +117,34 @@ def test_a_summary_path_that_cannot_be_a_file_is_refused_before_the_run(circle, 
     else:   # the stale link is removed, never followed: nothing is written outside
         assert run.returncode == 0, run.text
         assert not elsewhere.exists() and not (output / "summary.json").is_symlink()
+
+
+def test_validate_lists_every_problem_in_one_run_and_exits_1(circle, tmp_path):
+    """A plant swapped in with other connector names: every mismatch at once, not one per run;
+    a value out of range named with its set; a connection of a component to itself warned."""
+    from robust_support import archive_members, replace_once, variant
+
+    def edit(text):
+        text = replace_once(text, '<ssd:Connector name="x" kind="output"><ssc:Real unit="m"/>',
+                            '<ssd:Connector name="north" kind="output"><ssc:Real unit="m"/>')
+        text = replace_once(text, 'startElement="vehicle" startConnector="x"',
+                            'startElement="vehicle" startConnector="north"')
+        text = replace_once(text, '<ssd:Connector name="y" kind="input"><ssc:Real unit="m"/>',
+                            '<ssd:Connector name="y" kind="input"><ssc:Real unit="s"/>')
+        return text.replace("</ssd:Connections>", '  <ssd:Connection startElement="guidance" '
+                             'startConnector="psi_d" endElement="guidance" endConnector="psi"/>'
+                             "\n    </ssd:Connections>")
+    case1 = archive_members(circle)["resources/guidance_case1.ssv"].decode()
+    broken = variant(circle, tmp_path / "swapped.ssp", edit=edit, files={
+        "resources/guidance_case1.ssv": case1.replace(
+            '<ssv:Integer value="0"/>', '<ssv:Integer value="9"/>')})
+    run = run_cli(["validate", broken], tmp_path)
+    assert run.returncode == 1, run.text
+    problems = [line.strip() for line in run.stdout.splitlines()[1:]]
+    expected = ['connector not found among the variables', "'north'",
+                "connector unit does not match the FMU's unit 'm'",
+                "parameter set case1: ", "above the FMU's max = 4",
+                "input connected more than once", "connects guidance to itself"]
+    for fragment in expected:
+        assert any(fragment in line for line in problems), (fragment, run.stdout)
+    assert sum("connector not found" in line for line in problems) == 1   # once, not per set
