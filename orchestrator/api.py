@@ -13,9 +13,10 @@ __all__ = ["DEFAULT_SETTLING_TIME", "default_output_dir", "ensure_built", "exper
            "inspect", "simulate", "validate"]
 
 
-def inspect(ssp_path) -> dict:
-    """Components, connections, parameter sets and default experiment of an archive."""
-    archive = Path(ssp_path)
+def inspect(ssp_path, log=print) -> dict:
+    """Components, connections, parameter sets and default experiment of an archive (a
+    project's own is built first if it is out of date, as `simulate` would)."""
+    archive = ensure_built(Path(ssp_path), log=log)
     with tempfile.TemporaryDirectory(prefix="orchestrator_ssp_") as workdir:
         system = ssp.load_ssp(archive, Path(workdir))
         return {
@@ -34,7 +35,7 @@ def inspect(ssp_path) -> dict:
         }
 
 
-def validate(path) -> list[str]:
+def validate(path, log=print) -> list[str]:
     """Static checks of an FMU or an SSP archive: every problem found, as lines (empty:
     clean). Warnings come as lines starting "warning: " after the problems, each once.
 
@@ -47,6 +48,7 @@ def validate(path) -> list[str]:
         return [f"{path}: {p}" for p in modeldescription.validate_fmu(path)]
     problems: list[str] = []
     warnings: list[str] = []
+    path = ensure_built(path, log=log)   # what `simulate` would run, not a stale archive
     with tempfile.TemporaryDirectory(prefix="orchestrator_ssp_") as workdir:
         system = ssp.load_ssp(path, Path(workdir))
         for component in system.components.values():

@@ -77,7 +77,7 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_inspect(args) -> int:
-    info = api.inspect(args.ssp)
+    info = api.inspect(args.ssp, log=_log)
     if args.json:
         print(json.dumps(info, indent=2, default=str))
         return 0
@@ -104,7 +104,7 @@ def cmd_inspect(args) -> int:
 def cmd_validate(args) -> int:
     status = 0
     for path in args.paths:
-        lines = api.validate(path)
+        lines = api.validate(path, log=_log)
         problems = [line for line in lines if not line.startswith(f"{path}: warning: ")]
         if problems:
             status = 1

@@ -130,8 +130,11 @@ def build_stale(project: Project, log=print) -> dict[str, Path]:
 
 def ensure_built(archive: Path, project: Project | None = None, log=print) -> Path:
     """The archive to run: one of the project's own archives is built first if it is missing
-    or older than its sources (and the command says so); any other archive as it is."""
+    or older than its sources (and the command says so); any other archive as it is. The
+    source folder of a project's archive (`ssp/<name>/`) stands for its archive."""
     archive = Path(archive)
+    if archive.is_dir() and Project.of_archive(archive.with_suffix(".ssp")) is not None:
+        archive = archive.with_suffix(".ssp")
     project = Project.of_archive(archive) if project is None else project
     if project is not None and ssp_is_stale(project, archive):
         why = "is missing" if not archive.exists() else "is older than its sources"
