@@ -8,6 +8,13 @@
 The names below are loaded on first use, so that importing `orchestrator.core` loads the
 core alone (docs/architecture.md).
 """
+from importlib import metadata as _metadata
+
+try:
+    __version__ = _metadata.version("auh-cosim")
+except _metadata.PackageNotFoundError:   # run from a checkout that is not installed
+    __version__ = "0.0.0+unknown"
+
 _API = {"simulate": "api", "inspect": "api", "validate": "api", "build_all": "builder.build",
         "OrchestratorError": "core.errors", "ParameterError": "core.errors",
         "SimulationError": "core.errors", "SspError": "core.errors"}

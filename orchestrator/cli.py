@@ -10,7 +10,7 @@ import signal
 import sys
 from pathlib import Path
 
-from . import api
+from . import __version__, api
 from .builder import build
 from .studies import crosscheck
 from .core import master
@@ -59,7 +59,8 @@ def cmd_build(args) -> int:
 def cmd_simulate(args) -> int:
     try:
         outcome = api.simulate(
-            args.ssp, args.parameter_set, stop_time=args.stop_time, step_size=args.step_size,
+            args.ssp, args.parameter_set, start_time=args.start_time,
+            stop_time=args.stop_time, step_size=args.step_size,
             algorithm=args.algorithm, overrides=args.set or [], output_dir=args.output,
             make_plots=not args.no_plots, settling_time=args.settling_time,
             progress=Progress(), log=_log, stop_request=args.stop_request,
@@ -124,6 +125,7 @@ def cmd_crosscheck(args) -> int:
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="orchestrator", description=(
         "Co-simulate SSP systems of FMI 2.0 co-simulation FMUs (AUH path following)."))
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
     b = sub.add_parser("build", help="build every FMU and pack every SSP archive")
@@ -135,6 +137,7 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("ssp", help="the .ssp archive (built first if missing or out of date)")
     s.add_argument("-p", "--parameter-set", help="named parameter set (default: each "
                    "component's first set, e.g. case6 for ssp/circle.ssp)")
+    s.add_argument("--start-time", type=float, help="start time [s] (default: the SSD's)")
     s.add_argument("--stop-time", type=float, help="stop time [s] (default: the SSD's)")
     s.add_argument("--step-size", type=float, help="communication step [s] (default: the "
                    "SSD's osp:FixedStepAlgorithm baseStepSize)")

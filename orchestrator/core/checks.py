@@ -14,7 +14,7 @@ value coerces (`parameters.coerce_value`). Inputs no connection feeds are warnin
 """
 from .errors import OrchestratorError, ParameterError, SspError
 from .modeldescription import model_description, variable_unit
-from .parameters import coerce_value
+from .parameters import coerce_value, did_you_mean
 from .system import ParameterValue, System
 from .ssp import SSD_NAME
 
@@ -54,7 +54,7 @@ def find_problems(system: System, values: list[ParameterValue]) -> Findings:
 def _check(system: System, values: list[ParameterValue], findings: Findings) -> Findings:
     variables = _fmu_variables(system, findings)
     fed_by = _check_connections(system, variables, findings)
-    bound = _check_values(values, variables, findings)
+    bound = _check_values(values, variables, fed_by, findings)
     for component, by_name in variables.items():
         for variable in by_name.values():
             key = (component, variable.name)
@@ -153,8 +153,11 @@ def _check_connections(system: System, variables: dict, findings: Findings) -> d
     return fed_by
 
 
-def _check_values(values: list[ParameterValue], variables: dict, findings: Findings) -> set:
-    """Check every parameter value; return the (component, variable) pairs given one."""
+def _check_values(values: list[ParameterValue], variables: dict, fed_by: dict,
+                  findings: Findings) -> set:
+    """Check every parameter value; return the (component, variable) pairs given one. A value
+    for an input that a connection feeds would change nothing: an override of one is refused,
+    a parameter file's is warned."""
     bound: set[tuple[str, str]] = set()
     for value in values:
         by_name = variables.get(value.component)
@@ -166,8 +169,15 @@ def _check_values(values: list[ParameterValue], variables: dict, findings: Findi
             variable = by_name.get(value.variable)
             if variable is None:
                 raise ParameterError(f"no such variable in the FMU of component "
-                                     f"{value.component!r}", file=value.origin,
-                                     element=element, value=value.value)
+                                     f"{value.component!r}{did_you_mean(value.variable, by_name)}",
+                                     file=value.origin, element=element, value=value.value)
+            feeder = fed_by.get((value.component, value.variable))
+            if feeder is not None:
+                message = f"this input is set by its connection {feeder}: a value changes nothing"
+                if value.origin == "--set":
+                    raise ParameterError(message, file=value.origin, element=element,
+                                         value=value.value)
+                findings.warnings.append(f"{value.origin}: {element}: {message}")
             if variable.causality not in SETTABLE_CAUSALITIES or \
                     variable.variability == "constant":
                 raise ParameterError(f"not settable before initialization (causality "

@@ -18,6 +18,7 @@ Typing (`coerce_value`): a Real variable takes Real or Integer values, Integer (
 takes Integer only (1.5 is refused), Boolean takes Boolean, String takes String. Reals must be
 finite; numbers must lie inside the FMU's min/max (the variable's, else its declaredType's).
 """
+import difflib
 import math
 import re
 
@@ -94,11 +95,18 @@ def parse_override(text: str, component_names) -> ParameterValue:
                              file="--set", element=name, value=value)
     component = component_for(name, component_names)
     if component is None:
-        raise ParameterError(f"override names an unknown component (known: "
+        guess = did_you_mean(name.split(".", 1)[0], component_names)
+        raise ParameterError(f"override names an unknown component{guess} (known: "
                              f"{', '.join(sorted(component_names))})", file="--set",
                              element=name, value=value)
     return ParameterValue(component=component, variable=name[len(component) + 1:], type=None,
                           value=value, origin="--set")
+
+
+def did_you_mean(name: str, known) -> str:
+    """' (did you mean 'X'?)' for the known name closest to a misspelled one, else ''."""
+    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.7)
+    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 def resolve_parameters(system: System, set_name: str | None,
@@ -110,7 +118,8 @@ def resolve_parameters(system: System, set_name: str | None,
     """
     if set_name is not None and set_name not in system.set_names():
         available = ", ".join(repr(name) for name in system.set_names()) or "none"
-        raise ParameterError(f"unknown parameter set (available: {available})",
+        raise ParameterError(f"unknown parameter set{did_you_mean(set_name, system.set_names())}"
+                             f" (available: {available})",
                              file=str(system.archive), element="parameter set", value=set_name)
     values: list[ParameterValue] = []
     for component in system.components:

@@ -1,0 +1,42 @@
+"""What the command line promises a user: its version, a start time, "did you mean" for a
+misspelled name, and a refusal of a value that a connection would overwrite."""
+import subprocess
+import sys
+
+import pytest
+
+from orchestrator import __version__
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "orchestrator", *map(str, args)],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_version():
+    run = run_cli("--version")
+    assert run.returncode == 0 and run.stdout.strip() == f"orchestrator {__version__}"
+    assert __version__[0].isdigit()
+
+
+@pytest.mark.parametrize("options, fragment", [
+    (["-p", "cse3"], "unknown parameter set (did you mean 'case3'?)"),
+    (["--set", "guidance.Deltaa=3"], "(did you mean 'Delta'?)"),
+    (["--set", "guidnce.Delta=3"], "unknown component (did you mean 'guidance'?)"),
+    (["--set", "guidance.x=3"],
+     "this input is set by its connection vehicle.x -> guidance.x: a value changes nothing"),
+])
+def test_a_misspelled_or_pointless_name_is_refused_with_a_hint(built, tmp_path, options,
+                                                               fragment):
+    run = run_cli("simulate", built["ssp"]["circle"], "-o", tmp_path, "--no-plots", *options)
+    assert run.returncode == 2, run.stderr
+    assert fragment in run.stderr and "Traceback" not in run.stderr
+
+
+def test_the_start_time_can_be_set(built, tmp_path):
+    run = run_cli("simulate", built["ssp"]["circle"], "-o", tmp_path, "--no-plots",
+                  "--start-time", "5", "--stop-time", "6")
+    assert run.returncode == 0, run.stderr
+    rows = (tmp_path / "results.csv").read_text().splitlines()
+    assert rows[1].split(",")[0] == "5.0" and rows[-1].split(",")[0] == "6.0"
+    assert len(rows) == 1 + 101   # the header, t = 5.00 .. 6.00 in steps of 0.01 s
