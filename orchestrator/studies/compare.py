@@ -126,17 +126,20 @@ def execute(run: LawRun) -> dict:
 
 
 def run_in_workers(runs: list[LawRun], workers: int, log) -> tuple[dict[str, dict], bool]:
-    """Each law's outcome (run_each), and whether Ctrl-C interrupted the runs; a law
-    that did not report is marked interrupted."""
+    """Each law's outcome (run_each), and whether Ctrl-C interrupted the runs; a law that did
+    not report is marked interrupted (exit code 130) or, without an interruption, failed: its
+    worker process died (exit code 3; run_each logged how)."""
     def status(outcome):
         state = "FAILED" if "error" in outcome else "done"
         return f": {state} ({outcome.get('summary', {}).get('wall_time_s', float('nan')):.1f} s)"
 
     outcomes, interrupted = run_each(execute, runs, workers, label=lambda run: run.law,
                                      status=status, log=log)
+    lost = ({"exit_code": 130, "error": "interrupted before it reported"} if interrupted else
+            {"exit_code": SimulationError.exit_code,
+             "error": "its worker process died before it reported (the log says how)"})
     return {run.law: outcome if outcome is not None else
-            {"law": run.law, "folder": run.folder, "exit_code": 130,
-             "error": "interrupted before it reported", "series": {}}
+            {"law": run.law, "folder": run.folder, **lost, "series": {}}
             for run, outcome in zip(runs, outcomes)}, interrupted
 
 

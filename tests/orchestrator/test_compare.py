@@ -175,3 +175,18 @@ def test_a_law_description_without_codes_is_refused_naming_file_element_and_valu
     message = str(error.value)
     assert str(folder) in message and "ScalarVariable 'law'" in message
     assert "(value: 'Guidance law')" in message
+
+
+@pytest.mark.parametrize("interrupted, exit_code, fragment", [
+    (False, 3, "worker process died"), (True, 130, "interrupted before it reported")])
+def test_a_law_that_never_reported_is_failed_or_interrupted(monkeypatch, interrupted, exit_code,
+                                                            fragment):
+    """run_each leaves None for a run whose worker died (a crashing FMU) and for one that
+    Ctrl-C stopped before it reported: only the second is an interruption."""
+    from orchestrator.studies import compare as compare_module
+    run = compare_module.LawRun("los", "circle.ssp", None, (), "out/los", None, None,
+                                "gauss-seidel", 50.0, False)
+    monkeypatch.setattr(compare_module, "run_each", lambda *_a, **_k: ([None], interrupted))
+    outcomes, was_interrupted = compare_module.run_in_workers([run], 1, log=lambda _m: None)
+    assert was_interrupted is interrupted
+    assert outcomes["los"]["exit_code"] == exit_code and fragment in outcomes["los"]["error"]

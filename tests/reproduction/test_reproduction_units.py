@@ -273,3 +273,13 @@ def test_workers_below_one_is_the_same_bad_input_for_compare_and_reproduce(tmp_p
         assert run.returncode == 2, run.stderr
         assert "error: --workers: must be >= 1 (value: 0)" in run.stderr
         assert not (tmp_path / command[0]).exists()
+
+
+def test_the_report_is_not_assembled_without_every_run(monkeypatch):
+    """A run whose worker process died (run_each leaves it None) stops the report with a
+    SimulationError naming the run, not a traceback while the report is assembled."""
+    from orchestrator.core.errors import SimulationError
+    from orchestrator.studies.reproduce import running
+    monkeypatch.setattr(running.workers, "run_each", lambda *_a, **_k: ([None], False))
+    with pytest.raises(SimulationError, match="died before reporting: circle:case1"):
+        running.run_all([reproduce.RunSpec("circle", "case1")], 1, log=lambda _m: None)

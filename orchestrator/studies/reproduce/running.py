@@ -55,4 +55,8 @@ def run_all(specs: list[RunSpec], workers_count: int, log=print) -> dict[tuple, 
         status=lambda o: f" ({o['wall_time_s']:.1f} s)", log=log)
     if interrupted:
         raise KeyboardInterrupt   # the report needs every run: the CLI says "interrupted"
+    lost = [spec.label() for spec, outcome in zip(ordered, results) if outcome is None]
+    if lost:   # run_each logged how each worker died
+        raise SimulationError(f"the report needs every run, and {len(lost)} worker process(es) "
+                              f"died before reporting: {'; '.join(lost)}")
     return {spec.identity(): outcome for spec, outcome in zip(ordered, results)}
