@@ -4,7 +4,7 @@ parts they come from are `orchestrator.core` (run, inspect, validate) and
 import tempfile
 from pathlib import Path
 
-from .core import checks, master, modeldescription, parameters, ssp
+from .core import checks, inspection, modeldescription, parameters, ssp
 from .core.errors import OrchestratorError, ParameterError
 from .core.run import default_output_dir, experiment_settings
 from .studies.run import DEFAULT_SETTLING_TIME, ensure_built, simulate
@@ -16,23 +16,7 @@ __all__ = ["DEFAULT_SETTLING_TIME", "default_output_dir", "ensure_built", "exper
 def inspect(ssp_path, log=print) -> dict:
     """Components, connections, parameter sets and default experiment of an archive (a
     project's own is built first if it is out of date, as `simulate` would)."""
-    archive = ensure_built(Path(ssp_path), log=log)
-    with tempfile.TemporaryDirectory(prefix="orchestrator_ssp_") as workdir:
-        system = ssp.load_ssp(archive, Path(workdir))
-        return {
-            "name": system.name,
-            "components": {n: c.source for n, c in system.components.items()},
-            "connectors": {n: {k.name: f"{k.kind} {k.type}" + (f" [{k.unit}]" if k.unit else "")
-                               for k in c.connectors.values()}
-                           for n, c in system.components.items()},
-            "connections": [str(c) for c in system.connections],
-            "parameter_sets": [
-                {"name": p.name, "component": p.component or "(system)", "source": p.source,
-                 "values": {f"{v.variable}": v.value for v in p.values}}
-                for p in system.parameter_sets],
-            "default_experiment": vars(system.experiment),
-            "gauss_seidel_order": master.gauss_seidel_order(system),
-        }
+    return inspection.describe(ensure_built(Path(ssp_path), log=log))
 
 
 def validate(path, log=print) -> list[str]:

@@ -1,4 +1,5 @@
-"""The `orchestrator` command: build, simulate, inspect, validate.
+"""The `orchestrator` command: build, simulate, inspect, validate, compare, reproduce,
+crosscheck (COMMANDS: one table, the run options declared once).
 
 Exit codes: 0 success, 1 validation found problems, 2 bad input, 3 the run failed,
 130 interrupted. Errors are one clear message on stderr, never a traceback.
@@ -12,10 +13,11 @@ from pathlib import Path
 
 from . import __version__, api
 from .builder import build
-from .studies import crosscheck
 from .core import master
-from .studies import measures
 from .core.errors import OrchestratorError
+from .core.run import default_output_dir
+from .studies import crosscheck, measures
+from .studies.run import DEFAULT_SETTLING_TIME
 
 
 class Progress:
@@ -122,56 +124,139 @@ def cmd_crosscheck(args) -> int:
     return 0
 
 
+def cmd_compare(args) -> int:
+    from .studies import compare
+    laws = None if args.laws is None else compare.parse_laws(args.laws)
+    folder = args.output or str(default_output_dir(Path(args.ssp), args.parameter_set)) \
+        + "-compare"
+    try:
+        report = compare.compare(
+            args.ssp, laws, parameter_set=args.parameter_set, overrides=args.set or [],
+            output_dir=folder, stop_time=args.stop_time, step_size=args.step_size,
+            algorithm=args.algorithm, settling_time=args.settling_time, workers=args.workers,
+            plots=args.plots, log=_log, project=_project(args))
+    except OrchestratorError as error:
+        if getattr(error, "comparison", None) is not None:   # what the runs computed
+            print(compare.format_table(error.comparison))
+        raise
+    print(compare.format_table(report))
+    print(f"  comparison: {Path(folder) / 'compare.md'}")
+    return 0
+
+
+def cmd_reproduce(args) -> int:
+    from .studies import reproduce
+    report = reproduce.reproduce(args.output, quick=args.quick, workers=args.workers,
+                                 log=_log, project=_project(args))
+    met = sum(c["met"] for c in report["criteria"])
+    print(f"report: {Path(args.output) / 'report.md'} ({report['wall_time_s']:.0f} s)")
+    print(f"criteria met: {met} of {len(report['criteria'])}")
+    for criterion in report["criteria"]:
+        print(f"  [{'x' if criterion['met'] else ' '}] {criterion['criterion']}: "
+              f"{criterion['value']}")
+    return 0
+
+
+# ------------------------------------------------------------------------------------------
+# Options: the run options shared by simulate and compare are declared once
+# ------------------------------------------------------------------------------------------
+
+def _project_option(p, default_help: str) -> None:
+    p.add_argument("--project", metavar="DIR", help=f"the project folder, holding fmus/ and "
+                   f"ssp/ (default: {default_help}; never the installed package's)")
+
+
+def _run_options(p, *, start_time: bool) -> None:
+    """The SSP and the options of one run, for `simulate` and `compare`."""
+    p.add_argument("ssp", help="the .ssp archive, or a project's SSP source folder (a "
+                   "project's own archive is built first if missing or out of date)")
+    p.add_argument("-p", "--parameter-set", help="named parameter set (default: each "
+                   "component's first set, e.g. case6 for ssp/circle.ssp)")
+    if start_time:
+        p.add_argument("--start-time", type=float, help="start time [s] (default: the SSD's)")
+    p.add_argument("--stop-time", type=float, help="stop time [s] (default: the SSD's)")
+    p.add_argument("--step-size", type=float, help="communication step [s] (default: the "
+                   "SSD's osp:FixedStepAlgorithm baseStepSize)")
+    p.add_argument("--algorithm", choices=master.ALGORITHMS, default="gauss-seidel",
+                   help="master algorithm (default: gauss-seidel)")
+    p.add_argument("--set", action="append", metavar="COMPONENT.VARIABLE=VALUE",
+                   help="override one parameter, applied last (repeatable), e.g. "
+                   "--set guidance.Delta=3")
+    p.add_argument("--settling-time", type=float, default=DEFAULT_SETTLING_TIME,
+                   help="time [s] after which the settled measures are taken (default: 50)")
+    _project_option(p, "the project the archive is in, if any")
+
+
+def _simulate_options(p) -> None:
+    _run_options(p, start_time=True)
+    p.add_argument("-o", "--output", help="output folder (default: results/<ssp>[-<set>], "
+                   "plus a digest of the --set values and options given)")
+    p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
+
+
+def _compare_options(p) -> None:
+    _run_options(p, start_time=False)
+    p.add_argument("--laws", help="comma-separated laws, e.g. los,ielos (default: every law "
+                   "the guidance FMU's `law` parameter lists)")
+    p.add_argument("-o", "--output", help="output folder (default: "
+                   "results/<ssp>[-<set>]-compare)")
+    p.add_argument("--workers", type=int, default=2, help="parallel worker processes "
+                   "(default 2)")
+    p.add_argument("--plots", action="store_true", help="also write each run's own plots")
+
+
+def _reproduce_options(p) -> None:
+    p.add_argument("-o", "--output", default="results/reproduction",
+                   help="output folder (default: results/reproduction)")
+    p.add_argument("--quick", action="store_true", help="the CI version: the six cases and "
+                   "their step halving in full, fewer sweep points, currents and pool starts")
+    p.add_argument("--workers", type=int, default=2, help="parallel worker processes "
+                   "(default 2)")
+    _project_option(p, "the one the current folder is in")
+
+
+def _inspect_options(p) -> None:
+    p.add_argument("ssp", help="the .ssp archive, or a project's SSP source folder")
+    p.add_argument("--json", action="store_true", help="print as JSON")
+
+
+def _validate_options(p) -> None:
+    p.add_argument("paths", nargs="+", metavar="FMU|SSP", help="FMUs (fmpy's validation) and "
+                   "SSP archives or source folders (schema, connectors, connections, units and "
+                   "every parameter set against the FMUs); every problem is listed")
+
+
+def _crosscheck_options(p) -> None:
+    p.add_argument("-o", "--output", default="build/cross-check",
+                   help="root of the cross-check tree (default: build/cross-check)")
+    _project_option(p, "the one the current folder is in")
+
+
+# (name, help, options, handler): every command, registered the same way
+COMMANDS = (
+    ("build", "build every FMU and pack every SSP archive",
+     lambda p: _project_option(p, "the one the current folder is in"), cmd_build),
+    ("simulate", "run an SSP archive", _simulate_options, cmd_simulate),
+    ("inspect", "show components, connections, parameter sets", _inspect_options, cmd_inspect),
+    ("validate", "static checks of FMUs or SSP archives", _validate_options, cmd_validate),
+    ("compare", "run one system under several guidance laws and compare them (table, "
+     "figures)", _compare_options, cmd_compare),
+    ("reproduce", "run the paper's six cases and pool scenario and write a report "
+     "(Markdown, PNG figures, JSON)", _reproduce_options, cmd_reproduce),
+    ("crosscheck", "write guidance.fmu in the FMI cross-check layout", _crosscheck_options,
+     cmd_crosscheck),
+)
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="orchestrator", description=(
         "Co-simulate SSP systems of FMI 2.0 co-simulation FMUs (AUH path following)."))
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
-
-    b = sub.add_parser("build", help="build every FMU and pack every SSP archive")
-    b.add_argument("--project", metavar="DIR", help="the project folder (holding fmus/ and "
-                   "ssp/; default: the one the current folder is in)")
-    b.set_defaults(func=cmd_build)
-
-    s = sub.add_parser("simulate", help="run an SSP archive")
-    s.add_argument("ssp", help="the .ssp archive (built first if missing or out of date)")
-    s.add_argument("-p", "--parameter-set", help="named parameter set (default: each "
-                   "component's first set, e.g. case6 for ssp/circle.ssp)")
-    s.add_argument("--start-time", type=float, help="start time [s] (default: the SSD's)")
-    s.add_argument("--stop-time", type=float, help="stop time [s] (default: the SSD's)")
-    s.add_argument("--step-size", type=float, help="communication step [s] (default: the "
-                   "SSD's osp:FixedStepAlgorithm baseStepSize)")
-    s.add_argument("--algorithm", choices=master.ALGORITHMS, default="gauss-seidel",
-                   help="master algorithm (default: gauss-seidel)")
-    s.add_argument("--set", action="append", metavar="COMPONENT.VARIABLE=VALUE",
-                   help="override one parameter, applied last (repeatable)")
-    s.add_argument("-o", "--output", help="output folder (default: results/<ssp>[-<set>])")
-    s.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
-    s.add_argument("--settling-time", type=float, default=api.DEFAULT_SETTLING_TIME,
-                   help="time [s] after which the settled MAE is measured (default: 50)")
-    s.add_argument("--project", metavar="DIR", help="the project whose sources build the "
-                   "archive (default: the project the archive is in, if any; an archive "
-                   "outside a project runs as it is)")
-    s.set_defaults(func=cmd_simulate)
-
-    i = sub.add_parser("inspect", help="show components, connections, parameter sets")
-    i.add_argument("ssp")
-    i.add_argument("--json", action="store_true", help="print as JSON")
-    i.set_defaults(func=cmd_inspect)
-
-    c = sub.add_parser("crosscheck", help="write guidance.fmu in the FMI cross-check layout")
-    c.add_argument("-o", "--output", default="build/cross-check",
-                   help="root of the cross-check tree (default: build/cross-check)")
-    c.add_argument("--project", metavar="DIR", help="the project folder (default: the one the "
-                   "current folder is in)")
-    c.set_defaults(func=cmd_crosscheck)
-
-    v = sub.add_parser("validate", help="static checks of FMUs or SSP archives")
-    v.add_argument("paths", nargs="+", metavar="FMU|SSP")
-    v.set_defaults(func=cmd_validate)
-    from .studies import compare, reproduce  # noqa: E402 (register `compare` and `reproduce`)
-    compare.add_parser(sub)
-    reproduce.add_parser(sub)
+    for name, text, options, handler in COMMANDS:
+        command = sub.add_parser(name, help=text)
+        options(command)
+        command.set_defaults(func=handler)
     return p
 
 

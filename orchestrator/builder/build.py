@@ -144,14 +144,3 @@ def ensure_built(archive: Path, project: Project | None = None, log=print) -> Pa
         raise SspError("no such file", file=archive)
     return archive
 
-
-def __getattr__(name: str):
-    """BUILD_DIR and SSP_DIR of the project the current folder is in (the studies' defaults,
-    until they take a project of their own)."""
-    if name not in ("BUILD_DIR", "SSP_DIR"):
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    try:
-        project = Project.around()
-    except OrchestratorError:
-        project = Project(Path.cwd())
-    return project.build_dir if name == "BUILD_DIR" else project.ssp_dir

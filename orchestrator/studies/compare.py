@@ -17,11 +17,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
-from .. import api
-from ..core import master, parameters, ssp
+from ..core import parameters, ssp
 from ..core.modeldescription import model_description
+from ..core.run import experiment_settings
 from . import measures, workers
 from .guidance_laws import law_codes, law_parameter
+from .run import DEFAULT_SETTLING_TIME, ensure_built, simulate
 from ..core.errors import (InitializationRefused, OrchestratorError, ParameterError, RunInterrupted,
                      SimulationError)
 from .workers import check_worker_count, run_each
@@ -77,7 +78,7 @@ def guidance_component(archive: Path, parameter_set, overrides, settings: dict) 
     with tempfile.TemporaryDirectory(prefix="orchestrator_ssp_") as workdir:
         system = ssp.load_ssp(archive, Path(workdir))
         parameters.resolve_parameters(system, parameter_set, list(overrides))
-        api.experiment_settings(system, **settings)
+        experiment_settings(system, **settings)
         found = [name for name, component in system.components.items()
                  if law_parameter(model_description(component.fmu_path)) is not None]
         if len(found) == 1:
@@ -106,7 +107,7 @@ def execute(run: LawRun) -> dict:
     # steps, never inside an FMU's code (in a pythonfmu FMU that would be a Fatal error)
     stop_request = workers.stop_request()
     try:
-        done = api.simulate(run.archive, run.parameter_set, stop_time=run.stop_time,
+        done = simulate(run.archive, run.parameter_set, stop_time=run.stop_time,
                             step_size=run.step_size, algorithm=run.algorithm,
                             overrides=list(run.overrides), output_dir=Path(run.folder),
                             make_plots=run.plots, settling_time=run.settling_time,
@@ -145,13 +146,14 @@ def run_in_workers(runs: list[LawRun], workers: int, log) -> tuple[dict[str, dic
 
 def compare(ssp_path, laws=None, *, parameter_set=None, overrides=(), output_dir,
             stop_time=None, step_size=None, algorithm="gauss-seidel",
-            settling_time=api.DEFAULT_SETTLING_TIME, workers=2, plots=False, log=print) -> dict:
+            settling_time=DEFAULT_SETTLING_TIME, workers=2, plots=False, log=print,
+            project=None) -> dict:
     """Run `laws` (names; None: every law the guidance FMU declares) on the archive; write the
     comparison into `output_dir`; return its numbers.
     If a law's run failed, raises after writing everything: SimulationError (exit 3),
     InitializationRefused (exit 2: the FMU refused the values) or RunInterrupted (exit 130)."""
     check_worker_count(workers)
-    archive = api.ensure_built(Path(ssp_path), log=log)   # once, before the workers start
+    archive = ensure_built(Path(ssp_path), project, log=log)   # once, before the workers
     guidance = guidance_component(archive, parameter_set, overrides, {
         "stop_time": stop_time, "step_size": step_size, "algorithm": algorithm})
     laws = list(guidance.law_codes) if laws is None else list(laws)
@@ -179,14 +181,19 @@ def compare(ssp_path, laws=None, *, parameter_set=None, overrides=(), output_dir
     failed = [law for law in laws if "error" in outcomes[law]]
     codes = {outcomes[law]["exit_code"] for law in failed}
     text = "; ".join(f"{law}: {outcomes[law]['error']}" for law in failed)
+    failure = None
     if interrupted or 130 in codes:
-        raise RunInterrupted(f"interrupted: {len(laws) - len(failed)} of {len(laws)} runs "
-                             f"complete, the comparison is written with what every run "
-                             f"computed{': ' + text if text else ''}", file=folder / "compare.md")
-    if failed:
+        failure = RunInterrupted(f"interrupted: {len(laws) - len(failed)} of {len(laws)} runs "
+                                 f"complete, the comparison is written with what every run "
+                                 f"computed{': ' + text if text else ''}",
+                                 file=folder / "compare.md")
+    elif failed:
         cls = InitializationRefused if codes == {2} else SimulationError
-        raise cls(f"{len(failed)} of {len(laws)} runs failed (the comparison is written with "
-                  f"what they computed): {text}", file=folder / "compare.md")
+        failure = cls(f"{len(failed)} of {len(laws)} runs failed (the comparison is written "
+                      f"with what they computed): {text}", file=folder / "compare.md")
+    if failure is not None:
+        failure.comparison = report   # what the runs computed, for the caller's table
+        raise failure
     return report
 
 
@@ -299,53 +306,3 @@ def _save(fig, folder: Path, name: str, plt) -> str:
     fig.savefig(folder / name, dpi=110)
     plt.close(fig)
     return name
-
-
-# ----------------------------------------------------------------------------------------------
-# Command line
-# ----------------------------------------------------------------------------------------------
-
-def cmd_compare(args) -> int:
-    log = args.log
-    laws = None if args.laws is None else parse_laws(args.laws)
-    folder = args.output or str(api.default_output_dir(Path(args.ssp), args.parameter_set)) \
-        + "-compare"
-    try:
-        report = compare(args.ssp, laws, parameter_set=args.parameter_set,
-                         overrides=args.set or [], output_dir=folder,
-                         stop_time=args.stop_time, step_size=args.step_size,
-                         algorithm=args.algorithm, settling_time=args.settling_time,
-                         workers=args.workers, plots=args.plots, log=log)
-    except (SimulationError, InitializationRefused):   # RunInterrupted included
-        report_path = Path(folder) / "compare.json"
-        if report_path.exists():
-            print(format_table(json.loads(report_path.read_text())))
-        raise
-    print(format_table(report))
-    print(f"  comparison: {Path(folder) / 'compare.md'}")
-    return 0
-
-
-def add_parser(subparsers) -> None:
-    """Register `orchestrator compare` on the CLI's subparsers."""
-    p = subparsers.add_parser("compare", help="run one system under several guidance laws "
-                              "and compare them (table, figures)")
-    p.add_argument("ssp", help="the .ssp archive (built first if missing or out of date)")
-    p.add_argument("--laws", help="comma-separated laws, e.g. los,ielos (default: every law "
-                   "the guidance FMU's `law` parameter lists: los,alos,ilos,elos,ielos for "
-                   "guidance.fmu)")
-    p.add_argument("-p", "--parameter-set", help="named parameter set, the same for every law "
-                   "(default: each component's first set)")
-    p.add_argument("--set", action="append", metavar="COMPONENT.VARIABLE=VALUE",
-                   help="override one parameter for every law (repeatable), e.g. a path or a "
-                   "current: --set vehicle.current_speed=0.2")
-    p.add_argument("--stop-time", type=float, help="stop time [s] (default: the SSD's)")
-    p.add_argument("--step-size", type=float, help="communication step [s] (default: the SSD's)")
-    p.add_argument("--algorithm", choices=master.ALGORITHMS, default="gauss-seidel",
-                   help="master algorithm (default: gauss-seidel)")
-    p.add_argument("--settling-time", type=float, default=api.DEFAULT_SETTLING_TIME,
-                   help="time [s] after which the settled MAE is measured (default: 50)")
-    p.add_argument("-o", "--output", help="output folder (default: results/<ssp>[-<set>]-compare)")
-    p.add_argument("--workers", type=int, default=2, help="parallel worker processes (default 2)")
-    p.add_argument("--plots", action="store_true", help="also write each run's own plots")
-    p.set_defaults(func=cmd_compare)

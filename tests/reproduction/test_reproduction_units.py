@@ -190,7 +190,8 @@ def growth_and_period(t, signal, t_from):
 
 
 @pytest.mark.parametrize("eso_heading, stop, t_from", [(0, 45.0, 10.0), (1, 70.0, 15.0)])
-def test_linearised_loop_predicts_the_unstable_mode_of_elos(eso_heading, stop, t_from):
+def test_linearised_loop_predicts_the_unstable_mode_of_elos(built, project, eso_heading, stop,
+                                                           t_from):
     """ELOS k = 2 (as in the paper's discussion of case 4 with kappa = 10), started 1e-6 m off a
     straight path: in the simulated loop the cross-track error grows as the dominant mode of
     `loop_matrix` says (the amplitude stays far below where the torque or the atan saturate)."""
@@ -199,15 +200,15 @@ def test_linearised_loop_predicts_the_unstable_mode_of_elos(eso_heading, stop, t
     assert np.max(np.abs(y_e)) < 0.05   # still linear
     growth, period = growth_and_period(t, y_e, t_from)
     mode = reproduce.dominant_mode(reproduce.loop_matrix(
-        reproduce.plant_parameters(), "ELOS", reproduce.CIRCLE_SPEED_M_S,
+        reproduce.plant_parameters(project.build_dir), "ELOS", reproduce.CIRCLE_SPEED_M_S,
         reproduce.CIRCLE_DELTA_M, k_eso=2.0, eso_heading=eso_heading))
     assert mode["growth_rate_1_s"] > 0.0
     assert growth == pytest.approx(mode["growth_rate_1_s"], rel=0.05)
     assert period == pytest.approx(mode["period_s"], rel=0.02)
 
 
-def test_linearised_loop_is_stable_for_los_and_for_a_slow_eso():
-    plant = reproduce.plant_parameters()
+def test_linearised_loop_is_stable_for_los_and_for_a_slow_eso(built, project):
+    plant = reproduce.plant_parameters(project.build_dir)
     speed, lookahead = reproduce.CIRCLE_SPEED_M_S, reproduce.CIRCLE_DELTA_M
     for law, kwargs in (("LOS", {}), ("ALOS", {"l_alos": 0.005}), ("ILOS", {"sigma_ilos": 0.2}),
                         ("ELOS", {"k_eso": 0.1}), ("IELOS", {"k_eso": 0.1})):
@@ -282,4 +283,5 @@ def test_the_report_is_not_assembled_without_every_run(monkeypatch):
     from orchestrator.studies.reproduce import running
     monkeypatch.setattr(running.workers, "run_each", lambda *_a, **_k: ([None], False))
     with pytest.raises(SimulationError, match="died before reporting: circle:case1"):
-        running.run_all([reproduce.RunSpec("circle", "case1")], 1, log=lambda _m: None)
+        running.run_all([reproduce.RunSpec("circle", "case1")], 1,
+                        {"circle": "ssp/circle.ssp"}, log=lambda _m: None)

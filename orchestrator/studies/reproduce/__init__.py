@@ -10,7 +10,7 @@ issue's criteria from the numbers, and writes into the output folder:
   beta and tau_N for cases 3 to 6, the pool scenario, the bandwidth sweep, the currents.
 
 Every MAE is over the samples on the uniform time grid of the run (paper eq. 33): mean |x_e| and
-mean |y_e| over the whole run, as `api.simulate` computes them (studies.measures).
+mean |y_e| over the whole run, as `orchestrator simulate` computes them (studies.measures).
 
 The parts: `paper` (the published tables and the scenarios' constants), `plan` (which runs the
 report needs), `running` (the runs in worker processes) and `metrics` (each run's measures),
@@ -22,7 +22,7 @@ command line). docs/reproduction.md tells the findings.
 from .analysis import (alos_adaptation_time_s, dominant_mode, fmu_parameter_defaults,
                        los_steady_offset, loop_matrix, plant_parameters, pool_stability,
                        sampling_offset_m, stability_analysis, steady_turn_sideslip)
-from .command import add_parser, cmd_reproduce, reproduce
+from .command import reproduce
 from .criteria import evaluate_criteria, paper_claims, relative_error
 from .figures import write_figures
 from .markdown import markdown
@@ -31,7 +31,7 @@ from .paper import (ALOS_GAIN_CIRCLE, CASE_KAPPA, CASE_LAW, CASES, CIRCLE_DELTA_
                     CIRCLE_DURATION_S, CIRCLE_RADIUS_M, CIRCLE_SPEED_M_S, GUIDANCE_DT_INTERNAL_S,
                     ILOS_SIGMA_M_S, PAPER_MAE, PAPER_POOL_MAE, POOL_ALOS_GAIN, POOL_DELTA_M,
                     POOL_ESO_GAIN, POOL_SPEED_M_S)
-from .plan import ARCHIVES, RunSpec, circle_step_size, plan, unique_runs
+from .plan import ARCHIVE_NAMES, RunSpec, archives, circle_step_size, plan, unique_runs
 from .report import build_report
 from .running import execute, run_all
 from ..measures import max_rate_deg_s

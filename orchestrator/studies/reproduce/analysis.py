@@ -4,10 +4,10 @@ guidance-autopilot-plant loop linearised on a straight path (`loop_matrix`), whi
 limit cycle of ELOS and IELOS; ALOS's adaptation time; the x_e sampling offset of the master's
 zero-order hold."""
 import math
+from pathlib import Path
 
 import numpy as np
 
-from ...builder import build
 from ...core.modeldescription import model_description
 from .paper import (ALOS_GAIN_CIRCLE, CIRCLE_DELTA_M, CIRCLE_SPEED_M_S, GUIDANCE_DT_INTERNAL_S,
                     ILOS_SIGMA_M_S, POOL_ALOS_GAIN, POOL_DELTA_M, POOL_ESO_GAIN, POOL_SPEED_M_S)
@@ -24,11 +24,12 @@ def fmu_parameter_defaults(fmu_path) -> dict[str, float]:
             if variable.causality == "parameter" and variable.type == "Real"}
 
 
-def plant_parameters(vehicle_overrides: dict | None = None) -> dict:
-    """The vehicle's and the autopilot's defaults (from the FMUs as built), with overrides."""
-    vehicle = fmu_parameter_defaults(build.BUILD_DIR / "vehicle.fmu")
+def plant_parameters(build_dir: Path, vehicle_overrides: dict | None = None) -> dict:
+    """The vehicle's and the autopilot's defaults (from the FMUs as built in `build_dir`),
+    with overrides."""
+    vehicle = fmu_parameter_defaults(build_dir / "vehicle.fmu")
     vehicle.update(vehicle_overrides or {})
-    autopilot = fmu_parameter_defaults(build.BUILD_DIR / "autopilot.fmu")
+    autopilot = fmu_parameter_defaults(build_dir / "autopilot.fmu")
     return {
         "m11": vehicle["mass"] + vehicle["added_mass_surge_sway"],                 # kg
         "m66": vehicle["Iz"] + vehicle["added_inertia_yaw"],                       # kg.m2

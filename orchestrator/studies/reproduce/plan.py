@@ -16,15 +16,19 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
-from ... import api
-from ...builder import build
+from ...builder.project import Project
+from ...core.inspection import describe
 from .paper import CASES
 
-CIRCLE_SSP = build.SSP_DIR / "circle.ssp"
-POOL_SSP = build.SSP_DIR / "pool.ssp"
-KINEMATIC_SSP = build.SSP_DIR / "circle_kinematic.ssp"   # guidance + kinematic plant, no autopilot
-ARCHIVES = {"circle": CIRCLE_SSP, "pool": POOL_SSP, "circle_kinematic": KINEMATIC_SSP}
-GUIDANCE_FMU = build.BUILD_DIR / "guidance.fmu"   # its `law` parameter lists the law codes
+# The archives the report runs, by name: ssp/<name>.ssp of the project (circle_kinematic: the
+# guidance and the kinematic plant, no autopilot).
+ARCHIVE_NAMES = ("circle", "pool", "circle_kinematic")
+GUIDANCE_FMU = "guidance.fmu"   # in the project's build/fmus/: its `law` lists the law codes
+
+
+def archives(project: Project) -> dict[str, Path]:
+    """The report's archives in `project`, by name."""
+    return {name: project.ssp_dir / f"{name}.ssp" for name in ARCHIVE_NAMES}
 
 SWEEP_K_FULL = {"ELOS": (0.1, 0.2, 0.5, 1.0, 2.0, 10.0), "IELOS": (0.1, 0.2, 0.5, 1.0, 2.0, 10.0)}
 SWEEP_K_QUICK = {"ELOS": (0.1, 2.0, 10.0), "IELOS": (2.0, 10.0)}   # IELOS: cases 6 and 5
@@ -81,15 +85,11 @@ class RunSpec:
     """One simulation: an SSP, a parameter set, overrides, the step; hashable (runs are shared
     between report items: the sweep's k = 10 point of ELOS is case 3 itself)."""
 
-    ssp: str                       # a key of ARCHIVES
+    ssp: str                       # one of ARCHIVE_NAMES
     parameter_set: str
     overrides: tuple = ()
     step_size: float | None = None  # [s]; None: the SSD's
     series: bool = False           # keep downsampled time series for the figures
-
-    @property
-    def archive(self) -> Path:
-        return ARCHIVES[self.ssp]
 
     def label(self) -> str:
         extra = " ".join(self.overrides)
@@ -105,9 +105,9 @@ def _circle(parameter_set, *overrides, step=None, series=False) -> RunSpec:
     return RunSpec("circle", parameter_set, tuple(overrides), step, series)
 
 
-def circle_step_size() -> float:
+def circle_step_size(circle: Path) -> float:
     """The circle SSD's communication step [s] (osp:FixedStepAlgorithm baseStepSize)."""
-    return float(api.inspect(CIRCLE_SSP)["default_experiment"]["step_size"])
+    return float(describe(circle)["default_experiment"]["step_size"])
 
 
 def plan(quick: bool, step: float, law_codes: dict[str, int]) -> dict[str, dict[str, RunSpec]]:

@@ -4,22 +4,23 @@ import math
 
 import numpy as np
 
-from ... import api
+from ...core.inspection import describe
 from .analysis import (alos_adaptation_time_s, los_steady_offset, plant_parameters,
                        pool_stability, sampling_offset_m, stability_analysis)
 from .criteria import evaluate_criteria, mean_or_nan, paper_claims, relative_error
 from .paper import (ALOS_GAIN_CIRCLE, CASE_KAPPA, CASE_LAW, CASES, CIRCLE_DELTA_M,
                     CIRCLE_DURATION_S, CIRCLE_RADIUS_M, CIRCLE_SPEED_M_S, PAPER_MAE)
-from .plan import POOL_SSP
 
 PAPER_APPROACH_S = 20.0   # the paper's approach to the circle, before its LOS and ELOS differ
 POOL_MEASURES = ("mae_x_e_m", "mae_y_e_m", "mae_y_e_last_m", "mean_abs_tau_N_Nm", "z_end_m",
                  "max_abs_beta_hat_deg", "r_std_last_deg_s")
 
 
-def build_report(items, outcomes, *, quick, step, wall_time_s, workers) -> dict:
+def build_report(items, outcomes, *, quick, step, wall_time_s, workers, build_dir,
+                 pool) -> dict:
     """Assemble every number of the report (the JSON) from the plan and the run outcomes
-    (by RunSpec.identity()); `step` [s] is the circle's communication step."""
+    (by RunSpec.identity()); `step` [s] is the circle's communication step, `build_dir` where
+    the FMUs are, `pool` the pool archive."""
     report: dict = {"mode": "quick" if quick else "full", "step_size_s": step,
                     "halved_step_size_s": step / 2.0, "runs": len(outcomes),
                     "workers": workers, "wall_time_s": wall_time_s,
@@ -38,7 +39,7 @@ def build_report(items, outcomes, *, quick, step, wall_time_s, workers) -> dict:
     halved = {c: report["halved"][str(c)] for c in CASES}
     report["criteria"] = evaluate_criteria(cases, halved)
     report["halving"] = {str(c): halving_changes(cases[c], halved[c], step) for c in CASES}
-    report["analysis"] = analyses(step)
+    report["analysis"] = analyses(step, build_dir, pool)
     report["pool_summary"] = summarize_pool(report["pool"])
     report["currents_summary"] = summarize_currents(report["currents"])
     report["claims"] = paper_claims(report)
@@ -56,10 +57,10 @@ def halving_changes(case: dict, halved: dict, step: float) -> dict:
                for v in ("x_e", "y_e")}}
 
 
-def analyses(step: float) -> dict:
+def analyses(step: float, build_dir, pool) -> dict:
     """The analyses from the FMUs' parameters: the LOS offset (ours, and the one the paper's
     table implies), ALOS's adaptation time, the linearised loops, the sampling offsets."""
-    plant = plant_parameters()
+    plant = plant_parameters(build_dir)
     los = los_steady_offset(plant, CIRCLE_SPEED_M_S, CIRCLE_RADIUS_M, CIRCLE_DELTA_M)
     # if the paper's LOS and ELOS shared the approach and ELOS kept no steady error
     implied_offset = (PAPER_MAE[1][1] - PAPER_MAE[3][1]) * CIRCLE_DURATION_S / (
@@ -75,13 +76,14 @@ def analyses(step: float) -> dict:
         "alos_adaptation_time_s": alos_adaptation_time_s(ALOS_GAIN_CIRCLE, CIRCLE_SPEED_M_S,
                                                          CIRCLE_DELTA_M),
         "stability": stability_analysis(plant),
-        "pool": pool_stability(plant_parameters(_pool_vehicle_values())),
+        "pool": pool_stability(plant_parameters(build_dir, _pool_vehicle_values(pool))),
         "sampling_offset_m": {"h": sampling_offset_m(step), "h/2": sampling_offset_m(step / 2.0)},
     }
 
 
-def _pool_vehicle_values() -> dict:
-    for parameter_set in api.inspect(POOL_SSP)["parameter_sets"]:
+def _pool_vehicle_values(pool) -> dict:
+    """The vehicle's values in the pool archive's parameter set."""
+    for parameter_set in describe(pool)["parameter_sets"]:
         if parameter_set["component"] == "vehicle":
             return {k: float(v) for k, v in parameter_set["values"].items()}
     return {}

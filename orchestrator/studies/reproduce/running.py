@@ -5,9 +5,11 @@ import tempfile
 import time as clock
 from pathlib import Path
 
-from ... import api
+from typing import NamedTuple
+
 from ...core.errors import SimulationError
 from .. import measures, workers
+from ..run import simulate
 from .metrics import run_metrics
 from .plan import RunSpec
 
@@ -18,17 +20,27 @@ SERIES = {variable: measures.Column(variable, component) for variable, component
     ("r", "vehicle"))}
 
 
-def execute(spec: RunSpec) -> dict:
+class Job(NamedTuple):
+    """What a worker runs: a RunSpec and the path of its archive."""
+    spec: RunSpec
+    archive: str
+
+    def label(self) -> str:
+        return self.spec.label()
+
+
+def execute(job: Job) -> dict:
     """Run one simulation in a scratch folder; return its metrics (and series if asked).
 
-    Runs in a worker process: loading and unloading pythonfmu FMUs many times in one process is
-    fragile, so every run gets a fresh process (max_tasks_per_child=1)."""
+    Runs in a worker process of its own (workers.run_each): loading and unloading pythonfmu
+    FMUs many times in one process is fragile."""
+    spec = job.spec
     started = clock.monotonic()
     folder = Path(tempfile.mkdtemp(prefix="auh_reproduce_"))
     outcome = {"label": spec.label(), "complete": True}
     try:
         try:
-            run = api.simulate(spec.archive, spec.parameter_set, step_size=spec.step_size,
+            run = simulate(job.archive, spec.parameter_set, step_size=spec.step_size,
                                overrides=list(spec.overrides), output_dir=folder,
                                make_plots=False, log=lambda _message: None,
                                stop_request=workers.stop_request())
@@ -46,12 +58,14 @@ def execute(spec: RunSpec) -> dict:
     return outcome
 
 
-def run_all(specs: list[RunSpec], workers_count: int, log=print) -> dict[tuple, dict]:
-    """Run the specs in `workers_count` processes (workers.run_each), longest first; their
-    outcomes by RunSpec.identity()."""
+def run_all(specs: list[RunSpec], workers_count: int, archives: dict[str, Path],
+            log=print) -> dict[tuple, dict]:
+    """Run the specs in `workers_count` processes (workers.run_each), longest first, each on
+    its archive of `archives` (by name); their outcomes by RunSpec.identity()."""
     ordered = sorted(specs, key=lambda s: (s.ssp != "pool", s.step_size or 1.0))
+    jobs = [Job(spec, str(archives[spec.ssp])) for spec in ordered]
     results, interrupted = workers.run_each(
-        execute, ordered, workers_count, label=RunSpec.label,
+        execute, jobs, workers_count, label=Job.label,
         status=lambda o: f" ({o['wall_time_s']:.1f} s)", log=log)
     if interrupted:
         raise KeyboardInterrupt   # the report needs every run: the CLI says "interrupted"
