@@ -76,3 +76,40 @@ def test_imports_go_one_way_core_builder_studies():
                 if rank.get(target, 0) > rank[part]:
                     offenders.append(f"{path.relative_to(PACKAGE)} imports {name}")
     assert offenders == []
+
+
+def _table_loops(tree):
+    """(loop target, loop body nodes) of every loop or comprehension over an interface table
+    (a name or attribute VARIABLES or variables), or over `enumerate` or `map` of one."""
+    def over_table(node) -> bool:
+        if isinstance(node, ast.Call) and getattr(node.func, "id", "") in ("enumerate", "map"):
+            return any(over_table(arg) for arg in node.args)
+        return (getattr(node, "id", None) or getattr(node, "attr", None)) in ("VARIABLES",
+                                                                            "variables")
+    for node in ast.walk(tree):
+        if isinstance(node, ast.For) and over_table(node.iter):
+            yield node.target, node.body
+        elif isinstance(node, (ast.ListComp, ast.SetComp, ast.DictComp, ast.GeneratorExp)):
+            for generator in node.generators:
+                if over_table(generator.iter):
+                    yield generator.target, [node]
+
+
+def test_interface_rows_are_read_by_field_name_everywhere():
+    """The interface tables' rows are named records: no loop unpacks a row into its nine
+    fields, and no row is indexed by position (row[0], row[2]...)."""
+    root = PACKAGE.parent
+    offenders = []
+    for path in [*(root / "fmus").rglob("*.py"), *PACKAGE.rglob("*.py"),
+                 *(root / "tests").rglob("*.py")]:
+        tree = ast.parse(path.read_text())
+        for target, body in _table_loops(tree):
+            rows = {n.id for n in ast.walk(target) if isinstance(n, ast.Name)}
+            if isinstance(target, ast.Tuple) and len(target.elts) > 2:
+                offenders.append(f"{path.relative_to(root)}:{target.lineno}: unpacks a row")
+            for node in (n for part in body for n in ast.walk(part)):
+                if isinstance(node, ast.Subscript) and getattr(node.value, "id", None) in rows \
+                        and isinstance(node.slice, ast.Constant) \
+                        and isinstance(node.slice.value, int):
+                    offenders.append(f"{path.relative_to(root)}:{node.lineno}: indexes a row")
+    assert offenders == []
