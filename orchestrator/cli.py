@@ -5,6 +5,7 @@ Exit codes: 0 success, 1 validation found problems, 2 bad input, 3 the run faile
 130 interrupted. Errors are one clear message on stderr, never a traceback.
 """
 import argparse
+import atexit
 import json
 import os
 import signal
@@ -258,6 +259,21 @@ def parser() -> argparse.ArgumentParser:
         options(command)
         command.set_defaults(func=handler)
     return p
+
+
+def exit_after(code: int) -> None:
+    """End the process with `code` now that the command's work is done, whatever an FMU left
+    running: a thread that is not a daemon would keep the interpreter waiting forever at
+    shutdown. Python's exit hooks run first (they release pythonfmu's state, see
+    core/pythonfmu_exit.py) and the output is flushed; the C-level exit handlers are skipped,
+    which the guard makes unnecessary anyway."""
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):   # a closed pipe or stream: nothing more to say
+            pass
+    os._exit(code)
 
 
 # A closed terminal (SIGHUP) is treated as SIGTERM: the run stops cleanly, nothing is lost.

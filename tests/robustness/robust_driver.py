@@ -2,8 +2,8 @@
 
     python robust_driver.py LOG.json INJECT simulate SSP [options]
 
-runs `python -m orchestrator simulate SSP [options]` (the package's __main__, through runpy,
-in this process) and writes to LOG.json, when the command ends:
+runs `python -m orchestrator simulate SSP [options]` (what the package's __main__ runs:
+cli.main, then cli.exit_after, in this process) and writes to LOG.json, when the command ends:
 - "writes": every path the process (its Python code: the orchestrator, fmpy, zipfile, tempfile,
   the FMUs' Python code) opened for writing, created, renamed, removed or changed, as absolute
   paths, recorded by an audit hook (PEP 578) installed before anything else is imported;
@@ -16,7 +16,6 @@ Python exception into Fatal and cannot return Error, so Error is exercised this 
 """
 import json
 import os
-import runpy
 import sys
 
 writes: list[str] = []
@@ -102,14 +101,15 @@ def main() -> int:
         component, status, from_time = inject.split(":")
         fmu.FmuInstance.do_step = _injecting(component, int(status), float(from_time))
     sys.argv = ["orchestrator", *argv]
+    from orchestrator.cli import exit_after, main as orchestrator_main
     try:
-        runpy.run_module("orchestrator", run_name="__main__", alter_sys=True)
-        return 0  # __main__ always exits through sys.exit(main())
+        code = orchestrator_main(argv)   # what orchestrator/__main__.py runs
     finally:
         recorded = {"writes": list(writes), "calls": list(calls)}
         with open(log_path, "w") as log:
             json.dump(recorded, log)
+    exit_after(code)   # and how it ends
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    main()

@@ -163,3 +163,16 @@ def test_a_projects_source_folder_stands_for_its_archive(built, project, tmp_pat
     assert not source.with_suffix(".partial").exists()
     if command[0] == "inspect":
         assert "Gauss-Seidel order: vehicle -> guidance -> autopilot" in run.stdout
+
+
+def test_the_command_ends_when_its_work_is_done_even_if_an_fmu_left_a_thread(faulty_ssp,
+                                                                              tmp_path):
+    """An FMU that starts a thread which never ends (not a daemon; the faulty plant's mode 5)
+    must not keep the command alive after its run: exit 0 within seconds, results complete."""
+    started = time.monotonic()
+    run = run_cli(["simulate", faulty_ssp, "--set", "plant.mode=5", "-o", "out", "--no-plots"],
+                  tmp_path)
+    assert run.returncode == 0, run.text
+    assert time.monotonic() - started < 60
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["complete"]
+    assert leftover_temporary_folders(tmp_path) == []

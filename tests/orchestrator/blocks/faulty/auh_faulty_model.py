@@ -4,8 +4,11 @@ mode 0: x becomes NaN; mode 1: the model raises ArithmeticError (the adapter cat
 FMU returns Discard); mode 2: never fails; mode 3: x diverges, multiplied by
 DIVERGENCE_FACTOR every step, until it overflows to inf (the adapter's non-finite check then
 returns Discard); mode 4: the model raises RuntimeError, an error the adapter does not expect
-(pythonfmu reports it as fmi2Fatal).
+(pythonfmu reports it as fmi2Fatal); mode 5: starts a thread that never ends (not a daemon),
+as an FMU with a background worker of its own might, and goes on.
 """
+import threading
+import time
 
 # 1e100 per step: from x = 0.5 the third step gives 5e299 (finite, below the largest double
 # 1.8e308), the fourth overflows to inf.
@@ -39,6 +42,9 @@ class FaultyModel:
                 return
             if mode == 4:
                 raise RuntimeError("the faulty plant failed fatally on purpose")
+            if mode == 5 and not hasattr(self, "_thread"):
+                self._thread = threading.Thread(target=lambda: time.sleep(1e6), daemon=False)
+                self._thread.start()
         self.outputs["x"] = self.params["speed"] * t
 
     def set_parameter(self, name, value):
