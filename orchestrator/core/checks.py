@@ -171,13 +171,6 @@ def _check_values(values: list[ParameterValue], variables: dict, fed_by: dict,
                 raise ParameterError(f"no such variable in the FMU of component "
                                      f"{value.component!r}{did_you_mean(value.variable, by_name)}",
                                      file=value.origin, element=element, value=value.value)
-            feeder = fed_by.get((value.component, value.variable))
-            if feeder is not None:
-                message = f"this input is set by its connection {feeder}: a value changes nothing"
-                if value.origin == "--set":
-                    raise ParameterError(message, file=value.origin, element=element,
-                                         value=value.value)
-                findings.warnings.append(f"{value.origin}: {element}: {message}")
             if variable.causality not in SETTABLE_CAUSALITIES or \
                     variable.variability == "constant":
                 raise ParameterError(f"not settable before initialization (causality "
@@ -185,6 +178,13 @@ def _check_values(values: list[ParameterValue], variables: dict, fed_by: dict,
                                      f"{variable.variability!r})", file=value.origin,
                                      element=element, value=value.value)
             coerce_value(value, variable)
+            feeder = fed_by.get((value.component, value.variable))
+            if feeder is not None:
+                message = f"this input is set by its connection {feeder}: a value changes nothing"
+                if value.origin == "--set":
+                    raise ParameterError(message, file=value.origin, element=element,
+                                         value=value.value)
+                findings.warnings.append(f"{value.origin}: {element}: {message}")
         except OrchestratorError as error:
             findings.error(error)
             continue
