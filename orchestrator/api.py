@@ -1,12 +1,12 @@
 """The Python API: `simulate`, `inspect`, `validate`, as the command line offers them; the
 parts they come from are `orchestrator.core` (run, inspect, validate) and
 `orchestrator.studies.run` (a run with the AUH's measures and plots)."""
-import tempfile
 from pathlib import Path
 
 from .core import checks, inspection, modeldescription, parameters, ssp
 from .core.errors import OrchestratorError, ParameterError
 from .core.run import default_output_dir, experiment_settings
+from .core.scratch import scratch_folder
 from .studies.run import DEFAULT_SETTLING_TIME, ensure_built, simulate
 
 __all__ = ["DEFAULT_SETTLING_TIME", "default_output_dir", "ensure_built", "experiment_settings",
@@ -33,7 +33,7 @@ def validate(path, log=print) -> list[str]:
     problems: list[str] = []
     warnings: list[str] = []
     path = ensure_built(path, log=log)   # what `simulate` would run, not a stale archive
-    with tempfile.TemporaryDirectory(prefix="orchestrator_ssp_") as workdir:
+    with scratch_folder("ssp") as workdir:
         system = ssp.load_ssp(path, Path(workdir))
         for component in system.components.values():
             problems += [f"{component.name} ({component.source}): {p}"

@@ -1,14 +1,14 @@
 """What an archive holds, for a person or a program: `describe(archive)`."""
-import tempfile
 from pathlib import Path
 
 from . import master, ssp
+from .scratch import scratch_folder
 
 
 def describe(archive) -> dict:
     """Components, connectors, connections, parameter sets with their values, the default
     experiment and the Gauss-Seidel order of an SSP archive."""
-    with tempfile.TemporaryDirectory(prefix="orchestrator_ssp_") as workdir:
+    with scratch_folder("ssp") as workdir:
         system = ssp.load_ssp(Path(archive), Path(workdir))
         return {
             "name": system.name,

@@ -22,7 +22,6 @@ plant, controller, actuator, with the delay on actuator -> plant (the plant step
 actuator's outputs at t_k).
 """
 import math
-import tempfile
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -31,6 +30,7 @@ from typing import NamedTuple
 from .errors import InitializationRefused, ParameterError, RunInterrupted, SimulationError
 from .fmu import Batch, FmuInstance, first_non_finite
 from .parameters import coerce_value
+from .scratch import scratch_folder
 from .system import ParameterValue, System
 
 
@@ -216,7 +216,7 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
     order = gauss_seidel_order(system)
     instances: dict[str, FmuInstance] = {}
     steps_done = 0
-    with tempfile.TemporaryDirectory(prefix="orchestrator_fmus_") as unzip_root:
+    with scratch_folder("fmus") as unzip_root:
         try:
             for name in order:
                 component = system.components[name]

@@ -3,11 +3,10 @@ master, stream the results to CSV and write `summary.json`. Generic: what a run 
 measures) is a function the caller passes in."""
 import hashlib
 import json
-import tempfile
 import time as clock
 from pathlib import Path
 
-from . import checks, master, parameters, results, ssp
+from . import checks, master, parameters, results, scratch, ssp
 from .errors import OrchestratorError, SimulationError
 
 
@@ -52,7 +51,8 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
     OrchestratorError for bad input; a run that fails raises SimulationError (or
     InitializationRefused, RunInterrupted) with `error.results` holding what it computed."""
     archive = Path(archive)
-    with tempfile.TemporaryDirectory(prefix="orchestrator_ssp_") as workdir:
+    scratch.remove_stale()   # what killed runs left behind
+    with scratch.scratch_folder("ssp") as workdir:
         system = ssp.load_ssp(archive, Path(workdir))
         values = parameters.resolve_parameters(system, parameter_set, list(overrides))
         for warning in checks.check_system(system, values):

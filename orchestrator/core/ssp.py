@@ -163,8 +163,10 @@ def unsafe_entry_reason(name: str) -> str | None:
     return None
 
 
-def _extract(archive: Path, workdir: Path, limits: ArchiveLimits) -> None:
-    """Extract `archive` under `workdir`, refusing unsafe names and enforcing `limits`."""
+def _extract(archive: Path, workdir: Path, limits: ArchiveLimits,
+             wanted: set[str] | None = None) -> None:
+    """Extract `archive` under `workdir`, refusing unsafe names and enforcing `limits`. Every
+    entry is checked; only those named in `wanted` (normalized names; None: all) are written."""
     label = str(archive)
     try:
         zip_file = zipfile.ZipFile(archive)
@@ -207,6 +209,8 @@ def _extract(archive: Path, workdir: Path, limits: ArchiveLimits) -> None:
         written_total = 0
         for info in entries:
             name = info.orig_filename
+            if wanted is not None and posixpath.normpath(name) not in wanted:
+                continue
             target = root.joinpath(*_name_parts(name))
             if not target.parent.resolve().is_relative_to(root):
                 raise SspError("archive entry escapes the working directory", file=label,
@@ -227,6 +231,19 @@ def _extract(archive: Path, workdir: Path, limits: ArchiveLimits) -> None:
                     target.unlink()
                 raise SspError(f"corrupt or unwritable archive entry: {error}", file=label,
                                element=f"entry {name!r}", value=name) from None
+
+
+def _referenced_entries(ssd_path: Path, label: str, limits: ArchiveLimits) -> set[str]:
+    """The archive entries the SSD refers to (components' and parameter bindings' `source=`),
+    as normalized names; one that is not a plain relative reference is left for
+    `resolve_source` to refuse, with its message, when the SSD is read."""
+    root = read_xml_file(ssd_path, f"{label}/{SSD_NAME}", limits)
+    names = set()
+    for element in root.iter(_tag(NS_SSD, "Component"), _tag(NS_SSD, "ParameterBinding")):
+        parts = urlsplit(element.get("source") or "")
+        if parts.path and not (parts.scheme or parts.netloc or parts.query or parts.fragment):
+            names.add(posixpath.normpath(unquote(parts.path)))
+    return names
 
 
 def _name_parts(name: str) -> list[str]:
@@ -585,7 +602,10 @@ def load_ssp(archive: Path, workdir: Path, *, limits: ArchiveLimits | None = Non
         raise SspError("SSP archive not found", file=str(archive))
     if archive.is_dir():
         root = archive.resolve()
-    else:
-        _extract(archive, Path(workdir), limits)
+    else:   # the SSD first, then only what it refers to: an unused member is never unpacked
+        _extract(archive, Path(workdir), limits, wanted={SSD_NAME})
         root = Path(workdir).resolve()
+        if (root / SSD_NAME).is_file():
+            _extract(archive, Path(workdir), limits,
+                     wanted=_referenced_entries(root / SSD_NAME, str(archive), limits))
     return _read_ssd(_Context(archive=archive, root=root, limits=limits), archive)

@@ -12,7 +12,6 @@ the figures compare_trajectories.png, compare_errors.png, compare_control.png. A
 fails is reported as such with what it computed, and the others still run.
 """
 import json
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
@@ -20,6 +19,7 @@ from typing import NamedTuple
 from ..core import parameters, ssp
 from ..core.modeldescription import model_description
 from ..core.run import experiment_settings
+from ..core.scratch import scratch_folder
 from . import measures, workers
 from .guidance_laws import law_codes, law_parameter
 from .run import DEFAULT_SETTLING_TIME, ensure_built, simulate
@@ -75,7 +75,7 @@ def guidance_component(archive: Path, parameter_set, overrides, settings: dict) 
     """The component whose FMU has an Integer parameter `law`, with its law codes. The set, the
     overrides and the experiment settings are checked here, once, so that bad input stops
     before any run."""
-    with tempfile.TemporaryDirectory(prefix="orchestrator_ssp_") as workdir:
+    with scratch_folder("ssp") as workdir:
         system = ssp.load_ssp(archive, Path(workdir))
         parameters.resolve_parameters(system, parameter_set, list(overrides))
         experiment_settings(system, **settings)

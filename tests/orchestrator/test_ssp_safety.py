@@ -241,9 +241,18 @@ def lie_about_size(archive: Path, entry: str, declared: int) -> None:
     archive.write_bytes(bytes(data))
 
 
+def ssd_using(source: str) -> str:
+    """An SSD (enough for the extraction to know what it uses) with one component `source`."""
+    return ('<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/'
+            'SystemStructureDescription" version="1.0" name="s"><ssd:System name="s">'
+            f'<ssd:Elements><ssd:Component name="c" source="{source}"/></ssd:Elements>'
+            '</ssd:System></ssd:SystemStructureDescription>')
+
+
 def test_entry_whose_header_lies_about_its_size(tmp_path):
     archive = tmp_path / "a.ssp"
     with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("SystemStructure.ssd", ssd_using("resources/bomb.bin"))
         zf.writestr("resources/bomb.bin", bytes(5 * MIB))
     lie_about_size(archive, "resources/bomb.bin", 100)
     assert zipfile.ZipFile(archive).getinfo("resources/bomb.bin").file_size == 100
@@ -254,7 +263,10 @@ def test_entry_whose_header_lies_about_its_size(tmp_path):
 
 def test_bytes_are_counted_while_extracting(tmp_path, monkeypatch):
     """A reader trusting a lying header would deliver more than declared: stopped at the limit."""
-    archive = zip_with(tmp_path / "a.ssp", [("resources/small.bin", b"0123456789")])
+    archive = tmp_path / "a.ssp"
+    with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("SystemStructure.ssd", ssd_using("resources/small.bin"))
+        zf.writestr("resources/small.bin", b"0123456789")
     real_open = zipfile.ZipFile.open
 
     def open_delivering_more(self, name, *args, **kwargs):
@@ -267,6 +279,20 @@ def test_bytes_are_counted_while_extracting(tmp_path, monkeypatch):
                       limits=ArchiveLimits(max_entry_bytes=MIB, max_total_bytes=2 * MIB))
     assert "'resources/small.bin'" in message and "per-entry limit" in message
     assert not (tmp_path / "work" / "resources" / "small.bin").exists()
+
+
+def test_an_entry_the_ssd_does_not_use_is_never_unpacked(tmp_path):
+    """A member no component or binding refers to (here 5 MiB of zeros under a 1 MiB limit)
+    is checked but not written: it costs neither time nor disk."""
+    archive = tmp_path / "a.ssp"
+    with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("SystemStructure.ssd", ssd_using("resources/used.bin"))
+        zf.writestr("resources/used.bin", b"used")
+        zf.writestr("resources/unused.bin", bytes(5 * MIB))
+    system = load_ssp(archive, tmp_path / "work", limits=ArchiveLimits(max_entry_bytes=8 * MIB))
+    assert system.components["c"].source == "resources/used.bin"
+    assert (tmp_path / "work" / "resources" / "used.bin").read_bytes() == b"used"
+    assert not (tmp_path / "work" / "resources" / "unused.bin").exists()
 
 
 def test_duplicate_entries_are_refused(tmp_path):

@@ -176,3 +176,24 @@ def test_the_command_ends_when_its_work_is_done_even_if_an_fmu_left_a_thread(fau
     assert time.monotonic() - started < 60
     assert json.loads((tmp_path / "out" / "summary.json").read_text())["complete"]
     assert leftover_temporary_folders(tmp_path) == []
+
+
+def test_what_a_killed_run_left_in_the_temporary_folder_is_removed_by_the_next(circle,
+                                                                                tmp_path):
+    """SIGKILL leaves the unpacked archive behind; the next run removes the folders of
+    processes that no longer run, and keeps those of a live one."""
+    import os
+    import subprocess as sp
+    dead = sp.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
+                  text=True).stdout.strip()
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    stale = scratch / f"orchestrator_ssp_{dead}_abc"
+    live = scratch / f"orchestrator_ssp_{os.getpid()}_def"
+    for folder in (stale, live):
+        (folder / "resources").mkdir(parents=True)
+        (folder / "resources" / "big.fmu").write_bytes(bytes(1024))
+    run = run_cli(["simulate", circle, "-o", "out", "--no-plots", "--stop-time", "1"],
+                  tmp_path)
+    assert run.returncode == 0, run.text
+    assert not stale.exists() and live.exists()
