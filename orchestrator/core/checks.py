@@ -13,7 +13,7 @@ Values: the variable exists with causality parameter or input (and is not consta
 value coerces (`parameters.coerce_value`). Inputs no connection feeds are warnings, not errors.
 """
 from .errors import OrchestratorError, ParameterError, SspError
-from .modeldescription import model_description, variable_unit
+from .modeldescription import model_description, pythonfmu_modules, variable_unit
 from .parameters import coerce_value, did_you_mean
 from .system import ParameterValue, System
 from .ssp import SSD_NAME
@@ -53,6 +53,7 @@ def find_problems(system: System, values: list[ParameterValue]) -> Findings:
 
 def _check(system: System, values: list[ParameterValue], findings: Findings) -> Findings:
     variables = _fmu_variables(system, findings)
+    _check_pythonfmu_sharing(system, set(variables), findings)
     fed_by = _check_connections(system, variables, findings)
     bound = _check_values(values, variables, fed_by, findings)
     for component, by_name in variables.items():
@@ -96,6 +97,35 @@ def _fmu_variables(system: System, findings: Findings) -> dict[str, dict]:
                                                 f'ssd:Component name="{component.name}"',
                                         value=value))
     return variables
+
+
+def _check_pythonfmu_sharing(system: System, readable: set[str], findings: Findings) -> None:
+    """Two pythonfmu FMUs of one system run in one interpreter: refuse two that carry the same
+    module name with different code, or that were made by different pythonfmu versions (see
+    modeldescription.pythonfmu_modules), naming both components."""
+    seen: dict[str, tuple[str, str]] = {}   # module -> (component, digest)
+    tools: dict[str, str] = {}              # generation tool -> first component
+    for name in (name for name in system.components if name in readable):
+        component = system.components[name]
+        md = model_description(component.fmu_path)
+        modules = pythonfmu_modules(component.fmu_path, md)
+        if modules is None:
+            continue
+        tools.setdefault(md.generationTool, name)
+        for module, digest in sorted(modules.items()):
+            first, first_digest = seen.setdefault(module, (name, digest))
+            if first_digest != digest:
+                findings.error(SspError(
+                    f"components {first!r} and {name!r} are pythonfmu FMUs whose module "
+                    f"{module!r} differs: pythonfmu runs one interpreter per process, so "
+                    f"{name!r} would silently run {first!r}'s code; rename the module of one "
+                    f"(rebuild it) or run them apart", file=str(system.archive),
+                    element=f"component {name}", value=module))
+    if len(tools) > 1:
+        names = ", ".join(f"{component!r} ({tool})" for tool, component in sorted(tools.items()))
+        findings.error(SspError(f"pythonfmu FMUs of different versions cannot share a process: "
+                                f"{names}", file=str(system.archive), element="components",
+                                value=sorted(tools)))
 
 
 def _connector_problem(connector, variable, label: str) -> tuple[str, object] | None:

@@ -11,8 +11,10 @@ before the master unpacks it. An FMU made by pythonfmu (generationTool "PythonFM
 carry resources/slavemodule.txt and the script it names: without them pythonfmu's binary
 crashes the whole host process (segmentation fault) in fmi2Instantiate.
 """
+import hashlib
 import lzma
 import os
+import posixpath
 import zipfile
 import zlib
 from functools import lru_cache
@@ -98,6 +100,22 @@ def _check_pythonfmu_resources(fmu_path: Path, md, label: str) -> None:
         raise SspError(f"this pythonfmu FMU lacks {problem}: its binary would crash the host "
                        f"process in fmi2Instantiate", file=label, element=MODEL_DESCRIPTION,
                        value=md.generationTool)
+
+
+def pythonfmu_modules(fmu_path: Path, md) -> dict[str, str] | None:
+    """For a pythonfmu FMU: its Python modules (resources/*.py) by module name, each with the
+    SHA-256 of its text; None for any other FMU. pythonfmu runs every FMU of a process in one
+    interpreter and imports modules by name, so two FMUs whose modules share a name but not
+    their text cannot live in one process (the second would run the first's code)."""
+    if not (md.generationTool or "").lower().startswith("pythonfmu"):
+        return None
+    if fmu_path.is_dir():
+        scripts = {p.stem: p.read_bytes() for p in (fmu_path / "resources").glob("*.py")}
+    else:
+        with zipfile.ZipFile(fmu_path) as fmu:
+            scripts = {posixpath.basename(name)[:-3]: fmu.read(name) for name in fmu.namelist()
+                       if posixpath.dirname(name) == "resources" and name.endswith(".py")}
+    return {name: hashlib.sha256(text).hexdigest() for name, text in scripts.items()}
 
 
 @lru_cache(maxsize=64)
