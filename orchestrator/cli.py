@@ -17,6 +17,7 @@ from .builder import build
 from .core import master
 from .core.errors import OrchestratorError
 from .core.run import default_output_dir
+from .core.watchdog import DEFAULT_STEP_TIMEOUT_S
 from .studies import crosscheck, measures
 from .studies.run import DEFAULT_SETTLING_TIME
 
@@ -67,7 +68,7 @@ def cmd_simulate(args) -> int:
             algorithm=args.algorithm, overrides=args.set or [], output_dir=args.output,
             make_plots=not args.no_plots, settling_time=args.settling_time,
             progress=Progress(), log=_log, stop_request=args.stop_request,
-            project=_project(args))
+            project=_project(args), step_timeout=args.step_timeout)
     except OrchestratorError as error:
         if error.results is not None:   # the run failed: show what it computed
             print(measures.format_summary(error.results.summary))
@@ -193,6 +194,10 @@ def _simulate_options(p) -> None:
     p.add_argument("-o", "--output", help="output folder (default: results/<ssp>[-<set>], "
                    "plus a digest of the --set values and options given)")
     p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
+    p.add_argument("--step-timeout", type=float, default=DEFAULT_STEP_TIMEOUT_S, metavar="S",
+                   help="the wall time one FMI call may take before the FMU is taken as hung "
+                   f"and the run is stopped, keeping its results (default {DEFAULT_STEP_TIMEOUT_S:g}"
+                   " s; 0: no limit, but a signal still stops a hung call after 2 s)")
 
 
 def _compare_options(p) -> None:

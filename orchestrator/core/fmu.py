@@ -55,6 +55,7 @@ class FmuInstance:
         self._callbacks = None
         self.slave = None
         self.worst_status = 0  # the worst status an FMI call returned (FMI 2.0 status codes)
+        self.watchdog = None   # a core.watchdog.CallWatchdog, when the master has one
 
     # -- life cycle ------------------------------------------------------------------------
     def instantiate(self) -> None:
@@ -87,7 +88,10 @@ class FmuInstance:
     def call(self, what: str, function, time: float | None = None):
         """Call the FMU; on Discard, Error or Fatal raise SimulationError with its messages."""
         try:
-            return function()
+            if self.watchdog is None:
+                return function()
+            with self.watchdog.watching(what, self.name, time):
+                return function()
         except FMICallException as error:
             self.worst_status = max(self.worst_status, error.status)
             status = STATUS_NAMES[error.status] if 0 <= error.status < 6 else str(error.status)

@@ -206,7 +206,7 @@ ALGORITHMS = tuple(STEP_STRATEGIES)
 
 
 def run(system: System, values: list[ParameterValue], settings: Settings, writer,
-        progress=None, stop_request: StopRequest | None = None) -> int:
+        progress=None, stop_request: StopRequest | None = None, watchdog=None) -> int:
     """Simulate; write a row per communication point to `writer`. Returns the steps done.
 
     Every FMU is terminated and freed and the temporary folder removed, whatever happens;
@@ -222,6 +222,7 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
                 component = system.components[name]
                 instances[name] = FmuInstance(name, component.fmu_path, Path(unzip_root),
                                               label=f"{system.archive}: {component.source}")
+                instances[name].watchdog = watchdog
                 instances[name].instantiate()
             wirings = {n: _Wiring(instances[n], system, n) for n in order}
             writer.start(columns(order, wirings))

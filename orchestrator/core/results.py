@@ -54,6 +54,7 @@ class CsvWriter:
         self._last_flush = clock.monotonic()
         self._write_failed = False
         self.rows = 0
+        self.last_time = None   # [s] of the last row written
         self.columns: list[str] = []
 
     def _error(self, what: str, error: OSError) -> OutputError:
@@ -75,6 +76,7 @@ class CsvWriter:
         try:
             self._csv.writerow([repr(time), *map(repr, values)])
             self.rows += 1
+            self.last_time = time
             now = clock.monotonic()
             if now - self._last_flush > self._flush_seconds:
                 self._file.flush()

@@ -3,11 +3,14 @@ master, stream the results to CSV and write `summary.json`. Generic: what a run 
 measures) is a function the caller passes in."""
 import hashlib
 import json
+import os
+import sys
 import time as clock
 from pathlib import Path
 
 from . import checks, master, parameters, results, scratch, ssp
 from .errors import OrchestratorError, SimulationError
+from .watchdog import CallWatchdog
 
 
 def experiment_settings(system, *, start_time=None, stop_time=None, step_size=None,
@@ -43,13 +46,20 @@ def default_output_dir(archive: Path, parameter_set, overrides=(), **options) ->
 
 def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None,
                 stop_time=None, step_size=None, algorithm="gauss-seidel", overrides=(),
-                measures=None, progress=None, log=print, stop_request=None) -> results.Results:
+                measures=None, progress=None, log=print, stop_request=None,
+                step_timeout=None) -> results.Results:
     """Run `archive`; write results.csv (results.incomplete.csv if the run did not reach its
     stop time) and summary.json into `output_dir`; return the Results.
 
     `measures(columns) -> dict` adds the caller's measures to the summary. Raises
     OrchestratorError for bad input; a run that fails raises SimulationError (or
-    InitializationRefused, RunInterrupted) with `error.results` holding what it computed."""
+    InitializationRefused, RunInterrupted) with `error.results` holding what it computed.
+
+    With `step_timeout` [s], an FMI call that does not return within it, or within a grace
+    period after a signal, ends the process (core.watchdog): the rows so far are kept under
+    their incomplete name, summary.json says which component hung and when, the scratch
+    folders are removed, and the exit code is 3 (130 after a signal). For the command line;
+    in a notebook it would end the kernel, so the API leaves it off by default."""
     archive = Path(archive)
     scratch.remove_stale()   # what killed runs left behind
     with scratch.scratch_folder("ssp") as workdir:
@@ -64,11 +74,30 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
             step_size=step_size, algorithm=algorithm)
         with results.FolderLock(folder):
             return _run(archive, system, values, settings, folder, parameter_set, overrides,
-                        measures, progress, stop_request)
+                        measures, progress, stop_request, step_timeout)
+
+
+def _emergency_stop(writer, folder: Path, summary: dict, started: float, reason: str,
+                    exit_code: int) -> None:
+    """End the process from the watchdog's thread while the main thread is stuck in an FMU
+    (see core/watchdog.py): keep the rows, say what happened, leave nothing behind."""
+    path = writer.close(complete=False)
+    summary.update(wall_time_s=clock.monotonic() - started, complete=False,
+                   simulated_time_s=0.0 if writer.last_time is None else
+                   float(writer.last_time - summary["start_time_s"]),
+                   results_csv=str(path) if path else None, error=reason)
+    try:
+        results.write_summary(folder, summary)
+    except OrchestratorError:
+        pass   # the disk is full: the message below still says what happened
+    print(f"error: {summary['ssp']}: {reason} (results so far: {path})", file=sys.stderr,
+          flush=True)
+    scratch.remove_own()
+    os._exit(exit_code)
 
 
 def _run(archive, system, values, settings, folder, parameter_set, overrides, measures,
-         progress, stop_request) -> results.Results:
+         progress, stop_request, step_timeout=None) -> results.Results:
     """The run itself, in its locked output folder (see run_archive)."""
     writer = results.CsvWriter(folder)
     summary = {"ssp": str(archive), "parameter_set": parameter_set,
@@ -77,9 +106,12 @@ def _run(archive, system, values, settings, folder, parameter_set, overrides, me
                "overrides": list(overrides)}
     started = clock.monotonic()
     failure, reached_stop = None, False
+    watchdog = None if step_timeout is None else CallWatchdog(
+        step_timeout or None, stop_request, lambda reason, code: _emergency_stop(
+            writer, folder, summary, started, reason, code))
     try:
         master.run(system, values, settings, writer, progress=progress,
-                   stop_request=stop_request)
+                   stop_request=stop_request, watchdog=watchdog)
         reached_stop = True
     except OrchestratorError as error:   # an FMU's failure, a refusal, a full disk...
         failure = error
@@ -87,6 +119,8 @@ def _run(archive, system, values, settings, folder, parameter_set, overrides, me
         failure = SimulationError(f"the run stopped on an unexpected "
                                   f"{type(error).__name__}: {error}", file=archive)
     finally:
+        if watchdog is not None:
+            watchdog.close()
         path = writer.close(complete=reached_stop)
     summary["wall_time_s"] = clock.monotonic() - started
     columns = results.read_csv(path) if path is not None else {}

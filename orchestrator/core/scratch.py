@@ -25,6 +25,12 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def remove_own() -> None:
+    """Remove this process's scratch folders (when it must end without unwinding)."""
+    for folder in Path(tempfile.gettempdir()).glob(f"{PREFIX}*_{os.getpid()}_*"):
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 def remove_stale() -> list[Path]:
     """Remove the scratch folders of processes that no longer run; return what was removed."""
     removed = []

@@ -24,7 +24,8 @@ def ensure_built(archive, project=None, log=print) -> Path:
 def simulate(ssp_path, parameter_set=None, *, stop_time=None, step_size=None,
              start_time=None, algorithm="gauss-seidel", overrides=(), output_dir=None,
              make_plots=True, settling_time=DEFAULT_SETTLING_TIME, progress=None,
-             log=print, stop_request=None, project=None) -> results.Results:
+             log=print, stop_request=None, project=None,
+             step_timeout=None) -> results.Results:
     """Run an SSP archive; write results.csv, summary.json and plots into `output_dir`.
 
     Raises OrchestratorError (bad input) or SimulationError (the run failed: the results up to
@@ -38,7 +39,8 @@ def simulate(ssp_path, parameter_set=None, *, stop_time=None, step_size=None,
             archive, parameter_set, output_dir=output_dir, start_time=start_time,
             stop_time=stop_time, step_size=step_size, algorithm=algorithm,
             overrides=overrides, progress=progress, log=log, stop_request=stop_request,
-            measures=lambda columns: measures.summarize(columns, settling_time))
+            measures=lambda columns: measures.summarize(columns, settling_time),
+            step_timeout=step_timeout)
     except OrchestratorError as error:
         if error.results is None:
             raise

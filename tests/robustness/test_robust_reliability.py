@@ -240,3 +240,45 @@ def test_pythonfmu_fmus_of_two_versions_in_one_system_are_refused(circle, tmp_pa
                   tmp_path)
     one_error_line(run, "pythonfmu FMUs of different versions cannot share a process",
                    "'vehicle' (PythonFMU 0.7.0)", "'guidance2' (PythonFMU 0.6.9)")
+
+
+def assert_stopped_cleanly(run, case, code, *fragments):
+    """Exit code, one error line, every finished row kept and parseable, the summary saying
+    what happened, nothing left in the temporary folder."""
+    one_error_line(run, *fragments, code=code)
+    partial = case / "out" / "results.incomplete.csv"
+    lines = partial.read_text().splitlines()
+    assert len(lines) > 50 and not (case / "out" / "results.csv").exists()
+    assert all(len(line.split(",")) == len(lines[0].split(",")) for line in lines)
+    summary = json.loads((case / "out" / "summary.json").read_text())
+    assert not summary["complete"] and all(f in summary["error"] for f in fragments)
+    assert summary["simulated_time_s"] == pytest.approx(1.0, abs=0.011)   # fails after 1 s
+    assert leftover_temporary_folders(case) == []
+
+
+@pytest.mark.parametrize("mode", [6, 7], ids=["sleeps", "busy-loops"])
+def test_a_hung_fmu_is_stopped_by_the_step_timeout(faulty_ssp, tmp_path, mode):
+    started = time.monotonic()
+    run = run_cli(["simulate", faulty_ssp, "--set", f"plant.mode={mode}", "-o", "out",
+                   "--no-plots", "--step-timeout", "2"], tmp_path)
+    assert time.monotonic() - started < 60
+    assert_stopped_cleanly(run, tmp_path, 3, "plant: fmi2DoStep at t = 1",
+                           "did not return within the step timeout of 2 s")
+
+
+@pytest.mark.parametrize("signal_name", ["SIGINT", "SIGTERM"])
+def test_a_signal_stops_a_hung_fmu_within_seconds(faulty_ssp, tmp_path, signal_name):
+    import signal
+    started = time.monotonic()
+    process = start(["simulate", faulty_ssp, "--set", "plant.mode=7", "-o", "out",
+                     "--no-plots", "--step-timeout", "0"], tmp_path)
+    while not (tmp_path / "out" / "results.incomplete.csv").exists():   # under way
+        assert process.poll() is None and time.monotonic() - started < 120
+        time.sleep(0.05)
+    time.sleep(3.0)   # the 1 s of simulated time takes well under that: it hangs by now
+    sent = time.monotonic()
+    process.send_signal(getattr(signal, signal_name))
+    run = finish(process, tmp_path, started, timeout=60)
+    assert time.monotonic() - sent < 15
+    assert_stopped_cleanly(run, tmp_path, 130, f"interrupted by {signal_name}",
+                           "plant was inside fmi2DoStep")

@@ -5,7 +5,8 @@ FMU returns Discard); mode 2: never fails; mode 3: x diverges, multiplied by
 DIVERGENCE_FACTOR every step, until it overflows to inf (the adapter's non-finite check then
 returns Discard); mode 4: the model raises RuntimeError, an error the adapter does not expect
 (pythonfmu reports it as fmi2Fatal); mode 5: starts a thread that never ends (not a daemon),
-as an FMU with a background worker of its own might, and goes on.
+as an FMU with a background worker of its own might, and goes on; mode 6: the step never
+returns (it sleeps); mode 7: the step never returns (it busy-loops).
 """
 import threading
 import time
@@ -42,6 +43,10 @@ class FaultyModel:
                 return
             if mode == 4:
                 raise RuntimeError("the faulty plant failed fatally on purpose")
+            while mode == 6:
+                time.sleep(3600.0)
+            while mode == 7:
+                pass
             if mode == 5 and not hasattr(self, "_thread"):
                 self._thread = threading.Thread(target=lambda: time.sleep(1e6), daemon=False)
                 self._thread.start()

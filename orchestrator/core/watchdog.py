@@ -1,0 +1,59 @@
+"""A watchdog for FMU calls that do not return: an FMU that hangs (or busy-loops) inside a call
+cannot be interrupted from Python, and would otherwise ignore Ctrl-C and SIGTERM for ever.
+
+The master marks each FMI call (`watching`); a thread checks every `POLL_S`. When one call has
+lasted longer than the step timeout, or a stop was asked (a signal) and the call has not
+returned `SIGNAL_GRACE_S` later, the watchdog ends the run from its own thread: the main thread
+is then inside the FMU, not in the master's code, so the results file can be closed under its
+incomplete name, summary.json written with the component, the time and the reason, and the
+process ended (`on_expire`). Nothing of the FMU's is touched.
+"""
+import threading
+import time
+from contextlib import contextmanager
+
+POLL_S = 0.1
+SIGNAL_GRACE_S = 2.0   # a call under way when a signal came gets this long to return
+DEFAULT_STEP_TIMEOUT_S = 300.0   # one FMI call longer than this is taken as hung
+
+
+class CallWatchdog:
+    """Watches the FMI call under way; `on_expire(reason, exit_code)` ends the run."""
+
+    def __init__(self, timeout_s: float | None, stop_request, on_expire):
+        self.timeout_s = timeout_s
+        self.stop_request = stop_request
+        self.on_expire = on_expire
+        self._call = None   # (what, component, simulated time, wall start)
+        self._stopped = threading.Event()
+        self._thread = threading.Thread(target=self._watch, name="fmu-call-watchdog",
+                                        daemon=True)
+        self._thread.start()
+
+    @contextmanager
+    def watching(self, what: str, component: str, time_s: float | None):
+        self._call = (what, component, time_s, time.monotonic())
+        try:
+            yield
+        finally:
+            self._call = None
+
+    def close(self) -> None:
+        self._stopped.set()
+
+    def _watch(self) -> None:
+        while not self._stopped.wait(POLL_S):
+            call = self._call
+            if call is None:
+                continue
+            what, component, time_s, started = call
+            waited = time.monotonic() - started
+            when = "" if time_s is None else f" at t = {time_s:.9g} s"
+            signal_name = getattr(self.stop_request, "signal_name", None)
+            if self.timeout_s and waited > self.timeout_s:
+                self.on_expire(f"{component}: {what}{when} did not return within the step "
+                               f"timeout of {self.timeout_s:g} s: the FMU hangs", 3)
+            elif signal_name and waited > SIGNAL_GRACE_S:
+                self.on_expire(f"interrupted by {signal_name} while {component} was inside "
+                               f"{what}{when}, which did not return within "
+                               f"{SIGNAL_GRACE_S:g} s", 130)
