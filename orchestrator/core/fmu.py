@@ -5,6 +5,7 @@ prepared once. Every message the FMU logs is kept (with its status), so that a f
 reported with the FMU's own words.
 """
 import math
+from time import monotonic
 from pathlib import Path
 
 from fmpy import extract
@@ -88,10 +89,14 @@ class FmuInstance:
     def call(self, what: str, function, time: float | None = None):
         """Call the FMU; on Discard, Error or Fatal raise SimulationError with its messages."""
         try:
-            if self.watchdog is None:
+            watchdog = self.watchdog
+            if watchdog is None:
                 return function()
-            with self.watchdog.watching(what, self.name, time):
+            watchdog.call = (what, self.name, time, monotonic())   # see core/watchdog.py
+            try:
                 return function()
+            finally:
+                watchdog.call = None
         except FMICallException as error:
             self.worst_status = max(self.worst_status, error.status)
             status = STATUS_NAMES[error.status] if 0 <= error.status < 6 else str(error.status)

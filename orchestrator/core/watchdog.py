@@ -1,7 +1,8 @@
 """A watchdog for FMU calls that do not return: an FMU that hangs (or busy-loops) inside a call
 cannot be interrupted from Python, and would otherwise ignore Ctrl-C and SIGTERM for ever.
 
-The master marks each FMI call (`watching`); a thread checks every `POLL_S`. When one call has
+Each FMI call sets `call` (what, component, simulated time, wall start; core/fmu.py) while it
+runs; a thread checks every `POLL_S`. When one call has
 lasted longer than the step timeout, or a stop was asked (a signal) and the call has not
 returned `SIGNAL_GRACE_S` later, the watchdog ends the run from its own thread: the main thread
 is then inside the FMU, not in the master's code, so the results file can be closed under its
@@ -10,7 +11,6 @@ process ended (`on_expire`). Nothing of the FMU's is touched.
 """
 import threading
 import time
-from contextlib import contextmanager
 
 POLL_S = 0.1
 SIGNAL_GRACE_S = 2.0   # a call under way when a signal came gets this long to return
@@ -24,26 +24,18 @@ class CallWatchdog:
         self.timeout_s = timeout_s
         self.stop_request = stop_request
         self.on_expire = on_expire
-        self._call = None   # (what, component, simulated time, wall start)
+        self.call = None   # the FMI call under way: (what, component, simulated time, start)
         self._stopped = threading.Event()
         self._thread = threading.Thread(target=self._watch, name="fmu-call-watchdog",
                                         daemon=True)
         self._thread.start()
-
-    @contextmanager
-    def watching(self, what: str, component: str, time_s: float | None):
-        self._call = (what, component, time_s, time.monotonic())
-        try:
-            yield
-        finally:
-            self._call = None
 
     def close(self) -> None:
         self._stopped.set()
 
     def _watch(self) -> None:
         while not self._stopped.wait(POLL_S):
-            call = self._call
+            call = self.call
             if call is None:
                 continue
             what, component, time_s, started = call
