@@ -13,10 +13,14 @@ __all__ = ["DEFAULT_SETTLING_TIME", "default_output_dir", "ensure_built", "exper
            "inspect", "simulate", "validate"]
 
 
-def inspect(ssp_path, log=print) -> dict:
-    """Components, connections, parameter sets and default experiment of an archive (a
-    project's own is built first if it is out of date, as `simulate` would)."""
-    return inspection.describe(ensure_built(Path(ssp_path), log=log))
+def inspect(path, log=print) -> dict:
+    """An FMU's identity and variables; or an archive's components, connections, parameter
+    sets, the parameters each FMU takes and the default experiment (a project's own archive
+    is built first if it is out of date, as `simulate` would)."""
+    path = Path(path)
+    if path.suffix.lower() == ".fmu":
+        return inspection.describe_fmu(path)
+    return inspection.describe(ensure_built(path, log=log))
 
 
 def validate(path, log=print) -> list[str]:

@@ -81,10 +81,35 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def _print_fmu(info: dict) -> None:
+    print(f"FMU {info['model_name']} (FMI {info['fmi_version']}, {info['generation_tool']}, "
+          f"co-simulation: {info['co_simulation']})")
+    if info["description"]:
+        print(f"  {info['description']}")
+    for causality in ("parameter", "input", "output"):
+        rows = [v for v in info["variables"] if v["causality"] == causality]
+        if rows:
+            print(f"{causality.capitalize()}s:")
+            _print_variables(rows)
+
+
+def _print_variables(rows: list[dict]) -> None:
+    for v in rows:
+        unit = f" [{v['unit']}]" if v["unit"] else ""
+        bounds = "" if v["min"] is None and v["max"] is None else \
+            f" in [{v['min'] if v['min'] is not None else ''}, " \
+            f"{v['max'] if v['max'] is not None else ''}]"
+        start = "" if v["start"] is None else f" = {v['start']}"
+        print(f"  {v['name']:<22} {v['type']:<8}{start}{unit}{bounds}  {v['description'] or ''}")
+
+
 def cmd_inspect(args) -> int:
     info = api.inspect(args.ssp, log=_log)
     if args.json:
         print(json.dumps(info, indent=2, default=str))
+        return 0
+    if "model_name" in info:
+        _print_fmu(info)
         return 0
     print(f"System {info['name']}")
     print("Components:")
@@ -103,6 +128,10 @@ def cmd_inspect(args) -> int:
     print(f"Default experiment: start {e['start_time']} s, stop {e['stop_time']} s, "
           f"step {e['step_size']} s")
     print(f"Gauss-Seidel order: {' -> '.join(info['gauss_seidel_order'])}")
+    print("Parameters (--set COMPONENT.NAME=VALUE):")
+    for component, rows in info["parameters"].items():
+        print(f"  {component}:")
+        _print_variables(rows)
     return 0
 
 
@@ -222,7 +251,9 @@ def _reproduce_options(p) -> None:
 
 
 def _inspect_options(p) -> None:
-    p.add_argument("ssp", help="the .ssp archive, or a project's SSP source folder")
+    p.add_argument("ssp", metavar="FMU|SSP", help="an FMU (its variables), an .ssp archive or "
+                   "a project's SSP source folder (its components, connections, parameter "
+                   "sets and the parameters each FMU takes)")
     p.add_argument("--json", action="store_true", help="print as JSON")
 
 

@@ -1,8 +1,34 @@
-"""What an archive holds, for a person or a program: `describe(archive)`."""
+"""What an archive or an FMU holds, for a person or a program: `describe(archive)`,
+`describe_fmu(fmu)`."""
 from pathlib import Path
 
 from . import master, ssp
+from .modeldescription import model_description, variable_unit
 from .scratch import scratch_folder
+
+
+def _variables(md, causalities=("parameter", "input", "output")) -> list[dict]:
+    """The variables of a modelDescription a user sets or reads, with type, start, unit,
+    range and description."""
+    rows = []
+    for v in md.modelVariables:
+        if v.causality not in causalities:
+            continue
+        rows.append({"name": v.name, "causality": v.causality, "variability": v.variability,
+                     "type": v.type, "start": v.start, "unit": variable_unit(v)
+                     if v.type == "Real" else None, "min": getattr(v, "min", None),
+                     "max": getattr(v, "max", None), "description": v.description})
+    return rows
+
+
+def describe_fmu(fmu) -> dict:
+    """An FMU's identity and interface (as `fmpy info` shows it)."""
+    md = model_description(Path(fmu))
+    cs = md.coSimulation
+    return {"model_name": md.modelName, "fmi_version": md.fmiVersion,
+            "generation_tool": md.generationTool, "guid": md.guid,
+            "co_simulation": cs.modelIdentifier if cs is not None else None,
+            "description": md.description, "variables": _variables(md)}
 
 
 def describe(archive) -> dict:
@@ -23,4 +49,7 @@ def describe(archive) -> dict:
                 for p in system.parameter_sets],
             "default_experiment": vars(system.experiment),
             "gauss_seidel_order": master.gauss_seidel_order(system),
+            # what `--set component.variable=value` can set: each FMU's parameters
+            "parameters": {n: _variables(model_description(c.fmu_path), ("parameter",))
+                           for n, c in system.components.items()},
         }

@@ -40,3 +40,25 @@ def test_the_start_time_can_be_set(built, tmp_path):
     rows = (tmp_path / "results.csv").read_text().splitlines()
     assert rows[1].split(",")[0] == "5.0" and rows[-1].split(",")[0] == "6.0"
     assert len(rows) == 1 + 101   # the header, t = 5.00 .. 6.00 in steps of 0.01 s
+
+
+def test_inspect_shows_a_bare_fmu_and_what_an_ssp_lets_you_set(built):
+    fmu = run_cli("inspect", built["fmus"]["guidance.fmu"])
+    assert fmu.returncode == 0, fmu.stderr
+    assert fmu.stdout.startswith("FMU guidance (FMI 2.0")
+    law = next(line for line in fmu.stdout.splitlines() if line.split()[:1] == ["law"])
+    assert "Integer" in law and "= 4" in law and "in [0, 4]" in law
+    system = run_cli("inspect", built["ssp"]["circle"])
+    assert system.returncode == 0, system.stderr
+    settable = system.stdout.split("Parameters (--set COMPONENT.NAME=VALUE):")[1]
+    assert "  guidance:" in settable and "  vehicle:" in settable
+    assert any(line.split()[:2] == ["Delta", "Real"] for line in settable.splitlines())
+
+
+def test_inspect_into_a_pipe_closed_early_ends_quietly(built):
+    import subprocess as sp
+    process = sp.Popen([sys.executable, "-m", "orchestrator", "inspect", "--json",
+                        str(built["ssp"]["circle"])], stdout=sp.PIPE, stderr=sp.PIPE)
+    process.stdout.close()   # `| head -0`: the reader is gone before anything is written
+    stderr = process.communicate(timeout=120)[1].decode()
+    assert process.returncode == 0 and "Traceback" not in stderr, stderr
