@@ -272,13 +272,17 @@ def test_a_signal_stops_a_hung_fmu_within_seconds(faulty_ssp, tmp_path, signal_n
     started = time.monotonic()
     process = start(["simulate", faulty_ssp, "--set", "plant.mode=7", "-o", "out",
                      "--no-plots", "--step-timeout", "0"], tmp_path)
-    while not (tmp_path / "out" / "results.incomplete.csv").exists():   # under way
-        assert process.poll() is None and time.monotonic() - started < 120
-        time.sleep(0.05)
-    time.sleep(3.0)   # the 1 s of simulated time takes well under that: it hangs by now
-    sent = time.monotonic()
-    process.send_signal(getattr(signal, signal_name))
-    run = finish(process, tmp_path, started, timeout=60)
+    try:   # a busy-looping FMU: never leave the process behind, whatever fails here
+        while not (tmp_path / "out" / "results.incomplete.csv").exists():   # under way
+            assert process.poll() is None and time.monotonic() - started < 120
+            time.sleep(0.05)
+        time.sleep(3.0)   # the 1 s of simulated time takes well under that: it hangs by now
+        sent = time.monotonic()
+        process.send_signal(getattr(signal, signal_name))
+        run = finish(process, tmp_path, started, timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
     assert time.monotonic() - sent < 15
     assert_stopped_cleanly(run, tmp_path, 130, f"interrupted by {signal_name}",
                            "plant was inside fmi2DoStep")
