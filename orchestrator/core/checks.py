@@ -52,8 +52,9 @@ def find_problems(system: System, values: list[ParameterValue]) -> Findings:
 
 
 def _check(system: System, values: list[ParameterValue], findings: Findings) -> Findings:
-    variables = _fmu_variables(system, findings)
-    _check_pythonfmu_sharing(system, set(variables), findings)
+    descriptions = _readable_descriptions(system, findings)
+    variables = _fmu_variables(system, descriptions, findings)
+    _check_pythonfmu_sharing(system, descriptions, findings)
     fed_by = _check_connections(system, variables, findings)
     bound = _check_values(values, variables, fed_by, findings)
     for component, by_name in variables.items():
@@ -66,9 +67,10 @@ def _check(system: System, values: list[ParameterValue], findings: Findings) -> 
     return findings
 
 
-def _fmu_variables(system: System, findings: Findings) -> dict[str, dict]:
-    """component -> {variable name: fmpy ModelVariable}, its connectors checked against them."""
-    variables: dict[str, dict] = {}
+def _readable_descriptions(system: System, findings: Findings) -> dict:
+    """component -> the modelDescription of its FMU, for the FMUs this master can run (FMI 2.0
+    co-simulation); an FMU that is not is an error of its own."""
+    descriptions = {}
     for component in system.components.values():
         label = f"{system.archive}/{component.source}"
         try:
@@ -80,12 +82,21 @@ def _fmu_variables(system: System, findings: Findings) -> dict[str, dict]:
             findings.error(SspError("only FMI 2.0 FMUs are supported", file=label,
                                     element=f"component {component.name}",
                                     value=md.fmiVersion))
-            continue
-        if md.coSimulation is None:
+        elif md.coSimulation is None:
             findings.error(SspError("the FMU has no CoSimulation interface", file=label,
                                     element=f"component {component.name}",
                                     value=md.modelName))
-            continue
+        else:
+            descriptions[component.name] = md
+    return descriptions
+
+
+def _fmu_variables(system: System, descriptions: dict, findings: Findings) -> dict[str, dict]:
+    """component -> {variable name: fmpy ModelVariable}, its connectors checked against them."""
+    variables: dict[str, dict] = {}
+    for name, md in descriptions.items():
+        component = system.components[name]
+        label = f"{system.archive}/{component.source}"
         variables[component.name] = {v.name: v for v in md.modelVariables}
         for connector in component.connectors.values():
             problem = _connector_problem(connector, variables[component.name].get(
@@ -99,16 +110,14 @@ def _fmu_variables(system: System, findings: Findings) -> dict[str, dict]:
     return variables
 
 
-def _check_pythonfmu_sharing(system: System, readable: set[str], findings: Findings) -> None:
+def _check_pythonfmu_sharing(system: System, descriptions: dict, findings: Findings) -> None:
     """Two pythonfmu FMUs of one system run in one interpreter: refuse two that carry the same
     module name with different code, or that were made by different pythonfmu versions (see
     modeldescription.pythonfmu_modules), naming both components."""
     seen: dict[str, tuple[str, str]] = {}   # module -> (component, digest)
     tools: dict[str, str] = {}              # generation tool -> first component
-    for name in (name for name in system.components if name in readable):
-        component = system.components[name]
-        md = model_description(component.fmu_path)
-        modules = pythonfmu_modules(component.fmu_path, md)
+    for name, md in descriptions.items():
+        modules = pythonfmu_modules(system.components[name].fmu_path, md)
         if modules is None:
             continue
         tools.setdefault(md.generationTool, name)

@@ -119,9 +119,10 @@ def pythonfmu_modules(fmu_path: Path, md) -> dict[str, str] | None:
 
 
 @lru_cache(maxsize=64)
-def _cached_model_description(path: str, mtime_ns: int, size: int, label: str):
+def _cached_model_description(path: str, mtime_ns: int, size: int):
+    """The checked reading, once per file version; errors name the file by `path`."""
     from fmpy import read_model_description
-    fmu_path = Path(path)
+    fmu_path, label = Path(path), path
     try:
         data = _model_description_bytes(fmu_path)
     except (OSError, KeyError, ValueError, zipfile.BadZipFile) as error:
@@ -139,14 +140,22 @@ def _cached_model_description(path: str, mtime_ns: int, size: int, label: str):
 
 
 def model_description(fmu_path: Path, label: str | None = None):
-    """fmpy's ModelDescription of an FMU, cached per file (path, modification time and size)."""
+    """fmpy's ModelDescription of an FMU, cached per file (path, modification time and size,
+    whatever `label` the caller's errors name the FMU by: the checks and the master read it
+    once between them)."""
     fmu_path = Path(fmu_path).resolve()
-    label = str(fmu_path) if label is None else label
+    path = str(fmu_path)
+    label = path if label is None else label
     try:
         status = os.stat(fmu_path)
     except OSError:
         raise SspError("FMU not found", file=label) from None
-    return _cached_model_description(str(fmu_path), status.st_mtime_ns, status.st_size, label)
+    try:
+        return _cached_model_description(path, status.st_mtime_ns, status.st_size)
+    except SspError as error:   # the same error, naming the FMU as the caller does
+        file = label + error.file[len(path):] if error.file.startswith(path) else error.file
+        raise SspError(error.message, file=file, element=error.element,
+                       value=error.value) from None
 
 
 def variable_unit(variable) -> str | None:
