@@ -34,7 +34,6 @@ from .scratch import scratch_folder
 from .system import ParameterValue, System
 
 
-
 class StopRequest:
     """Set by a signal handler (Ctrl-C, SIGTERM); the master checks it between steps, so that
     a signal never lands inside an FMU's own code (in a pythonfmu FMU that would be an
@@ -170,19 +169,19 @@ class _Wiring:
 
 
 class JacobiStep:
-    """Every FMU steps from t to t + h with the inputs it holds (outputs at t); then all
+    """Every FMU steps from t to t_next with the inputs it holds (outputs at t); then all
     outputs are read and all inputs set: every connection is a one-step delay."""
 
     name = "jacobi"
 
     @staticmethod
-    def step(order: list[str], wirings: dict[str, _Wiring], t: float, h: float) -> None:
+    def step(order: list[str], wirings: dict[str, _Wiring], t: float, t_next: float) -> None:
         for name in order:
-            wirings[name].instance.do_step(t, h)
+            wirings[name].instance.do_step(t, t_next - t)
         for name in order:
-            wirings[name].read_outputs(t + h)
+            wirings[name].read_outputs(t_next)
         for name in order:
-            wirings[name].write_inputs(wirings, t + h)
+            wirings[name].write_inputs(wirings, t_next)
 
 
 class GaussSeidelStep:
@@ -192,14 +191,15 @@ class GaussSeidelStep:
     name = "gauss-seidel"
 
     @staticmethod
-    def step(order: list[str], wirings: dict[str, _Wiring], t: float, h: float) -> None:
+    def step(order: list[str], wirings: dict[str, _Wiring], t: float, t_next: float) -> None:
         for name in order:
             wirings[name].write_inputs(wirings, t)
-            wirings[name].instance.do_step(t, h)
-            wirings[name].read_outputs(t + h)
+            wirings[name].instance.do_step(t, t_next - t)
+            wirings[name].read_outputs(t_next)
 
 
-# The master's algorithms: one step strategy each, `step(order, wirings, t, h)`; a new one
+# The master's algorithms: one step strategy each, `step(order, wirings, t, t_next)` on the
+# integer-counted grid (t_next is the grid's own time, not t + h); a new one
 # (say, with extrapolated inputs) is one more class here.
 STEP_STRATEGIES = {strategy.name: strategy for strategy in (GaussSeidelStep, JacobiStep)}
 ALGORITHMS = tuple(STEP_STRATEGIES)
@@ -237,7 +237,7 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
             strategy = STEP_STRATEGIES[settings.algorithm]
             for k in range(total):
                 t, t_next = settings.time(k), settings.time(k + 1)
-                strategy.step(order, wirings, t, t_next - t)
+                strategy.step(order, wirings, t, t_next)
                 writer.row(t_next, row(order, wirings))
                 steps_done = k + 1
                 if progress is not None:

@@ -1,4 +1,5 @@
-"""Results: the CSV streamed during the run, and the summary computed from it.
+"""Results: the CSV streamed during the run, the summary written beside it, and the lock on
+the output folder.
 
 The CSV is written as `results.incomplete.csv` and flushed as the run goes; only a run that
 reaches its stop time renames it to `results.csv`. A failed or interrupted run therefore keeps
