@@ -321,7 +321,6 @@ def main(argv=None) -> int:
     # Ctrl-C, SIGTERM and SIGHUP ask the master to stop between steps (see
     # master.StopRequest); outside a run (building, plotting) they end the command at once.
     args.stop_request = master.StopRequest()
-    args.log = _log  # progress and messages go to stderr, results to stdout
     handler = args.stop_request if args.func is cmd_simulate else signal.default_int_handler
     for signum in STOP_SIGNALS:
         signal.signal(signum, handler)

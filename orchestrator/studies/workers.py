@@ -95,12 +95,11 @@ def _collect(running: _Running):
     """(outcome kind, value) of a worker that is ready, and reap it."""
     try:
         kind, value = running.channel.recv()
-    except (EOFError, OSError):
-        running.process.join()
-        kind, value = "died", _died(running.process)
+    except (EOFError, OSError):   # the pipe closed with nothing in it: the worker died
+        kind, value = "died", None
     running.process.join()
     running.channel.close()
-    return kind, value
+    return kind, value if kind != "died" else _died(running.process)
 
 
 _POLL_S = 0.2   # how soon a signal is acted on while the workers run
