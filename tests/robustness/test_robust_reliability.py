@@ -199,21 +199,27 @@ def test_what_a_killed_run_left_in_the_temporary_folder_is_removed_by_the_next(c
     assert not stale.exists() and live.exists()
 
 
+def with_second_guidance(circle, path, edit):
+    """The circle with a component `guidance2` whose FMU is the circle's guidance.fmu with each
+    member passed through `edit(name, data) -> data`."""
+    from robust_support import archive_members, rewrite_fmu, variant
+    second = rewrite_fmu(archive_members(circle)["resources/guidance.fmu"], edit)
+    return variant(circle, path, edit=lambda text: text.replace(
+        '      <ssd:Component name="autopilot"',
+        '      <ssd:Component name="guidance2" source="resources/guidance2.fmu"/>\n'
+        '      <ssd:Component name="autopilot"', 1),
+        files={"resources/guidance2.fmu": second})
+
+
 @pytest.mark.parametrize("changed", [True, False])
 def test_two_pythonfmu_fmus_sharing_a_module_name_are_refused_unless_identical(
         circle, tmp_path, changed):
     """A second guidance FMU whose auh_guidance_model differs would silently run the first's
     code in pythonfmu's one interpreter: refused at load and by validate, naming both. The same
     FMU twice is fine."""
-    from robust_support import archive_members, rewrite_fmu, variant
-    guidance = archive_members(circle)["resources/guidance.fmu"]
-    second = rewrite_fmu(guidance, lambda name, data: data + b"\n# another version\n"
-                         if changed and name == "resources/auh_guidance_model.py" else data)
-    archive = variant(circle, tmp_path / "two.ssp", edit=lambda text: text.replace(
-        '      <ssd:Component name="autopilot"',
-        '      <ssd:Component name="guidance2" source="resources/guidance2.fmu"/>\n'
-        '      <ssd:Component name="autopilot"', 1),
-        files={"resources/guidance2.fmu": second})
+    archive = with_second_guidance(circle, tmp_path / "two.ssp", lambda name, data: data +
+                                   b"\n# another version\n" if changed and
+                                   name == "resources/auh_guidance_model.py" else data)
     run = run_cli(["simulate", archive, "-o", "out", "--no-plots", "--stop-time", "1"],
                   tmp_path / "simulate")
     check = run_cli(["validate", archive], tmp_path / "validate")
@@ -226,16 +232,9 @@ def test_two_pythonfmu_fmus_sharing_a_module_name_are_refused_unless_identical(
 
 
 def test_pythonfmu_fmus_of_two_versions_in_one_system_are_refused(circle, tmp_path):
-    from robust_support import archive_members, rewrite_fmu, variant
-    guidance = archive_members(circle)["resources/guidance.fmu"]
-    older = rewrite_fmu(guidance, lambda name, data: data.replace(
+    archive = with_second_guidance(circle, tmp_path / "two.ssp", lambda name, data: data.replace(
         b'generationTool="PythonFMU 0.7.0"', b'generationTool="PythonFMU 0.6.9"')
         if name == "modelDescription.xml" else data)
-    archive = variant(circle, tmp_path / "two.ssp", edit=lambda text: text.replace(
-        '      <ssd:Component name="autopilot"',
-        '      <ssd:Component name="guidance2" source="resources/guidance2.fmu"/>\n'
-        '      <ssd:Component name="autopilot"', 1),
-        files={"resources/guidance2.fmu": older})
     run = run_cli(["simulate", archive, "-o", "out", "--no-plots", "--stop-time", "1"],
                   tmp_path)
     one_error_line(run, "pythonfmu FMUs of different versions cannot share a process",
