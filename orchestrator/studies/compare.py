@@ -108,10 +108,10 @@ def execute(run: LawRun) -> dict:
     stop_request = workers.stop_request()
     try:
         done = simulate(run.archive, run.parameter_set, stop_time=run.stop_time,
-                            step_size=run.step_size, algorithm=run.algorithm,
-                            overrides=list(run.overrides), output_dir=Path(run.folder),
-                            make_plots=run.plots, settling_time=run.settling_time,
-                            log=lambda _message: None, stop_request=stop_request)
+                        step_size=run.step_size, algorithm=run.algorithm,
+                        overrides=list(run.overrides), output_dir=Path(run.folder),
+                        make_plots=run.plots, settling_time=run.settling_time,
+                        log=lambda _message: None, stop_request=stop_request)
     except (SimulationError, InitializationRefused) as error:   # RunInterrupted included
         outcome["error"] = str(error)
         outcome["exit_code"] = error.exit_code

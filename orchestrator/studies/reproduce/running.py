@@ -41,9 +41,9 @@ def execute(job: Job) -> dict:
     try:
         try:
             run = simulate(job.archive, spec.parameter_set, step_size=spec.step_size,
-                               overrides=list(spec.overrides), output_dir=folder,
-                               make_plots=False, log=lambda _message: None,
-                               stop_request=workers.stop_request())
+                           overrides=list(spec.overrides), output_dir=folder,
+                           make_plots=False, log=lambda _message: None,
+                           stop_request=workers.stop_request())
         except SimulationError as error:   # a run that fails is a result (the paper's "crash")
             outcome.update(complete=False, error=str(error))
             run = error.results            # what it computed up to the failure (None: no run)
