@@ -1,13 +1,11 @@
 """Running the plan: one worker process per simulation (workers.run_each), each returning the
 run's metrics, and its downsampled series when the figures need them."""
-import shutil
-import tempfile
 import time as clock
 from pathlib import Path
-
 from typing import NamedTuple
 
 from ...core.errors import SimulationError
+from ...core.scratch import scratch_folder
 from .. import measures, workers
 from ..run import simulate
 from .metrics import run_metrics
@@ -36,24 +34,21 @@ def execute(job: Job) -> dict:
     FMUs many times in one process is fragile."""
     spec = job.spec
     started = clock.monotonic()
-    folder = Path(tempfile.mkdtemp(prefix="auh_reproduce_"))
     outcome = {"label": spec.label(), "complete": True}
-    try:
+    with scratch_folder("reproduce") as folder:   # a killed run's is removed by the next run
         try:
             run = simulate(job.archive, spec.parameter_set, step_size=spec.step_size,
-                           overrides=list(spec.overrides), output_dir=folder,
+                           overrides=list(spec.overrides), output_dir=Path(folder),
                            make_plots=False, log=lambda _message: None,
                            stop_request=workers.stop_request())
         except SimulationError as error:   # a run that fails is a result (the paper's "crash")
             outcome.update(complete=False, error=str(error))
             run = error.results            # what it computed up to the failure (None: no run)
-        columns = {} if run is None else run.columns
-        outcome.update(run_metrics(columns))
-        if spec.series and columns:
-            outcome["series"] = measures.downsampled(
-                columns, SERIES, measures.stride_for_period(columns, FIGURE_SAMPLE_S))
-    finally:
-        shutil.rmtree(folder, ignore_errors=True)
+    columns = {} if run is None else run.columns
+    outcome.update(run_metrics(columns))
+    if spec.series and columns:
+        outcome["series"] = measures.downsampled(
+            columns, SERIES, measures.stride_for_period(columns, FIGURE_SAMPLE_S))
     outcome["wall_time_s"] = clock.monotonic() - started
     return outcome
 
