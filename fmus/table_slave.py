@@ -4,7 +4,8 @@ The build writes this file's text in place of the adapter script's line
 `from table_slave import TableSlave` (orchestrator/builder/fmubuild.py, inline_slave_base):
 pythonfmu runs all FMUs of a process in one interpreter and imports modules by name, so each
 FMU must carry its own copy, and inside the uniquely named script it is unique to the FMU. For
-the same reason no interface module can import this file's Variable record inside an FMU.
+the same reason each block's interface defines its own Variable record, which this base reads
+by field name.
 
 A block's adapter only names its model class and its interface table (see fmus/README.md):
 
@@ -32,28 +33,12 @@ What this base does, and why:
   step returns fmi2Discard, so that the master stops cleanly.
 """
 import math
-from typing import NamedTuple, Optional
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
 _VARIABLE_CLASS = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CONVERT = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
-
-
-class Variable(NamedTuple):
-    """A row of an interface table (fmus/README.md). The blocks' tables hold their own record
-    of these fields; a table of plain 9-tuples in this order is read as well."""
-
-    name: str
-    type: str
-    causality: str
-    variability: str
-    start: object
-    unit: Optional[str]
-    min: Optional[float]
-    max: Optional[float]
-    description: str
 
 
 class TableSlave(Fmi2Slave):
@@ -73,7 +58,7 @@ class TableSlave(Fmi2Slave):
         self._model = None
         self._preview = None  # outputs computed during initialization mode
         self._restoring = False
-        for variable in map(Variable._make, self.variables):
+        for variable in self.variables:   # each row a block's Variable record
             name, causality = variable.name, variable.causality
             convert = _CONVERT[variable.type]
             start = convert(variable.start)
