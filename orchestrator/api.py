@@ -25,7 +25,8 @@ def inspect(path, log=print) -> dict:
 
 def validate(path, log=print) -> list[str]:
     """Static checks of an FMU or an SSP archive: every problem found, as lines (empty:
-    clean). Warnings come as lines starting "warning: " after the problems, each once.
+    clean). Warnings come as lines starting "warning: " after the problems, each once, and
+    then notes ("note: ", e.g. a component that will run in a process of its own).
 
     Raises OrchestratorError only when the input cannot be read at all (no such file, not an
     SSP archive, an SSD that does not parse)."""
@@ -36,6 +37,7 @@ def validate(path, log=print) -> list[str]:
         return [f"{path}: {p}" for p in modeldescription.validate_fmu(path)]
     problems: list[str] = []
     warnings: list[str] = []
+    notes: list[str] = []
     path = ensure_built(path, log=log)   # what `simulate` would run, not a stale archive
     with scratch_folder("ssp") as workdir:
         system = ssp.load_ssp(path, Path(workdir))
@@ -55,5 +57,7 @@ def validate(path, log=print) -> list[str]:
                 if text not in problems:
                     problems.append(text)
             warnings += [w for w in findings.warnings if w not in warnings]
-    return [f"{path}: {p}" for p in problems] + [f"{path}: warning: {w}" for w in warnings]
+            notes += [n for n in findings.notes if n not in notes]
+    return [f"{path}: {p}" for p in problems] + [f"{path}: warning: {w}" for w in warnings] + \
+        [f"{path}: note: {n}" for n in notes]
 

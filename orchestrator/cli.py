@@ -14,7 +14,7 @@ from pathlib import Path
 
 from . import __version__, api
 from .builder import build
-from .core import master
+from .core import isolation, master
 from .core.errors import OrchestratorError
 from .core.run import default_output_dir
 from .core.watchdog import DEFAULT_STEP_TIMEOUT_S
@@ -54,6 +54,11 @@ def _project(args):
     return build.Project.at(args.project) if getattr(args, "project", None) else None
 
 
+def _isolate(text: str):
+    """--isolate auto|all|none, or comma-separated component names."""
+    return text if text in isolation.ISOLATION_MODES else [n for n in text.split(",") if n]
+
+
 def cmd_build(args) -> int:
     for path in build.build_all(_project(args), log=_log):
         print(path)
@@ -68,7 +73,8 @@ def cmd_simulate(args) -> int:
             algorithm=args.algorithm, overrides=args.set or [], output_dir=args.output,
             make_plots=not args.no_plots, settling_time=args.settling_time,
             progress=Progress(), log=_log, stop_request=args.stop_request,
-            project=_project(args), step_timeout=args.step_timeout)
+            project=_project(args), step_timeout=args.step_timeout,
+            isolate=_isolate(args.isolate))
     except OrchestratorError as error:
         if error.results is not None:   # the run failed: show what it computed
             print(measures.format_summary(error.results.summary))
@@ -139,7 +145,8 @@ def cmd_validate(args) -> int:
     status = 0
     for path in args.paths:
         lines = api.validate(path, log=_log)
-        problems = [line for line in lines if not line.startswith(f"{path}: warning: ")]
+        problems = [line for line in lines if not line.startswith(
+            (f"{path}: warning: ", f"{path}: note: "))]
         if problems:
             status = 1
             print(f"{path}: {len(problems)} problem(s)")
@@ -227,6 +234,11 @@ def _simulate_options(p) -> None:
                    help="the wall time one FMI call may take before the FMU is taken as hung "
                    f"and the run is stopped, keeping its results (default {DEFAULT_STEP_TIMEOUT_S:g}"
                    " s; 0: no limit, but a signal still stops a hung call after 2 s)")
+    p.add_argument("--isolate", default="auto", metavar="auto|all|none|NAMES",
+                   help="run FMUs in child processes, so that one that crashes is reported "
+                   "and the results so far kept: auto (default) isolates the FMUs that cannot "
+                   "share the master's process (pythonfmu FMUs of another version or with a "
+                   "module of the same name), all, none, or comma-separated component names")
 
 
 def _compare_options(p) -> None:

@@ -1,7 +1,7 @@
 """Check a loaded System against its FMUs' modelDescription.xml.
 
-`check_system(system, values) -> list[str]` raises SspError (interface) or ParameterError
-(values) on the first error and returns warnings (unconnected inputs).
+`check_system(system, values) -> Findings` raises SspError (interface) or ParameterError
+(values) on the first error and returns the warnings (unconnected inputs) and notes.
 
 Connectors: every SSD connector names a variable of the FMU; SSD kind input/output/parameter/
 calculatedParameter must equal the FMI causality (`inout` does not exist in FMI 2.0); the SSD type
@@ -13,7 +13,8 @@ Values: the variable exists with causality parameter or input (and is not consta
 value coerces (`parameters.coerce_value`). Inputs no connection feeds are warnings, not errors.
 """
 from .errors import OrchestratorError, ParameterError, SspError
-from .modeldescription import model_description, pythonfmu_modules, variable_unit
+from .isolation import pythonfmu_conflicts
+from .modeldescription import model_description, variable_unit
 from .parameters import coerce_value, did_you_mean
 from .system import ParameterValue, System
 from .ssp import SSD_NAME
@@ -32,6 +33,7 @@ class Findings:
         self.collect = collect
         self.errors: list[OrchestratorError] = []
         self.warnings: list[str] = []
+        self.notes: list[str] = []   # what the run will do differently, not a problem
 
     def error(self, error: OrchestratorError) -> None:
         if not self.collect:
@@ -39,22 +41,23 @@ class Findings:
         self.errors.append(error)
 
 
-def check_system(system: System, values: list[ParameterValue]) -> list[str]:
+def check_system(system: System, values: list[ParameterValue], isolate="auto") -> Findings:
     """Check connectors, connections and parameter values against the FMUs; raise the first
-    error found; return the warnings."""
-    return _check(system, values, Findings(collect=False)).warnings
+    error found; return the warnings and notes. `isolate` as core.isolation.isolation_plan."""
+    return _check(system, values, Findings(collect=False), isolate)
 
 
-def find_problems(system: System, values: list[ParameterValue]) -> Findings:
+def find_problems(system: System, values: list[ParameterValue], isolate="auto") -> Findings:
     """Every error and warning the checks can find, none raised (for `validate`). An FMU that
     cannot be read is an error of its own; its connectors are then not checked."""
-    return _check(system, values, Findings(collect=True))
+    return _check(system, values, Findings(collect=True), isolate)
 
 
-def _check(system: System, values: list[ParameterValue], findings: Findings) -> Findings:
+def _check(system: System, values: list[ParameterValue], findings: Findings,
+           isolate) -> Findings:
     descriptions = _readable_descriptions(system, findings)
     variables = _fmu_variables(system, descriptions, findings)
-    _check_pythonfmu_sharing(system, descriptions, findings)
+    _check_pythonfmu_sharing(system, descriptions, findings, isolate)
     fed_by = _check_connections(system, variables, findings)
     bound = _check_values(values, variables, fed_by, findings)
     for component, by_name in variables.items():
@@ -110,31 +113,19 @@ def _fmu_variables(system: System, descriptions: dict, findings: Findings) -> di
     return variables
 
 
-def _check_pythonfmu_sharing(system: System, descriptions: dict, findings: Findings) -> None:
-    """Two pythonfmu FMUs of one system run in one interpreter: refuse two that carry the same
-    module name with different code, or that were made by different pythonfmu versions (see
-    modeldescription.pythonfmu_modules), naming both components."""
-    seen: dict[str, tuple[str, str]] = {}   # module -> (component, digest)
-    tools: dict[str, str] = {}              # generation tool -> first component
-    for name, md in descriptions.items():
-        modules = pythonfmu_modules(system.components[name].fmu_path, md)
-        if modules is None:
-            continue
-        tools.setdefault(md.generationTool, name)
-        for module, digest in sorted(modules.items()):
-            first, first_digest = seen.setdefault(module, (name, digest))
-            if first_digest != digest:
-                findings.error(SspError(
-                    f"components {first!r} and {name!r} are pythonfmu FMUs whose module "
-                    f"{module!r} differs: pythonfmu runs one interpreter per process, so "
-                    f"{name!r} would silently run {first!r}'s code; rename the module of one "
-                    f"(rebuild it) or run them apart", file=str(system.archive),
-                    element=f"component {name}", value=module))
-    if len(tools) > 1:
-        names = ", ".join(f"{component!r} ({tool})" for tool, component in sorted(tools.items()))
-        findings.error(SspError(f"pythonfmu FMUs of different versions cannot share a process: "
-                                f"{names}", file=str(system.archive), element="components",
-                                value=sorted(tools)))
+def _check_pythonfmu_sharing(system: System, descriptions: dict, findings: Findings,
+                             isolate) -> None:
+    """pythonfmu FMUs that cannot share pythonfmu's one interpreter (core/isolation.py): each
+    runs in a process of its own (a note), unless isolation is off (an error naming both)."""
+    for conflict in pythonfmu_conflicts(system, descriptions):
+        if isolate == "none":
+            findings.error(SspError(f"{conflict.reason}; run without --isolate none so that "
+                                    f"{conflict.component!r} runs in a process of its own",
+                                    file=str(system.archive),
+                                    element=f"component {conflict.component}"))
+        else:
+            findings.notes.append(f"component {conflict.component!r} runs in a process of its "
+                                  f"own: {conflict.reason}")
 
 
 def _connector_problem(connector, variable, label: str) -> tuple[str, object] | None:

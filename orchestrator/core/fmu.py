@@ -31,8 +31,19 @@ class Batch:
     def __init__(self, vtype: str, refs: list[int]):
         self.type = vtype
         self.count = len(refs)
+        self.ref_list = list(refs)   # plain ints, for a request to an isolated FMU
         self.refs = (fmi2ValueReference * self.count)(*refs)
         self.values = (_CTYPES[vtype] * self.count)()
+
+
+def batches_of(variables: dict, names: list[str]) -> list[tuple[Batch, list[str]]]:
+    """Group variable names by type into batches (Real, Integer, Boolean); `variables` maps
+    names to fmpy ModelVariables."""
+    grouped: dict[str, list[str]] = {}
+    for name in names:
+        grouped.setdefault(variables[name].type, []).append(name)
+    return [(Batch(t, [variables[n].valueReference for n in group]), group)
+            for t, group in grouped.items()]
 
 
 class FmuInstance:
@@ -131,12 +142,7 @@ class FmuInstance:
 
     # -- values ----------------------------------------------------------------------------
     def batches(self, names: list[str]) -> list[tuple[Batch, list[str]]]:
-        """Group variable names by type into batches (Real, Integer, Boolean)."""
-        grouped: dict[str, list[str]] = {}
-        for name in names:
-            grouped.setdefault(self.variables[name].type, []).append(name)
-        return [(Batch(t, [self.variables[n].valueReference for n in group]), group)
-                for t, group in grouped.items()]
+        return batches_of(self.variables, names)
 
     def get(self, batch: Batch, time: float) -> list:
         function = getattr(self.slave, f"fmi2Get{batch.type}")
@@ -162,6 +168,16 @@ class FmuInstance:
             return
         batch = Batch(variable.type, [variable.valueReference])
         self.set(batch, [value], None)
+
+    def setup_experiment(self, start_time: float, stop_time: float) -> None:
+        self.call("fmi2SetupExperiment", lambda: self.slave.setupExperiment(
+            startTime=start_time, stopTime=stop_time))
+
+    def enter_initialization(self) -> None:
+        self.call("fmi2EnterInitializationMode", self.slave.enterInitializationMode)
+
+    def exit_initialization(self, time: float) -> None:
+        self.call("fmi2ExitInitializationMode", self.slave.exitInitializationMode, time)
 
     def do_step(self, time: float, step: float) -> None:
         self.call("fmi2DoStep", lambda: self.slave.fmi2DoStep(self.slave.component, time,

@@ -29,6 +29,7 @@ from typing import NamedTuple
 
 from .errors import InitializationRefused, ParameterError, RunInterrupted, SimulationError
 from .fmu import Batch, FmuInstance, first_non_finite
+from .isolation import IsolatedFmu
 from .parameters import coerce_value
 from .scratch import scratch_folder
 from .system import ParameterValue, System
@@ -206,8 +207,10 @@ ALGORITHMS = tuple(STEP_STRATEGIES)
 
 
 def run(system: System, values: list[ParameterValue], settings: Settings, writer,
-        progress=None, stop_request: StopRequest | None = None, watchdog=None) -> int:
+        progress=None, stop_request: StopRequest | None = None, watchdog=None,
+        isolated=()) -> int:
     """Simulate; write a row per communication point to `writer`. Returns the steps done.
+    The components named in `isolated` run in processes of their own (core/isolation.py).
 
     Every FMU is terminated and freed and the temporary folder removed, whatever happens;
     a `stop_request` that has been set ends the run after the current step (RunInterrupted).
@@ -220,8 +223,9 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
         try:
             for name in order:
                 component = system.components[name]
-                instances[name] = FmuInstance(name, component.fmu_path, Path(unzip_root),
-                                              label=f"{system.archive}: {component.source}")
+                kind = IsolatedFmu if name in isolated else FmuInstance
+                instances[name] = kind(name, component.fmu_path, Path(unzip_root),
+                                       label=f"{system.archive}: {component.source}")
                 instances[name].watchdog = watchdog
                 instances[name].instantiate()
             wirings = {n: _Wiring(instances[n], system, n) for n in order}
@@ -263,10 +267,8 @@ def _initialize(order, instances, wirings, values, settings) -> None:
         instance.set_start_value(value.variable, coerce_value(value, variable))
     t0 = settings.start_time
     for name in order:
-        inst = instances[name]
-        inst.call("fmi2SetupExperiment", lambda i=inst: i.slave.setupExperiment(
-            startTime=t0, stopTime=settings.stop_time))
-        inst.call("fmi2EnterInitializationMode", inst.slave.enterInitializationMode)
+        instances[name].setup_experiment(t0, settings.stop_time)
+        instances[name].enter_initialization()
     for name in order:
         wirings[name].read_outputs(t0)
     for _pass in range(len(order) + 1):
@@ -277,8 +279,7 @@ def _initialize(order, instances, wirings, values, settings) -> None:
         if not changed and _pass > 0:
             break
     for name in order:
-        inst = instances[name]
-        inst.call("fmi2ExitInitializationMode", inst.slave.exitInitializationMode, t0)
+        instances[name].exit_initialization(t0)
     for name in order:
         wirings[name].read_outputs(t0)
 

@@ -8,7 +8,7 @@ import sys
 import time as clock
 from pathlib import Path
 
-from . import checks, master, parameters, results, scratch, ssp
+from . import checks, isolation, master, parameters, results, scratch, ssp
 from .errors import OrchestratorError, SimulationError
 from .watchdog import CallWatchdog
 
@@ -47,7 +47,7 @@ def default_output_dir(archive: Path, parameter_set, overrides=(), **options) ->
 def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None,
                 stop_time=None, step_size=None, algorithm="gauss-seidel", overrides=(),
                 measures=None, progress=None, log=print, stop_request=None,
-                step_timeout=None) -> results.Results:
+                step_timeout=None, isolate="auto") -> results.Results:
     """Run `archive`; write results.csv (results.incomplete.csv if the run did not reach its
     stop time) and summary.json into `output_dir`; return the Results.
 
@@ -59,14 +59,21 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
     period after a signal, ends the process (core.watchdog): the rows so far are kept under
     their incomplete name, summary.json says which component hung and when, the scratch
     folders are removed, and the exit code is 3 (130 after a signal). For the command line;
-    in a notebook it would end the kernel, so the API leaves it off by default."""
+    in a notebook it would end the kernel, so the API leaves it off by default.
+
+    `isolate` says which components run in processes of their own (core/isolation.py):
+    "auto" (those that cannot share the master's process), "all", "none" or a list of names."""
     archive = Path(archive)
     scratch.remove_stale()   # what killed runs left behind
     with scratch.scratch_folder("ssp") as workdir:
         system = ssp.load_ssp(archive, Path(workdir))
         values = parameters.resolve_parameters(system, parameter_set, list(overrides))
-        for warning in checks.check_system(system, values):
+        findings = checks.check_system(system, values, isolate)
+        for warning in findings.warnings:
             log(f"warning: {warning}")
+        for note in findings.notes:
+            log(f"note: {note}")
+        isolated = isolation.isolation_plan(system, isolate)
         settings = experiment_settings(system, start_time=start_time, stop_time=stop_time,
                                        step_size=step_size, algorithm=algorithm)
         folder = Path(output_dir) if output_dir else default_output_dir(
@@ -74,7 +81,7 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
             step_size=step_size, algorithm=algorithm)
         with results.FolderLock(folder):
             return _run(archive, system, values, settings, folder, parameter_set, overrides,
-                        measures, progress, stop_request, step_timeout)
+                        measures, progress, stop_request, step_timeout, isolated)
 
 
 def _emergency_stop(writer, folder: Path, summary: dict, started: float, reason: str,
@@ -97,13 +104,13 @@ def _emergency_stop(writer, folder: Path, summary: dict, started: float, reason:
 
 
 def _run(archive, system, values, settings, folder, parameter_set, overrides, measures,
-         progress, stop_request, step_timeout=None) -> results.Results:
+         progress, stop_request, step_timeout=None, isolated=None) -> results.Results:
     """The run itself, in its locked output folder (see run_archive)."""
     writer = results.CsvWriter(folder)
     summary = {"ssp": str(archive), "parameter_set": parameter_set,
                "algorithm": settings.algorithm, "start_time_s": settings.start_time,
                "stop_time_s": settings.stop_time, "step_size_s": settings.step_size,
-               "overrides": list(overrides)}
+               "overrides": list(overrides), "isolated": sorted(isolated or {})}
     started = clock.monotonic()
     failure, reached_stop = None, False
     watchdog = None if step_timeout is None else CallWatchdog(
@@ -111,7 +118,7 @@ def _run(archive, system, values, settings, folder, parameter_set, overrides, me
             writer, folder, summary, started, reason, code))
     try:
         master.run(system, values, settings, writer, progress=progress,
-                   stop_request=stop_request, watchdog=watchdog)
+                   stop_request=stop_request, watchdog=watchdog, isolated=isolated)
         reached_stop = True
     except OrchestratorError as error:   # an FMU's failure, a refusal, a full disk...
         failure = error

@@ -3,12 +3,15 @@
     python tests/benchmarks/bench_circle.py [--stop-time 30]
 
 Prints the wall time of the same system (vehicle, guidance, autopilot; case 6; h = 0.01 s)
-run four ways, and each as a ratio to the first, measured in this same run:
+run six ways, and each as a ratio to the first, measured in this same run:
   1. the three plain-Python models stepped directly, Gauss-Seidel, no FMI (the baseline: the
      cost of the physics and the guidance themselves);
   2. the orchestrator, Gauss-Seidel (fmpy FMU2Slave, batched get/set);
   3. the orchestrator, Jacobi;
-  4. libcosim (libcosimpy) on the same archive, in a subprocess (its start-up included).
+  4. the orchestrator, Gauss-Seidel, the vehicle in a child process (--isolate vehicle);
+  5. the orchestrator, Gauss-Seidel, every FMU in a child process (--isolate all): what crash
+     protection costs, one pipe round trip per component and step (core/isolation.py);
+  6. libcosim (libcosimpy) on the same archive, in a subprocess (its start-up included).
 Not a test: figures depend on the machine.
 """
 import argparse
@@ -50,11 +53,12 @@ def plain_models(stop_time: float, h: float) -> float:
     return time.perf_counter() - started
 
 
-def orchestrator_run(archive: Path, stop_time: float, algorithm: str) -> float:
+def orchestrator_run(archive: Path, stop_time: float, algorithm: str,
+                     isolate="auto") -> float:
     with tempfile.TemporaryDirectory() as out:
         started = time.perf_counter()
         api.simulate(archive, stop_time=stop_time, algorithm=algorithm, output_dir=out,
-                     make_plots=False, log=lambda _m: None)
+                     make_plots=False, log=lambda _m: None, isolate=isolate)
         return time.perf_counter() - started
 
 
@@ -74,7 +78,11 @@ def main() -> None:
     rows = [("plain-Python models, no FMI (baseline)", plain_models(args.stop_time, 0.01)),
             ("orchestrator, Gauss-Seidel", orchestrator_run(archive, args.stop_time,
                                                              "gauss-seidel")),
-            ("orchestrator, Jacobi", orchestrator_run(archive, args.stop_time, "jacobi"))]
+            ("orchestrator, Jacobi", orchestrator_run(archive, args.stop_time, "jacobi")),
+            ("orchestrator, G-S, vehicle isolated", orchestrator_run(
+                archive, args.stop_time, "gauss-seidel", ["vehicle"])),
+            ("orchestrator, G-S, every FMU isolated", orchestrator_run(
+                archive, args.stop_time, "gauss-seidel", "all"))]
     try:
         rows.append(("libcosim (subprocess, start-up included)",
                      libcosim_run(archive, args.stop_time)))

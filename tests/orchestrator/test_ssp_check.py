@@ -26,7 +26,7 @@ def load(tmp_path, fmu, ssd_text=None, sink_b=None):
 
 
 def checked(system, set_name=None, overrides=()):
-    return check_system(system, resolve_parameters(system, set_name, list(overrides)))
+    return check_system(system, resolve_parameters(system, set_name, list(overrides))).warnings
 
 
 def interface_error(system) -> str:

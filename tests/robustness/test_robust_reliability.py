@@ -211,33 +211,51 @@ def with_second_guidance(circle, path, edit):
         files={"resources/guidance2.fmu": second})
 
 
+def guidance_start_value(fmu_path, name: str) -> float:
+    from fmpy import read_model_description
+    return float(next(v.start for v in read_model_description(str(fmu_path)).modelVariables
+                      if v.name == name))
+
+
 @pytest.mark.parametrize("changed", [True, False])
-def test_two_pythonfmu_fmus_sharing_a_module_name_are_refused_unless_identical(
-        circle, tmp_path, changed):
+def test_two_pythonfmu_fmus_sharing_a_module_name_each_run_their_own_code(
+        built, circle, tmp_path, changed):
     """A second guidance FMU whose auh_guidance_model differs would silently run the first's
-    code in pythonfmu's one interpreter: refused at load and by validate, naming both. The same
-    FMU twice is fine."""
-    archive = with_second_guidance(circle, tmp_path / "two.ssp", lambda name, data: data +
-                                   b"\n# another version\n" if changed and
-                                   name == "resources/auh_guidance_model.py" else data)
+    code in pythonfmu's one interpreter: by default it runs in a process of its own (a note
+    says so, in simulate and validate) and its outputs are its own; with --isolate none the pair
+    is refused, naming both. The same FMU twice shares the process."""
+    archive = with_second_guidance(circle, tmp_path / "two.ssp", lambda name, data: data.replace(
+        b'outputs["U_d"] = self.U_ref', b'outputs["U_d"] = self.U_ref + 1.0')
+        if changed and name == "resources/auh_guidance_model.py" else data)
     run = run_cli(["simulate", archive, "-o", "out", "--no-plots", "--stop-time", "1"],
                   tmp_path / "simulate")
     check = run_cli(["validate", archive], tmp_path / "validate")
+    assert run.returncode == 0, run.text
+    assert check.returncode == 0, check.text
+    note = "component 'guidance2' runs in a process of its own"
+    assert (note in run.stderr) == changed and (note in check.stdout) == changed
+    table = (tmp_path / "simulate" / "out" / "results.csv").read_text().splitlines()
+    header, last = table[0].split(","), table[-1].split(",")
+    u_ref = guidance_start_value(built["fmus"]["guidance.fmu"], "U_ref")
+    assert float(last[header.index("guidance2.U_d")]) == u_ref + (1.0 if changed else 0.0)
     if changed:
-        one_error_line(run, "'guidance' and 'guidance2'", "'auh_guidance_model' differs")
-        assert check.returncode == 1 and "'auh_guidance_model' differs" in check.stdout
-    else:
-        assert run.returncode == 0, run.text
-        assert check.returncode == 0, check.text
+        refused = run_cli(["simulate", archive, "-o", "out", "--no-plots", "--stop-time", "1",
+                           "--isolate", "none"], tmp_path / "refused")
+        one_error_line(refused, "'guidance' and 'guidance2'", "'auh_guidance_model' differs",
+                       "--isolate none")
 
 
-def test_pythonfmu_fmus_of_two_versions_in_one_system_are_refused(circle, tmp_path):
+def test_pythonfmu_fmus_of_two_versions_run_apart_or_are_refused(circle, tmp_path):
     archive = with_second_guidance(circle, tmp_path / "two.ssp", lambda name, data: data.replace(
         b'generationTool="PythonFMU 0.7.0"', b'generationTool="PythonFMU 0.6.9"')
         if name == "modelDescription.xml" else data)
     run = run_cli(["simulate", archive, "-o", "out", "--no-plots", "--stop-time", "1"],
-                  tmp_path)
-    one_error_line(run, "pythonfmu FMUs of different versions cannot share a process",
+                  tmp_path / "apart")
+    assert run.returncode == 0, run.text
+    assert "component 'guidance2' runs in a process of its own" in run.stderr
+    refused = run_cli(["simulate", archive, "-o", "out", "--no-plots", "--stop-time", "1",
+                       "--isolate", "none"], tmp_path / "refused")
+    one_error_line(refused, "pythonfmu FMUs of different versions cannot share a process",
                    "'vehicle' (PythonFMU 0.7.0)", "'guidance2' (PythonFMU 0.6.9)")
 
 
@@ -285,3 +303,17 @@ def test_a_signal_stops_a_hung_fmu_within_seconds(faulty_ssp, tmp_path, signal_n
     assert time.monotonic() - sent < 15
     assert_stopped_cleanly(run, tmp_path, 130, f"interrupted by {signal_name}",
                            "plant was inside fmi2DoStep")
+
+
+@pytest.mark.parametrize("mode, how", [(8, "exit code 1"), (9, "killed by SIGSEGV"),
+                                       (10, "killed by SIGKILL")],
+                         ids=["os._exit", "segfault", "kills-itself"])
+def test_a_crashing_isolated_fmu_is_reported_and_the_rows_kept(faulty_ssp, tmp_path, mode, how):
+    """In a process of its own, an FMU that takes its process down ends the run with exit 3
+    and a message naming the component, the call and the time; nothing computed is lost."""
+    run = run_cli(["simulate", faulty_ssp, "--set", f"plant.mode={mode}", "-o", "out",
+                   "--no-plots", "--isolate", "plant"], tmp_path)
+    assert_stopped_cleanly(run, tmp_path, 3, "plant: at t = 1 s: fmi2DoStep: the FMU's process "
+                           f"ended ({how})")
+    rows = (tmp_path / "out" / "results.incomplete.csv").read_text().splitlines()
+    assert float(rows[-1].split(",")[0]) == 1.0   # every step up to the crash: none lost

@@ -6,8 +6,13 @@ DIVERGENCE_FACTOR every step, until it overflows to inf (the adapter's non-finit
 returns Discard); mode 4: the model raises RuntimeError, an error the adapter does not expect
 (pythonfmu reports it as fmi2Fatal); mode 5: starts a thread that never ends (not a daemon),
 as an FMU with a background worker of its own might, and goes on; mode 6: the step never
-returns (it sleeps); mode 7: the step never returns (it busy-loops).
+returns (it sleeps); mode 7: the step never returns (it busy-loops); mode 8: the process
+ends (os._exit(1)); mode 9: a segmentation fault (ctypes reads address 0); mode 10: the FMU
+kills its own process (SIGKILL).
 """
+import ctypes
+import os
+import signal
 import threading
 import time
 
@@ -47,6 +52,12 @@ class FaultyModel:
                 time.sleep(3600.0)
             while mode == 7:
                 pass
+            if mode == 8:
+                os._exit(1)
+            if mode == 9:
+                ctypes.string_at(0)
+            if mode == 10:
+                os.kill(os.getpid(), signal.SIGKILL)
             if mode == 5 and not hasattr(self, "_thread"):
                 self._thread = threading.Thread(target=lambda: time.sleep(1e6), daemon=False)
                 self._thread.start()

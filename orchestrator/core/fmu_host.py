@@ -1,0 +1,119 @@
+"""The child process of an isolated FMU (core/isolation.py): it hosts one FmuInstance and
+answers the master's requests, one reply per request, over two pipes.
+
+Run as `python -m orchestrator.core.fmu_host REQUESTS REPLIES LIFELINE` (three inherited file
+descriptors). The process is in a session of its own, so a Ctrl-C at the terminal reaches only
+the master, which stops between steps and then frees this FMU like any other. When the master
+is gone (ended, killed), the lifeline pipe reads end-of-file and this process ends at once,
+even while its FMU hangs in a call: nothing outlives the run.
+"""
+import os
+import sys
+import threading
+from multiprocessing.connection import Connection
+from pathlib import Path
+
+from .errors import OrchestratorError
+from .fmu import Batch, FmuInstance
+
+# The exit status when the master went away mid-call (EX_SOFTWARE of sysexits.h).
+ORPHANED_EXIT = 70
+
+
+def _watch_lifeline(fd: int) -> None:
+    """End this process when the master's end of the lifeline closes."""
+    def wait():
+        while os.read(fd, 1):
+            pass
+        os._exit(ORPHANED_EXIT)
+    threading.Thread(target=wait, name="lifeline", daemon=True).start()
+
+
+class Host:
+    """The requests an isolated FMU answers: each method is one request of the protocol."""
+
+    def __init__(self):
+        self.fmu: FmuInstance | None = None
+        self._batches: dict[tuple, Batch] = {}
+
+    def batch(self, vtype: str, refs: list[int]) -> Batch:
+        key = (vtype, tuple(refs))
+        if key not in self._batches:
+            self._batches[key] = Batch(vtype, refs)
+        return self._batches[key]
+
+    def open(self, name, fmu_path, unzip_root, label):
+        self.fmu = FmuInstance(name, Path(fmu_path), Path(unzip_root), label=label)
+
+    def instantiate(self):
+        self.fmu.instantiate()
+
+    def set_start_value(self, name, value):
+        self.fmu.set_start_value(name, value)
+
+    def setup_experiment(self, start_time, stop_time):
+        self.fmu.setup_experiment(start_time, stop_time)
+
+    def enter_initialization(self):
+        self.fmu.enter_initialization()
+
+    def exit_initialization(self, time):
+        self.fmu.exit_initialization(time)
+
+    def apply(self, sets, time):
+        """Set values: `sets` is a list of (type, value references, values)."""
+        for vtype, refs, values in sets:
+            self.fmu.set(self.batch(vtype, refs), values, time)
+
+    def get(self, sets, vtype, refs, time):
+        self.apply(sets, time)
+        return self.fmu.get(self.batch(vtype, refs), time)
+
+    def step(self, sets, time, step_size, gets):
+        """The pending inputs, one doStep, then the outputs asked for: one round trip."""
+        self.apply(sets, time)
+        self.fmu.do_step(time, step_size)
+        return [self.fmu.get(self.batch(vtype, refs), time + step_size)
+                for vtype, refs in gets]
+
+    def free(self):
+        if self.fmu is not None:
+            self.fmu.free()
+
+
+def _portable(value):
+    """A value that can travel back in a reply (an error's value may be anything)."""
+    return value if isinstance(value, (type(None), bool, int, float, str)) else repr(value)
+
+
+def serve(requests: Connection, replies: Connection) -> None:
+    """Answer requests until `free` or the master closes the pipe."""
+    host = Host()
+    while True:
+        try:
+            operation, arguments = requests.recv()
+        except EOFError:
+            host.free()
+            return
+        try:
+            reply = ("ok", getattr(host, operation)(*arguments))
+        except OrchestratorError as error:
+            reply = ("error", type(error).__name__, error.message, error.file, error.element,
+                     _portable(error.value))
+        except Exception as error:  # noqa: BLE001 - reported to the master, which decides
+            reply = ("error", "SimulationError", f"the FMU host failed in {operation}: "
+                     f"{type(error).__name__}: {error}", None, None, None)
+        replies.send(reply)
+        if operation == "free":
+            return
+
+
+def main(argv: list[str]) -> int:
+    requests_fd, replies_fd, lifeline_fd = (int(a) for a in argv[1:4])
+    _watch_lifeline(lifeline_fd)
+    serve(Connection(requests_fd, writable=False), Connection(replies_fd, readable=False))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
