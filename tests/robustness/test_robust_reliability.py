@@ -317,3 +317,33 @@ def test_a_crashing_isolated_fmu_is_reported_and_the_rows_kept(faulty_ssp, tmp_p
                            f"ended ({how})")
     rows = (tmp_path / "out" / "results.incomplete.csv").read_text().splitlines()
     assert float(rows[-1].split(",")[0]) == 1.0   # every step up to the crash: none lost
+
+
+def orphaned_fmu_hosts() -> list[str]:
+    """FMU host processes whose master is gone (re-parented to init, PID 1)."""
+    import subprocess
+    found = subprocess.run(["pgrep", "-f", "orchestrator.core.fmu_host"], capture_output=True,
+                           text=True).stdout.split()
+    orphans = []
+    for pid in found:
+        try:
+            if Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1] == "1":
+                orphans.append(pid)
+        except (OSError, IndexError):
+            pass   # it ended meanwhile
+    return orphans
+
+
+@pytest.mark.parametrize("mode", [6, 5], ids=["hangs", "leaves-a-thread"])
+def test_an_isolated_fmu_that_hangs_or_leaves_a_thread_leaves_no_process(
+        faulty_ssp, tmp_path, mode):
+    """The child of a hung FMU ends with the master (the step timeout ends the master), and
+    one whose FMU left a thread running ends when the run does: no process outlives the run."""
+    run = run_cli(["simulate", faulty_ssp, "--set", f"plant.mode={mode}", "-o", "out",
+                   "--no-plots", "--isolate", "all", "--step-timeout", "2"], tmp_path)
+    assert run.returncode == (3 if mode == 6 else 0), run.text
+    deadline = time.monotonic() + 10
+    while orphaned_fmu_hosts() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert orphaned_fmu_hosts() == []
+    assert leftover_temporary_folders(tmp_path) == []
