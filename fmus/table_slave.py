@@ -30,7 +30,12 @@ What this base does, and why:
 - internal states are registered as local variables, so FMU state get/set and serialization
   restore the model exactly;
 - a non-finite output or a model failure in do_step is logged (time, variable, value) and the
-  step returns fmi2Discard, so that the master stops cleanly.
+  step returns fmi2Discard, so that the master stops cleanly;
+- once initialised, get_real/integer/boolean and set_real/... of inputs answer through a plan
+  made once per list of value references (where each value lives), not pythonfmu's generic
+  loop of a type check and two closures per value: the master asks for the same lists every
+  step. Anything else (initialization mode, parameters being set, a wrong type) takes
+  pythonfmu's own path, with its checks and errors.
 """
 import math
 
@@ -39,6 +44,9 @@ from pythonfmu.enums import Fmi2Status
 
 _VARIABLE_CLASS = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CONVERT = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
+# Where a variable's value lives once the model exists, by causality (see _read_plan).
+_OUTPUTS, _STATES, _PARAMS, _INPUTS = range(4)
+_SOURCE = {"output": _OUTPUTS, "local": _STATES, "parameter": _PARAMS, "input": _INPUTS}
 
 
 class TableSlave(Fmi2Slave):
@@ -58,6 +66,9 @@ class TableSlave(Fmi2Slave):
         self._model = None
         self._preview = None  # outputs computed during initialization mode
         self._restoring = False
+        self._rows = {}         # value reference -> Variable row
+        self._read_plans = {}   # (type, value references) -> [(source, name)] or None
+        self._write_plans = {}  # (type, value references) -> [input name] or None
         for variable in self.variables:   # each row a block's Variable record
             name, causality = variable.name, variable.causality
             convert = _CONVERT[variable.type]
@@ -79,6 +90,7 @@ class TableSlave(Fmi2Slave):
             else:  # local: an internal state of the model
                 getter = self._state_getter(name)
                 setter = self._model_setter("states", name)
+            self._rows[len(self.vars)] = variable   # the reference register_variable gives
             self.register_variable(_VARIABLE_CLASS[variable.type](
                 name,
                 causality=getattr(Fmi2Causality, causality),
@@ -89,6 +101,66 @@ class TableSlave(Fmi2Slave):
             ))
 
     # -- variable access -------------------------------------------------------------------
+    def _read_plan(self, vtype, vrs):
+        """[(source, name)] for a read of `vrs` of type `vtype`, or None (pythonfmu's path)."""
+        key = (vtype, tuple(vrs))
+        if key not in self._read_plans:
+            rows = [self._rows.get(vr) for vr in vrs]
+            ok = all(row is not None and row.type == vtype for row in rows)
+            self._read_plans[key] = [(_SOURCE[r.causality], r.name) for r in rows] if ok \
+                else None
+        return self._read_plans[key]
+
+    def _fast_get(self, vtype, vrs):
+        """The values, or None when pythonfmu's generic path must answer."""
+        model = self._model
+        plan = None if model is None else self._read_plan(vtype, vrs)
+        if plan is None:
+            return None
+        sources = (model.outputs, model.states, self._params, self._inputs)
+        convert = _CONVERT[vtype]
+        return [convert(sources[source][name]) for source, name in plan]
+
+    def _fast_set(self, vtype, vrs, values):
+        """Set inputs; False when pythonfmu's generic path must (a parameter, a wrong type)."""
+        key = (vtype, tuple(vrs))
+        if key not in self._write_plans:
+            rows = [self._rows.get(vr) for vr in vrs]
+            ok = all(r is not None and r.type == vtype and r.causality == "input" for r in rows)
+            self._write_plans[key] = [r.name for r in rows] if ok else None
+        names = self._write_plans[key]
+        if names is None:
+            return False
+        convert, inputs = _CONVERT[vtype], self._inputs
+        for name, value in zip(names, values):
+            inputs[name] = convert(value)
+        self._preview = None
+        return True
+
+    def get_real(self, vrs):
+        values = self._fast_get("Real", vrs)
+        return super().get_real(vrs) if values is None else values
+
+    def get_integer(self, vrs):
+        values = self._fast_get("Integer", vrs)
+        return super().get_integer(vrs) if values is None else values
+
+    def get_boolean(self, vrs):
+        values = self._fast_get("Boolean", vrs)
+        return super().get_boolean(vrs) if values is None else values
+
+    def set_real(self, vrs, values):
+        if not self._fast_set("Real", vrs, values):
+            super().set_real(vrs, values)
+
+    def set_integer(self, vrs, values):
+        if not self._fast_set("Integer", vrs, values):
+            super().set_integer(vrs, values)
+
+    def set_boolean(self, vrs, values):
+        if not self._fast_set("Boolean", vrs, values):
+            super().set_boolean(vrs, values)
+
     def _parameter_setter(self, name, convert):
         def set_parameter(value):
             value = convert(value)

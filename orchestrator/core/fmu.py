@@ -144,20 +144,31 @@ class FmuInstance:
     def batches(self, names: list[str]) -> list[tuple[Batch, list[str]]]:
         return batches_of(self.variables, names)
 
+    def _direct(self, name: str, time: float | None, *arguments) -> None:
+        """One FMI call through its ctypes function, its status checked as fmpy checks it.
+        fmpy's own wrapper adds a call-logging hook and two lookups to each call, and the
+        master makes about ten calls a step; an fmpy without its function table
+        (`_functions`) is called through its wrapper."""
+        function = getattr(self.slave, "_functions", {}).get(name)
+        if function is None:
+            wrapped = getattr(self.slave, name)
+            self.call(name, lambda: wrapped(*arguments), time)
+            return
+        status = self.call(name, lambda: function(*arguments), time)
+        if status > 1:   # above fmi2Warning, as fmpy raises
+            self.worst_status = max(self.worst_status, status)
+            text = STATUS_NAMES[status] if 0 <= status < 6 else str(status)
+            raise self.failure(f"{name} returned {text}", time)
+
     def get(self, batch: Batch, time: float) -> list:
-        function = getattr(self.slave, f"fmi2Get{batch.type}")
-        self.call(f"fmi2Get{batch.type}",
-                  lambda: function(self.slave.component, batch.refs, batch.count, batch.values),
-                  time)
-        return list(batch.values)
+        self._direct(f"fmi2Get{batch.type}", time, self.slave.component, batch.refs,
+                     batch.count, batch.values)
+        return batch.values[:]
 
     def set(self, batch: Batch, values: list, time: float) -> None:
-        for i, value in enumerate(values):
-            batch.values[i] = value
-        function = getattr(self.slave, f"fmi2Set{batch.type}")
-        self.call(f"fmi2Set{batch.type}",
-                  lambda: function(self.slave.component, batch.refs, batch.count, batch.values),
-                  time)
+        batch.values[:] = values
+        self._direct(f"fmi2Set{batch.type}", time, self.slave.component, batch.refs,
+                     batch.count, batch.values)
 
     def set_start_value(self, name: str, value) -> None:
         """Set one parameter or input before initialization (any type, strings included)."""
@@ -180,12 +191,15 @@ class FmuInstance:
         self.call("fmi2ExitInitializationMode", self.slave.exitInitializationMode, time)
 
     def do_step(self, time: float, step: float) -> None:
-        self.call("fmi2DoStep", lambda: self.slave.fmi2DoStep(self.slave.component, time,
-                                                                step, 1), time)
+        self._direct("fmi2DoStep", time, self.slave.component, time, step, 1)
 
 
 def first_non_finite(names: list[str], values: list) -> str | None:
-    """The name of the first non-finite value, or None."""
+    """The name of the first non-finite value, or None. A sum is NaN or infinite if any term
+    is, so one sum clears the common case; only then (or if finite values overflow the sum)
+    is each value looked at."""
+    if math.isfinite(sum(values)):
+        return None
     for name, value in zip(names, values):
         if isinstance(value, float) and not math.isfinite(value):
             return name
