@@ -74,7 +74,7 @@ def cmd_simulate(args) -> int:
             make_plots=not args.no_plots, settling_time=args.settling_time,
             progress=Progress(), log=_log, stop_request=args.stop_request,
             project=_project(args), step_timeout=args.step_timeout,
-            isolate=_isolate(args.isolate))
+            isolate=_isolate(args.isolate), supervise=not args.in_process)
     except OrchestratorError as error:
         if error.results is not None:   # the run failed: show what it computed
             print(measures.format_summary(error.results.summary))
@@ -239,6 +239,9 @@ def _simulate_options(p) -> None:
                    "and the results so far kept: auto (default) isolates the FMUs that cannot "
                    "share the master's process (pythonfmu FMUs of another version or with a "
                    "module of the same name), all, none, or comma-separated component names")
+    p.add_argument("--in-process", action="store_true", help="run the master in this process, "
+                   "not in a supervised child (for profilers and debuggers): an FMU that "
+                   "crashes then ends the command without a summary")
 
 
 def _compare_options(p) -> None:

@@ -7,27 +7,13 @@ the master, which stops between steps and then frees this FMU like any other. Wh
 is gone (ended, killed), the lifeline pipe reads end-of-file and this process ends at once,
 even while its FMU hangs in a call: nothing outlives the run.
 """
-import os
 import sys
-import threading
 from multiprocessing.connection import Connection
 from pathlib import Path
 
+from .children import exit_child, portable, watch_lifeline
 from .errors import OrchestratorError
 from .fmu import Batch, FmuInstance
-
-# The exit status when the master went away mid-call (EX_SOFTWARE of sysexits.h).
-ORPHANED_EXIT = 70
-
-
-def _watch_lifeline(fd: int) -> None:
-    """End this process when the master's end of the lifeline closes."""
-    def wait():
-        while os.read(fd, 1):
-            pass
-        os._exit(ORPHANED_EXIT)
-    threading.Thread(target=wait, name="lifeline", daemon=True).start()
-
 
 class Host:
     """The requests an isolated FMU answers: each method is one request of the protocol."""
@@ -81,11 +67,6 @@ class Host:
             self.fmu.free()
 
 
-def _portable(value):
-    """A value that can travel back in a reply (an error's value may be anything)."""
-    return value if isinstance(value, (type(None), bool, int, float, str)) else repr(value)
-
-
 def serve(requests: Connection, replies: Connection) -> None:
     """Answer requests until `free` or the master closes the pipe."""
     host = Host()
@@ -99,7 +80,7 @@ def serve(requests: Connection, replies: Connection) -> None:
             reply = ("ok", getattr(host, operation)(*arguments))
         except OrchestratorError as error:
             reply = ("error", type(error).__name__, error.message, error.file, error.element,
-                     _portable(error.value))
+                     portable(error.value))
         except Exception as error:  # noqa: BLE001 - reported to the master, which decides
             reply = ("error", "SimulationError", f"the FMU host failed in {operation}: "
                      f"{type(error).__name__}: {error}", None, None, None)
@@ -110,10 +91,10 @@ def serve(requests: Connection, replies: Connection) -> None:
 
 def main(argv: list[str]) -> int:
     requests_fd, replies_fd, lifeline_fd = (int(a) for a in argv[1:4])
-    _watch_lifeline(lifeline_fd)
+    watch_lifeline(lifeline_fd)
     serve(Connection(requests_fd, writable=False), Connection(replies_fd, readable=False))
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv))
+    exit_child(main(sys.argv))

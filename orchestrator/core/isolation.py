@@ -15,7 +15,6 @@ component and step: the inputs set before a step travel with its doStep, and the
 master reads after it come back in the same reply.
 """
 import os
-import signal
 import subprocess
 import sys
 from multiprocessing.connection import Connection
@@ -23,6 +22,7 @@ from pathlib import Path
 from time import monotonic
 from typing import NamedTuple
 
+from .children import child_environment, end_child, how_it_ended
 from .errors import OrchestratorError, ParameterError, SimulationError
 from .fmu import Batch, batches_of
 from .modeldescription import model_description, pythonfmu_modules
@@ -91,11 +91,6 @@ def pythonfmu_conflicts(system, descriptions: dict) -> list[Isolated]:
     return conflicts
 
 
-def _package_root() -> str:
-    """The folder holding the `orchestrator` package, for the child's import path."""
-    return str(Path(__file__).resolve().parents[2])
-
-
 class IsolatedFmu:
     """An FMU in a child process, driven like an FmuInstance (see the module docstring)."""
 
@@ -113,6 +108,7 @@ class IsolatedFmu:
         self._pending: list[tuple[str, list[int], list]] = []   # sets not yet sent
         self._read_after_step: dict[int, Batch] = {}   # batches the master reads each step
         self._stepped: dict[int, list] = {}            # their values from the last doStep
+        self._freed = False
         self._start()
         self._request("open", (name, str(self.fmu_path), str(unzip_root), self.label),
                       what="loading the FMU")
@@ -122,14 +118,10 @@ class IsolatedFmu:
         replies_read, replies_write = os.pipe()
         self._lifeline_read, self._lifeline = os.pipe()
         child_fds = (requests_read, replies_write, self._lifeline_read)
-        environment = dict(os.environ)
-        environment["PYTHONPATH"] = os.pathsep.join(
-            [_package_root()] + [p for p in environment.get("PYTHONPATH", "").split(os.pathsep)
-                                 if p])
         try:
             self.process = subprocess.Popen(
                 [sys.executable, "-m", "orchestrator.core.fmu_host", *map(str, child_fds)],
-                pass_fds=child_fds, start_new_session=True, env=environment)
+                pass_fds=child_fds, start_new_session=True, env=child_environment())
         except OSError as error:
             for fd in (*child_fds, requests_write, replies_read, self._lifeline):
                 os.close(fd)
@@ -166,16 +158,10 @@ class IsolatedFmu:
         except subprocess.TimeoutExpired:
             self.process.kill()
             code = self.process.wait()
-        if code < 0:
-            try:
-                how = f"killed by {signal.Signals(-code).name}"
-            except ValueError:
-                how = f"killed by signal {-code}"
-        else:
-            how = f"exit code {code}"
         when = "" if time is None else f"at t = {time:.9g} s: "
-        return SimulationError(f"{when}{what}: the FMU's process ended ({how}); the FMU "
-                               f"crashed", file=self.label, element=self.name)
+        return SimulationError(f"{when}{what}: the FMU's process ended "
+                               f"({how_it_ended(code)}); the FMU crashed", file=self.label,
+                               element=self.name)
 
     # -- what FmuInstance offers -----------------------------------------------------------
     def instantiate(self) -> None:
@@ -224,7 +210,10 @@ class IsolatedFmu:
         self._stepped = {id(b): v for b, v in zip(reads, values)}
 
     def free(self) -> None:
-        """Free the FMU in its process and end the process; never raises."""
+        """Free the FMU in its process and end the process; never raises; once."""
+        if self._freed:
+            return
+        self._freed = True
         if self.process.poll() is None:
             try:
                 self._request("free", (), what="fmi2FreeInstance")
@@ -232,9 +221,4 @@ class IsolatedFmu:
                 pass
         for connection in (self._requests, self._replies):
             connection.close()
-        os.close(self._lifeline)   # the child ends at once if it is still there
-        try:
-            self.process.wait(timeout=_EXIT_WAIT_S)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-            self.process.wait()
+        end_child(self.process, self._lifeline, _EXIT_WAIT_S)

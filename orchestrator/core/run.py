@@ -8,7 +8,7 @@ import sys
 import time as clock
 from pathlib import Path
 
-from . import checks, isolation, master, parameters, results, scratch, ssp
+from . import checks, isolation, master, parameters, results, scratch, ssp, supervisor
 from .errors import OrchestratorError, SimulationError
 from .watchdog import CallWatchdog
 
@@ -47,7 +47,7 @@ def default_output_dir(archive: Path, parameter_set, overrides=(), **options) ->
 def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None,
                 stop_time=None, step_size=None, algorithm="gauss-seidel", overrides=(),
                 measures=None, progress=None, log=print, stop_request=None,
-                step_timeout=None, isolate="auto") -> results.Results:
+                step_timeout=None, isolate="auto", supervise=True) -> results.Results:
     """Run `archive`; write results.csv (results.incomplete.csv if the run did not reach its
     stop time) and summary.json into `output_dir`; return the Results.
 
@@ -55,14 +55,20 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
     OrchestratorError for bad input; a run that fails raises SimulationError (or
     InitializationRefused, RunInterrupted) with `error.results` holding what it computed.
 
-    With `step_timeout` [s], an FMI call that does not return within it, or within a grace
-    period after a signal, ends the process (core.watchdog): the rows so far are kept under
+    With `step_timeout` [s], an FMI call that does not return within it (and in a supervised
+    run, with or without it, one still under way 2 s after a signal) ends the run: the rows so far are kept under
     their incomplete name, summary.json says which component hung and when, the scratch
-    folders are removed, and the exit code is 3 (130 after a signal). For the command line;
-    in a notebook it would end the kernel, so the API leaves it off by default.
+    folders are removed, and the error's exit code is 3 (130 after a signal).
 
     `isolate` says which components run in processes of their own (core/isolation.py):
-    "auto" (those that cannot share the master's process), "all", "none" or a list of names."""
+    "auto" (those that cannot share the master's process), "all", "none" or a list of names.
+
+    With `supervise` (the default) the master runs in a child process that this one watches
+    (core/supervisor.py): an FMU that crashes or hangs ends only the child, and the run ends
+    with its results so far, its summary and an error saying where and when, in this process,
+    which lives on (a notebook's kernel too). Without it, the master runs here (what profilers
+    and debuggers need); a hung FMU then ends this process (core.watchdog, _emergency_stop),
+    and a crashing one takes it down."""
     archive = Path(archive)
     scratch.remove_stale()   # what killed runs left behind
     with scratch.scratch_folder("ssp") as workdir:
@@ -81,7 +87,32 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
             step_size=step_size, algorithm=algorithm)
         with results.FolderLock(folder):
             return _run(archive, system, values, settings, folder, parameter_set, overrides,
-                        measures, progress, stop_request, step_timeout, isolated)
+                        measures, progress, stop_request, step_timeout, isolated, supervise)
+
+
+def _run_here(system, values, settings, folder, summary, started, progress, stop_request,
+              step_timeout, isolated):
+    """The master in this process: (failure or None, results path). A hung FMU ends the
+    process through the watchdog (_emergency_stop)."""
+    writer = results.CsvWriter(folder)
+    failure, reached_stop = None, False
+    watchdog = None if step_timeout is None else CallWatchdog(
+        step_timeout or None, stop_request, lambda reason, code: _emergency_stop(
+            writer, folder, summary, started, reason, code))
+    try:
+        master.run(system, values, settings, writer, progress=progress,
+                   stop_request=stop_request, watchdog=watchdog, isolated=isolated)
+        reached_stop = True
+    except OrchestratorError as error:   # an FMU's failure, a refusal, a full disk...
+        failure = error
+    except Exception as error:   # noqa: BLE001 - whatever it is, the run did not end
+        failure = SimulationError(f"the run stopped on an unexpected "
+                                  f"{type(error).__name__}: {error}", file=system.archive)
+    finally:
+        if watchdog is not None:
+            watchdog.close()
+        path = writer.close(complete=reached_stop)
+    return failure, path
 
 
 def _emergency_stop(writer, folder: Path, summary: dict, started: float, reason: str,
@@ -104,31 +135,23 @@ def _emergency_stop(writer, folder: Path, summary: dict, started: float, reason:
 
 
 def _run(archive, system, values, settings, folder, parameter_set, overrides, measures,
-         progress, stop_request, step_timeout=None, isolated=None) -> results.Results:
+         progress, stop_request, step_timeout=None, isolated=None,
+         supervise=True) -> results.Results:
     """The run itself, in its locked output folder (see run_archive)."""
-    writer = results.CsvWriter(folder)
     summary = {"ssp": str(archive), "parameter_set": parameter_set,
                "algorithm": settings.algorithm, "start_time_s": settings.start_time,
                "stop_time_s": settings.stop_time, "step_size_s": settings.step_size,
-               "overrides": list(overrides), "isolated": sorted(isolated or {})}
+               "overrides": list(overrides), "isolated": sorted(isolated or {}),
+               "supervised": supervise}
     started = clock.monotonic()
-    failure, reached_stop = None, False
-    watchdog = None if step_timeout is None else CallWatchdog(
-        step_timeout or None, stop_request, lambda reason, code: _emergency_stop(
-            writer, folder, summary, started, reason, code))
-    try:
-        master.run(system, values, settings, writer, progress=progress,
-                   stop_request=stop_request, watchdog=watchdog, isolated=isolated)
-        reached_stop = True
-    except OrchestratorError as error:   # an FMU's failure, a refusal, a full disk...
-        failure = error
-    except Exception as error:   # noqa: BLE001 - whatever it is, the run did not end
-        failure = SimulationError(f"the run stopped on an unexpected "
-                                  f"{type(error).__name__}: {error}", file=archive)
-    finally:
-        if watchdog is not None:
-            watchdog.close()
-        path = writer.close(complete=reached_stop)
+    if supervise:
+        outcome = supervisor.run_supervised(
+            system, values, settings, folder, isolated=isolated or {}, progress=progress,
+            stop_request=stop_request, step_timeout=step_timeout)
+        failure, path = outcome.failure, outcome.path
+    else:
+        failure, path = _run_here(system, values, settings, folder, summary, started,
+                                  progress, stop_request, step_timeout, isolated)
     summary["wall_time_s"] = clock.monotonic() - started
     columns = results.read_csv(path) if path is not None else {}
     if measures is not None:

@@ -27,7 +27,12 @@ def _alive(pid: int) -> bool:
 
 def remove_own() -> None:
     """Remove this process's scratch folders (when it must end without unwinding)."""
-    for folder in Path(tempfile.gettempdir()).glob(f"{PREFIX}*_{os.getpid()}_*"):
+    remove_of(os.getpid())
+
+
+def remove_of(pid: int) -> None:
+    """Remove the scratch folders of process `pid` (a child of ours that has ended)."""
+    for folder in Path(tempfile.gettempdir()).glob(f"{PREFIX}*_{pid}_*"):
         shutil.rmtree(folder, ignore_errors=True)
 
 

@@ -35,17 +35,25 @@ class CallWatchdog:
 
     def _watch(self) -> None:
         while not self._stopped.wait(POLL_S):
-            call = self.call
-            if call is None:
-                continue
-            what, component, time_s, started = call
-            waited = time.monotonic() - started
-            when = "" if time_s is None else f" at t = {time_s:.9g} s"
-            signal_name = getattr(self.stop_request, "signal_name", None)
-            if self.timeout_s and waited > self.timeout_s:
-                self.on_expire(f"{component}: {what}{when} did not return within the step "
-                               f"timeout of {self.timeout_s:g} s: the FMU hangs", 3)
-            elif signal_name and waited > SIGNAL_GRACE_S:
-                self.on_expire(f"interrupted by {signal_name} while {component} was inside "
-                               f"{what}{when}, which did not return within "
-                               f"{SIGNAL_GRACE_S:g} s", 130)
+            verdict = expiry(self.call, self.timeout_s, getattr(self.stop_request, "signal_name",
+                                                                None))
+            if verdict is not None:
+                self.on_expire(*verdict)
+
+
+def expiry(call, timeout_s: float | None, signal_name: str | None) -> tuple[str, int] | None:
+    """(reason, exit code) when the FMI call under way, `call` = (what, component, simulated
+    time, wall start) or None, has outlasted the step timeout, or the grace after a signal;
+    else None. Shared by this thread and the supervisor of a run in a child process."""
+    if call is None:
+        return None
+    what, component, time_s, started = call
+    waited = time.monotonic() - started
+    when = "" if time_s is None else f" at t = {time_s:.9g} s"
+    if timeout_s and waited > timeout_s:
+        return (f"{component}: {what}{when} did not return within the step timeout of "
+                f"{timeout_s:g} s: the FMU hangs", 3)
+    if signal_name and waited > SIGNAL_GRACE_S:
+        return (f"interrupted by {signal_name} while {component} was inside {what}{when}, "
+                f"which did not return within {SIGNAL_GRACE_S:g} s", 130)
+    return None

@@ -25,13 +25,15 @@ def simulate(ssp_path, parameter_set=None, *, stop_time=None, step_size=None,
              start_time=None, algorithm="gauss-seidel", overrides=(), output_dir=None,
              make_plots=True, settling_time=DEFAULT_SETTLING_TIME, progress=None,
              log=print, stop_request=None, project=None,
-             step_timeout=None, isolate="auto") -> results.Results:
+             step_timeout=None, isolate="auto", supervise=True) -> results.Results:
     """Run an SSP archive; write results.csv, summary.json and plots into `output_dir`.
 
     Raises OrchestratorError (bad input) or SimulationError (the run failed: the results up to
     the failure are in results.incomplete.csv, summary.json says so, and `error.results`
     holds them). `isolate`: which components run in processes of their own
-    (core/isolation.py: "auto", "all", "none" or a list of component names).
+    (core/isolation.py: "auto", "all", "none" or a list of component names). `supervise`:
+    the master runs in a child process this one watches (core/supervisor.py), so that a
+    crashing or hung FMU ends the run cleanly; False runs it here.
     """
     archive = ensure_built(Path(ssp_path), project, log=log)
     failure = None
@@ -41,7 +43,7 @@ def simulate(ssp_path, parameter_set=None, *, stop_time=None, step_size=None,
             stop_time=stop_time, step_size=step_size, algorithm=algorithm,
             overrides=overrides, progress=progress, log=log, stop_request=stop_request,
             measures=lambda columns: measures.summarize(columns, settling_time),
-            step_timeout=step_timeout, isolate=isolate)
+            step_timeout=step_timeout, isolate=isolate, supervise=supervise)
     except OrchestratorError as error:
         if error.results is None:
             raise

@@ -1,9 +1,10 @@
 """Helpers of the robustness tests (no tests here): the command line in a subprocess under
 observation, the per-process peak memory, file-tree snapshots, archives derived from the circle.
 
-A run is `robust_driver.py`, which is `python -m orchestrator` plus a record of every path the
-process writes (an audit hook) and of the FMI life-cycle calls; its peak memory is the largest
-VmHWM seen in /proc while it runs (see `finish`). Every run gets its own TMPDIR
+A run is `python -m orchestrator` under observation (observed/sitecustomize.py, in the command's
+process and in every Python process it starts): a record of every path they write (an audit
+hook) and of the FMI life-cycle calls; its peak memory is the largest sum of the VmHWM of the
+command and its child processes seen in /proc while it runs (see `finish`). Every run gets its own TMPDIR
 (`<case>/tmp`), so "no orchestrator_* temporary folder left behind" is checked on a folder no
 other process uses, and a `..` entry extracted from an archive would land in the snapshotted
 case folder.
@@ -26,8 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-DRIVER = Path(__file__).with_name("robust_driver.py")
-DRIVER_LOG = "driver.json"
+OBSERVER = Path(__file__).with_name("observed")   # its sitecustomize.py observes each process
+DRIVER_LOG = "driver.json"   # each observed process writes driver.json.<pid>
 # Written by the C library and the interpreter, not files: allowed anywhere.
 _DEVICES = ("/dev/null",)
 SSD_NAME = "SystemStructure.ssd"
@@ -78,22 +79,26 @@ def environment(case: Path) -> dict:
 
 
 def start(args, case: Path, *, inject: str | None = None, driver: bool = True):
-    """Start the driver (`python -m orchestrator ARGS` under observation) in `case`, or with
-    driver=False `python -m orchestrator ARGS` itself (no record)."""
+    """Start `python -m orchestrator ARGS` in `case`, under observation (observed/
+    sitecustomize.py, in it and in every Python process it starts), or with driver=False
+    without (no record)."""
+    command = [sys.executable, "-m", "orchestrator", *map(str, args)]
+    env = environment(case)
     if driver:
-        command = [sys.executable, str(DRIVER), str(case / DRIVER_LOG), inject or "-",
-                   *map(str, args)]
-    else:
-        command = [sys.executable, "-m", "orchestrator", *map(str, args)]
-    (case / DRIVER_LOG).unlink(missing_ok=True)
+        env["PYTHONPATH"] = os.pathsep.join([str(OBSERVER), env["PYTHONPATH"]])
+        env["ROBUST_DRIVER_LOG"] = str(case / DRIVER_LOG)
+        env["ROBUST_DRIVER_INJECT"] = inject or "-"
+    for old in case.glob(f"{DRIVER_LOG}.*"):
+        old.unlink()
     stdout = open(case / "stdout.txt", "w")
     stderr = open(case / "stderr.txt", "w")
     try:
-        process = subprocess.Popen(command, cwd=case, env=environment(case), stdout=stdout,
+        process = subprocess.Popen(command, cwd=case, env=env, stdout=stdout,
                                    stderr=stderr, stdin=subprocess.DEVNULL)
     finally:
         stdout.close()
         stderr.close()
+    process.observed = driver
     return process
 
 
@@ -114,23 +119,34 @@ def finish(process, case: Path, started: float, timeout: float = 300.0,
             break
         if time.monotonic() > deadline:
             process.kill()
-        memory = memory_kib(process.pid)
+        memory = tree_memory_kib(process.pid)
         if memory is not None:
             peak = max(peak, memory[1])
             if on_poll is not None:
                 on_poll(memory[0])
         time.sleep(POLL_PERIOD_S)
     process.returncode = os.waitstatus_to_exitcode(status)
-    log_path = case / DRIVER_LOG
-    if log_path.exists():
-        record = json.loads(log_path.read_text())
-    elif str(DRIVER) in map(str, process.args):  # the driver died before writing its record
-        record = {"writes": ["<no record: the process died>"], "calls": []}
-    else:
-        record = {"writes": [], "calls": []}
+    record = merged_record(case, process)
     return Run(process.returncode, (case / "stdout.txt").read_text(),
                (case / "stderr.txt").read_text(), peak,
                time.monotonic() - started, record["writes"], record["calls"])
+
+
+def merged_record(case: Path, process) -> dict:
+    """The observed processes' records, the command's own first (a process that died wrote
+    none: then "<no record: the process died>" stands among the writes)."""
+    record = {"writes": [], "calls": []}
+    if not getattr(process, "observed", False):
+        return record
+    own = case / f"{DRIVER_LOG}.{process.pid}"
+    others = sorted(p for p in case.glob(f"{DRIVER_LOG}.*") if p != own)
+    if not own.exists():
+        record["writes"].append("<no record: the process died>")
+    for path in ([own] if own.exists() else []) + others:
+        part = json.loads(path.read_text())
+        record["writes"] += part["writes"]
+        record["calls"] += part["calls"]
+    return record
 
 
 def run_cli(args, case: Path, **kwargs) -> Run:
@@ -164,7 +180,7 @@ def snapshot(case: Path, output: Path) -> dict[str, tuple[int, int]]:
     """Files of the case folder (but its output folder and the driver's own files), with size
     and modification time, and the names of the repository's top-level entries."""
     output = output.resolve()
-    own = {case / "stdout.txt", case / "stderr.txt", case / DRIVER_LOG}
+    own = {case / "stdout.txt", case / "stderr.txt", *case.glob(f"{DRIVER_LOG}.*")}
 
     def skip_case(path: Path, _is_dir: bool) -> bool:
         return path.resolve() == output or path in own
@@ -266,6 +282,31 @@ def last_line_is_complete(path: Path) -> bool:
     except ValueError:
         return False
     return len(last) == len(header)
+
+
+def descendants(pid: int) -> list[int]:
+    """The child processes of `pid`, their children, and so on (from /proc)."""
+    found, queue = [], [pid]
+    while queue:
+        parent = queue.pop()
+        for task in Path(f"/proc/{parent}/task").glob("*"):
+            try:
+                children = [int(c) for c in (task / "children").read_text().split()]
+            except OSError:
+                continue
+            found += children
+            queue += children
+    return found
+
+
+def tree_memory_kib(pid: int) -> tuple[int, int] | None:
+    """(VmRSS, VmHWM) of a running process and its descendants, summed [KiB] (the master runs
+    in a child of the command); None once the process has exited."""
+    own = memory_kib(pid)
+    if own is None:
+        return None
+    parts = [own] + [m for m in map(memory_kib, descendants(pid)) if m is not None]
+    return sum(p[0] for p in parts), sum(p[1] for p in parts)
 
 
 def memory_kib(pid: int) -> tuple[int, int] | None:

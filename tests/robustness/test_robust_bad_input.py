@@ -1,8 +1,8 @@
 """Bad input through the command line: a clear message naming the file, the element and the
 value, a non-zero exit code, no traceback, and nothing written outside the output folder.
 
-Each case runs `python -m orchestrator simulate ...` (through robust_driver.py, which records
-every path written) in a subprocess whose working directory and TMPDIR are the test's own
+Each case runs `python -m orchestrator simulate ...` under observation
+(observed/sitecustomize.py records every path written, in every process) in a subprocess whose working directory and TMPDIR are the test's own
 folder. A write anywhere outside the output folder and that TMPDIR fails the case; so does
 a file created, changed or removed in the test folder (but the output folder), an entry
 created or removed at the top of the repository, and anything left in that TMPDIR

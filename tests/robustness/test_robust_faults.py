@@ -3,8 +3,8 @@ every other FMU terminated and freed as FMI 2.0 allows; temporary folders remove
 computed so far kept under results.incomplete.csv, every row finite, summary.json saying
 complete = false.
 
-Each run is the command line in a subprocess (robust_driver.py records the fmi2Instantiate,
-fmi2Terminate and fmi2FreeInstance calls): a Fatal pythonfmu instance must never be touched
+Each run is the command line in a subprocess (observed/sitecustomize.py records the
+fmi2Instantiate, fmi2Terminate and fmi2FreeInstance calls in every process): a Fatal pythonfmu instance must never be touched
 again, and a subprocess keeps that away from the test process.
 
 The systems: the faulty test plant (tests/orchestrator/blocks/faulty, x = 0.5 t until

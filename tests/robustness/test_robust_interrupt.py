@@ -1,9 +1,10 @@
 """Interrupting a run (Ctrl-C, SIGTERM, SIGHUP): the results so far are flushed and marked
 incomplete, the FMUs are freed, the temporary folders removed, and the command exits with 130.
 
-`orchestrator simulate ssp/circle.ssp -o out` runs in a subprocess (through robust_driver.py,
-which records the FMI life-cycle calls and every path written); once results.incomplete.csv
-holds rows, the signal is sent.
+`orchestrator simulate ssp/circle.ssp -o out` runs in a subprocess under observation
+(observed/sitecustomize.py records the FMI life-cycle calls and every path written, in the
+command's process and in the supervised child that runs the master); once
+results.incomplete.csv holds rows, the signal is sent.
 """
 import json
 import shutil

@@ -305,9 +305,25 @@ def test_a_signal_stops_a_hung_fmu_within_seconds(faulty_ssp, tmp_path, signal_n
                            "plant was inside fmi2DoStep")
 
 
-@pytest.mark.parametrize("mode, how", [(8, "exit code 1"), (9, "killed by SIGSEGV"),
-                                       (10, "killed by SIGKILL")],
-                         ids=["os._exit", "segfault", "kills-itself"])
+CRASHES = pytest.mark.parametrize("mode, how", [(8, "exit code 1"), (9, "killed by SIGSEGV"),
+                                                (10, "killed by SIGKILL")],
+                                   ids=["os._exit", "segfault", "kills-itself"])
+
+
+@CRASHES
+def test_a_crashing_fmu_is_reported_and_the_rows_kept(faulty_ssp, tmp_path, mode, how):
+    """The master runs in a child process the command supervises: an FMU that takes that
+    process down ends the run with exit 3 and a message naming the component, the call and the
+    time; every row computed is kept and nothing is left in the temporary folder."""
+    run = run_cli(["simulate", faulty_ssp, "--set", f"plant.mode={mode}", "-o", "out",
+                   "--no-plots"], tmp_path)
+    assert_stopped_cleanly(run, tmp_path, 3, "plant: fmi2DoStep at t = 1 s: the run's process "
+                           f"ended ({how}): the FMU crashed")
+    rows = (tmp_path / "out" / "results.incomplete.csv").read_text().splitlines()
+    assert float(rows[-1].split(",")[0]) == 1.0   # every step up to the crash: none lost
+
+
+@CRASHES
 def test_a_crashing_isolated_fmu_is_reported_and_the_rows_kept(faulty_ssp, tmp_path, mode, how):
     """In a process of its own, an FMU that takes its process down ends the run with exit 3
     and a message naming the component, the call and the time; nothing computed is lost."""

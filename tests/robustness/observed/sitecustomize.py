@@ -1,25 +1,27 @@
-"""The orchestrator's command line under observation (a test driver, not a test).
+"""Observation of every Python process of a test run (a test helper, not a test).
 
-    python robust_driver.py LOG.json INJECT simulate SSP [options]
-
-runs `python -m orchestrator simulate SSP [options]` (what the package's __main__ runs:
-cli.main, then cli.exit_after, in this process) and writes to LOG.json, when the command ends:
-- "writes": every path the process (its Python code: the orchestrator, fmpy, zipfile, tempfile,
-  the FMUs' Python code) opened for writing, created, renamed, removed or changed, as absolute
-  paths, recorded by an audit hook (PEP 578) installed before anything else is imported;
-- "calls": every fmi2Instantiate, fmi2Terminate and fmi2FreeInstance made through fmpy's
-  FMU2Slave, as [instance name, call] pairs in call order.
-INJECT is "-" or "COMPONENT:STATUS:TIME": from the first step that starts at or after TIME [s]
-that component's fmi2DoStep is not called and the status STATUS (2 Discard, 3 Error, 4 Fatal)
-is returned in its place, the way fmpy reports a failing FMI call (pythonfmu FMUs turn every
-Python exception into Fatal and cannot return Error, so Error is exercised this way).
+robust_support.start puts this folder first on PYTHONPATH and names a record file in
+ROBUST_DRIVER_LOG, so Python imports this module at the start of the driver and of every
+Python process the orchestrator starts from it (the supervised run's child, isolated FMUs'
+hosts). Each records
+- every path it opens for writing, creates, renames, removes or changes (an audit hook, PEP
+  578, installed before anything else is imported), as absolute paths;
+- every fmi2Instantiate, fmi2Terminate and fmi2FreeInstance made through fmpy's FMU2Slave, as
+  [instance name, call] pairs in call order;
+and, with ROBUST_DRIVER_INJECT = "COMPONENT:STATUS:TIME", fails that component's fmi2DoStep
+with STATUS (2 Discard, 3 Error, 4 Fatal) from the first step that starts at or after TIME [s],
+the way fmpy reports a failing FMI call (pythonfmu FMUs turn every Python exception into Fatal
+and cannot return Error, so Error is exercised this way). Each process writes its record to
+`<record file>.<pid>` when it exits; robust_support.finish merges them.
 """
+import atexit
 import json
 import os
 import sys
 
 writes: list[str] = []
 calls: list[list[str]] = []
+_closed = False   # set once the record is being written: its own file is not the run's
 
 _WRITE_FLAGS = os.O_WRONLY | os.O_RDWR | os.O_CREAT | os.O_TRUNC | os.O_APPEND
 _PATH_EVENTS = {"os.mkdir", "os.remove", "os.rmdir", "os.truncate", "os.chmod", "os.chown",
@@ -39,6 +41,8 @@ def _absolute(path) -> str | None:
 
 
 def _audit(event: str, args) -> None:
+    if _closed:
+        return
     if event == "open":
         path, mode, flags = args
         writing = (mode is not None and any(c in mode for c in "wax+")) or \
@@ -60,15 +64,7 @@ def _audit(event: str, args) -> None:
             writes.append(_absolute(path))
 
 
-sys.addaudithook(_audit)
-
-from fmpy.fmi1 import FMICallException  # noqa: E402
-from fmpy.fmi2 import FMU2Slave  # noqa: E402
-
-from orchestrator.core import fmu  # noqa: E402
-
-
-def _recorded(method_name: str):
+def _recorded(method_name: str, FMU2Slave):
     original = getattr(FMU2Slave, method_name)
 
     def recording(self, *args, **kwargs):
@@ -78,8 +74,9 @@ def _recorded(method_name: str):
     return recording
 
 
-def _injecting(component: str, status: int, from_time: float):
-    original = fmu.FmuInstance.do_step
+def _injecting(FmuInstance, component: str, status: int, from_time: float):
+    from fmpy.fmi1 import FMICallException
+    original = FmuInstance.do_step
 
     def do_step(self, time: float, step: float) -> None:
         if self.name == component and time >= from_time - 1e-12:
@@ -92,24 +89,26 @@ def _injecting(component: str, status: int, from_time: float):
     return do_step
 
 
-def main() -> int:
-    log_path, inject, *argv = sys.argv[1:]
-    log_path = os.path.abspath(log_path)
+def _write_record(path: str) -> None:
+    global _closed
+    _closed = True
+    with open(f"{path}.{os.getpid()}", "w") as log:
+        json.dump({"writes": writes, "calls": calls}, log)
+
+
+def observe(log_path: str, inject: str) -> None:
+    """Install the hooks in this process (see the module docstring)."""
+    sys.addaudithook(_audit)
+    from fmpy.fmi2 import FMU2Slave
+    from orchestrator.core import fmu
     for name in ("instantiate", "terminate", "freeInstance"):
-        setattr(FMU2Slave, name, _recorded(name))
-    if inject != "-":
+        setattr(FMU2Slave, name, _recorded(name, FMU2Slave))
+    if inject and inject != "-":
         component, status, from_time = inject.split(":")
-        fmu.FmuInstance.do_step = _injecting(component, int(status), float(from_time))
-    sys.argv = ["orchestrator", *argv]
-    from orchestrator.cli import exit_after, main as orchestrator_main
-    try:
-        code = orchestrator_main(argv)   # what orchestrator/__main__.py runs
-    finally:
-        recorded = {"writes": list(writes), "calls": list(calls)}
-        with open(log_path, "w") as log:
-            json.dump(recorded, log)
-    exit_after(code)   # and how it ends
+        fmu.FmuInstance.do_step = _injecting(fmu.FmuInstance, component, int(status),
+                                             float(from_time))
+    atexit.register(_write_record, log_path)   # cli.exit_after and run_host run these
 
 
-if __name__ == "__main__":
-    main()
+if os.environ.get("ROBUST_DRIVER_LOG"):
+    observe(os.environ["ROBUST_DRIVER_LOG"], os.environ.get("ROBUST_DRIVER_INJECT", "-"))
