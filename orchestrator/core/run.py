@@ -85,6 +85,7 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
         folder = Path(output_dir) if output_dir else default_output_dir(
             archive, parameter_set, overrides, start_time=start_time, stop_time=stop_time,
             step_size=step_size, algorithm=algorithm)
+        folder = folder.absolute()   # an FMU may change the working folder (os.chdir)
         with results.FolderLock(folder):
             return _run(archive, system, values, settings, folder, parameter_set, overrides,
                         measures, progress, stop_request, step_timeout, isolated, supervise)

@@ -363,3 +363,18 @@ def test_an_isolated_fmu_that_hangs_or_leaves_a_thread_leaves_no_process(
         time.sleep(0.1)
     assert orphaned_fmu_hosts() == []
     assert leftover_temporary_folders(tmp_path) == []
+
+
+@pytest.mark.parametrize("where", ["supervised", "in-process"])
+def test_an_fmu_that_changes_the_working_folder_does_not_move_the_results(
+        faulty_ssp, tmp_path, where):
+    """Mode 11 calls os.chdir("/") after 1 s: a relative -o still means the folder the command
+    was started in, and the run completes there."""
+    extra = ["--in-process"] if where == "in-process" else []
+    run = run_cli(["simulate", faulty_ssp, "--set", "plant.mode=11", "-o", "out", "--no-plots",
+                   "--stop-time", "2", *extra], tmp_path)
+    assert run.returncode == 0, run.text
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["complete"] and summary["simulated_time_s"] == 2.0
+    assert (tmp_path / "out" / "results.csv").exists()
+    assert not Path("/out").exists()

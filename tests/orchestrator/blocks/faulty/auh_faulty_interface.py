@@ -20,10 +20,11 @@ VARIABLES = (
     Variable("speed", "Real", "parameter", "fixed", 0.5, "m/s", None, None, "speed"),
     Variable("fail_time", "Real", "parameter", "fixed", 1.0, "s", None, None,
              "time of the fault"),
-    Variable("mode", "Integer", "parameter", "fixed", 0, None, 0, 10,
+    Variable("mode", "Integer", "parameter", "fixed", 0, None, 0, 11,
              "0 NaN, 1 raise (Discard), 2 none, 3 diverge to inf, 4 raise (Fatal), "
              "5 a thread that never ends, 6 a step that sleeps for ever, 7 one that busy-loops, "
-             "8 os._exit, 9 a segmentation fault, 10 SIGKILL of its own process"),
+             "8 os._exit, 9 a segmentation fault, 10 SIGKILL of its own process, "
+             "11 os.chdir to the root"),
     Variable("x", "Real", "output", "continuous", 0.0, "m", None, None, "position"),
     Variable("t", "Real", "local", "continuous", 0.0, "s", None, None, "time (state)"),
 )

@@ -8,7 +8,8 @@ returns Discard); mode 4: the model raises RuntimeError, an error the adapter do
 as an FMU with a background worker of its own might, and goes on; mode 6: the step never
 returns (it sleeps); mode 7: the step never returns (it busy-loops); mode 8: the process
 ends (os._exit(1)); mode 9: a segmentation fault (ctypes reads address 0); mode 10: the FMU
-kills its own process (SIGKILL).
+kills its own process (SIGKILL); mode 11: the FMU changes the process's working folder
+(os.chdir to the file system's root) and goes on.
 """
 import ctypes
 import os
@@ -58,6 +59,8 @@ class FaultyModel:
                 ctypes.string_at(0)
             if mode == 10:
                 os.kill(os.getpid(), signal.SIGKILL)
+            if mode == 11:
+                os.chdir(os.sep)
             if mode == 5 and not hasattr(self, "_thread"):
                 self._thread = threading.Thread(target=lambda: time.sleep(1e6), daemon=False)
                 self._thread.start()
