@@ -23,25 +23,32 @@ from .studies.run import DEFAULT_SETTLING_TIME
 
 
 class Progress:
-    """A progress bar on a terminal; nothing in a pipe or on CI."""
+    """A progress bar (tqdm) on a terminal, with elapsed time, ETA and simulated time;
+    nothing in a pipe or on CI."""
 
     def __init__(self, stream=sys.stderr):
         self.stream = stream
         self.enabled = stream.isatty() and not os.environ.get("CI")
-        self._last = -1
+        self._bar = None
 
-    def __call__(self, done: int, total: int) -> None:
+    def __call__(self, done: int, total: int, time_s: float | None = None) -> None:
         if not self.enabled:
             return
-        percent = int(100 * done / total)
-        if percent == self._last:
-            return
-        self._last = percent
-        bar = "#" * (percent // 4)
-        self.stream.write(f"\r  [{bar:<25}] {percent:3d} % ({done}/{total} steps)")
-        if done == total:
-            self.stream.write("\n")
-        self.stream.flush()
+        if self._bar is None:
+            from tqdm import tqdm
+            self._bar = tqdm(total=total, file=self.stream, unit="step", leave=True,
+                             dynamic_ncols=True, mininterval=0.2,
+                             bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} steps "
+                                        "[{elapsed} elapsed, {remaining} left{postfix}]")
+        bar = self._bar
+        bar.update(done - bar.n)
+        if time_s is not None and bar.n == bar.last_print_n:   # just redrawn: cheap enough
+            bar.set_postfix_str(f"t = {time_s:.2f} s", refresh=False)
+        if done >= total:
+            if time_s is not None:
+                bar.set_postfix_str(f"t = {time_s:.2f} s", refresh=False)
+            bar.close()
+            self._bar = None
 
 
 def _log(message: str) -> None:
@@ -61,14 +68,20 @@ def cmd_build(args) -> int:
 
 
 def cmd_simulate(args) -> int:
+    output = args.output or default_output_dir(
+        Path(args.ssp), args.parameter_set, args.set or [], start_time=args.start_time,
+        stop_time=args.stop_time, step_size=args.step_size, algorithm=args.algorithm,
+        output_interval=args.output_interval, output_variables=args.output_variables)
     try:
         outcome = api.simulate(
             args.ssp, args.parameter_set, start_time=args.start_time,
             stop_time=args.stop_time, step_size=args.step_size,
-            algorithm=args.algorithm, overrides=args.set or [], output_dir=args.output,
-            make_plots=not args.no_plots, settling_time=args.settling_time,
-            progress=Progress(), log=_log, stop_request=args.stop_request,
-            project=_project(args), step_timeout=args.step_timeout)
+            algorithm=args.algorithm, overrides=args.set or [], output_dir=output,
+            make_plots=not args.no_plots, html_report=not args.no_report,
+            settling_time=args.settling_time, progress=Progress(), log=_log,
+            stop_request=args.stop_request, project=_project(args),
+            step_timeout=args.step_timeout, output_interval=args.output_interval,
+            output_variables=args.output_variables)
     except OrchestratorError as error:
         if error.results is not None:   # the run failed: show what it computed
             print(measures.format_summary(error.results.summary))
@@ -78,6 +91,8 @@ def cmd_simulate(args) -> int:
     print(f"  results: {outcome.csv_path}")
     for plot in outcome.summary.get("plots", []):
         print(f"  plot:    {plot}")
+    if outcome.summary.get("report"):
+        print(f"  report:  {outcome.summary['report']}")
     return 0
 
 
@@ -223,6 +238,15 @@ def _simulate_options(p) -> None:
     p.add_argument("-o", "--output", help="output folder (default: results/<ssp>[-<set>], "
                    "plus a digest of the --set values and options given)")
     p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
+    p.add_argument("--no-report", action="store_true", help="do not write report.html (the "
+                   "interactive report; written by default, with the plots)")
+    p.add_argument("--output-interval", type=float, metavar="S", help="record a row every S "
+                   "seconds, a whole number of communication steps (default: the SSD's output "
+                   "annotation, else every step); the stop time is always recorded")
+    p.add_argument("--output-variables", nargs="+", metavar="PATTERN", help="record only the "
+                   "columns matching these shell-style patterns of component.variable, e.g. "
+                   "'vehicle.*' guidance.y_e (time is always recorded; default: the SSD's "
+                   "output annotation, else every output and connected input)")
     p.add_argument("--step-timeout", type=float, default=DEFAULT_STEP_TIMEOUT_S, metavar="S",
                    help="the wall time one FMI call may take before the FMU is taken as hung "
                    f"and the run is stopped, keeping its results (default {DEFAULT_STEP_TIMEOUT_S:g}"

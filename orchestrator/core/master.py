@@ -29,6 +29,7 @@ from typing import NamedTuple
 
 from .errors import InitializationRefused, ParameterError, RunInterrupted, SimulationError
 from .fmu import Batch, FmuInstance, first_non_finite
+from .modeldescription import variable_unit
 from .parameters import coerce_value
 from .scratch import scratch_folder
 from .system import ParameterValue, System
@@ -207,7 +208,9 @@ ALGORITHMS = tuple(STEP_STRATEGIES)
 
 def run(system: System, values: list[ParameterValue], settings: Settings, writer,
         progress=None, stop_request: StopRequest | None = None, watchdog=None) -> int:
-    """Simulate; write a row per communication point to `writer`. Returns the steps done.
+    """Simulate; write a row to `writer` at each communication point it asks for
+    (`writer.due(k)`, a results.Recorder; a writer without `due` gets every point). Returns
+    the steps done; `progress(steps_done, total_steps, time_s)` is called after each step.
 
     Every FMU is terminated and freed and the temporary folder removed, whatever happens;
     a `stop_request` that has been set ends the run after the current step (RunInterrupted).
@@ -225,7 +228,8 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
                 instances[name].watchdog = watchdog
                 instances[name].instantiate()
             wirings = {n: _Wiring(instances[n], system, n) for n in order}
-            writer.start(columns(order, wirings))
+            writer.start(columns(order, wirings), units(order, wirings))
+            due = getattr(writer, "due", None) or (lambda _step: True)
             try:
                 _initialize(order, instances, wirings, values, settings)
             except SimulationError as error:
@@ -238,10 +242,11 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
             for k in range(total):
                 t, t_next = settings.time(k), settings.time(k + 1)
                 strategy.step(order, wirings, t, t_next)
-                writer.row(t_next, row(order, wirings))
                 steps_done = k + 1
+                if due(steps_done):
+                    writer.row(t_next, row(order, wirings))
                 if progress is not None:
-                    progress(steps_done, total)
+                    progress(steps_done, total, t_next)
                 if stop_request is not None and stop_request.signal_name:
                     raise RunInterrupted(f"interrupted by {stop_request.signal_name} after "
                                          f"{steps_done} steps (t = {t_next:.9g} s)")
@@ -283,13 +288,25 @@ def _initialize(order, instances, wirings, values, settings) -> None:
         wirings[name].read_outputs(t0)
 
 
-def columns(order, wirings) -> list[str]:
-    """Result columns: every output, then every connected input, as component.variable."""
-    names = [f"{c}.{n}" for c in order for n in wirings[c].output_names]
+def _column_variables(order, wirings) -> list[tuple[str, str]]:
+    """(component, variable) of each result column: every output, then every connected
+    input."""
+    names = [(c, n) for c in order for n in wirings[c].output_names]
     for c in order:
         for inputs in wirings[c].input_batches:
-            names += [f"{c}.{n}" for n in inputs.names]
+            names += [(c, n) for n in inputs.names]
     return names
+
+
+def columns(order, wirings) -> list[str]:
+    """Result columns: every output, then every connected input, as component.variable."""
+    return [f"{c}.{n}" for c, n in _column_variables(order, wirings)]
+
+
+def units(order, wirings) -> list[str | None]:
+    """The unit of each result column (modelDescription; None for none or a non-Real)."""
+    variables = [wirings[c].instance.variables[n] for c, n in _column_variables(order, wirings)]
+    return [variable_unit(v) if v.type == "Real" else None for v in variables]
 
 
 def row(order, wirings) -> list:

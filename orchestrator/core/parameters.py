@@ -122,15 +122,21 @@ def resolve_parameters(system: System, set_name: str | None,
                              f" (available: {available})",
                              file=str(system.archive), element="parameter set", value=set_name)
     values: list[ParameterValue] = []
-    for component in system.components:
-        own = [ps for ps in system.parameter_sets if ps.component == component]
-        for parameter_set in _select(own, set_name):
-            values += parameter_set.values
-    system_level = [ps for ps in system.parameter_sets if ps.component is None]
-    for parameter_set in _select(system_level, set_name):
+    for parameter_set in applied_sets(system, set_name):
         values += parameter_set.values
     values += [parse_override(text, system.components) for text in overrides]
     return values
+
+
+def applied_sets(system: System, set_name: str | None) -> list[ParameterSet]:
+    """The parameter sets a run with `set_name` (None: each owner's first) applies, in
+    application order: each component's, then the system's (see the module docstring)."""
+    chosen: list[ParameterSet] = []
+    for component in system.components:
+        own = [ps for ps in system.parameter_sets if ps.component == component]
+        chosen += _select(own, set_name)
+    system_level = [ps for ps in system.parameter_sets if ps.component is None]
+    return chosen + _select(system_level, set_name)
 
 
 def _bound(variable, attribute: str):

@@ -7,13 +7,27 @@ everything it computed, under a name that says it is incomplete. An output folde
 created or written is an OutputError naming it; a results file whose writing failed is never
 renamed to `results.csv`.
 
+What is recorded is a `Recording`: a selection of columns (patterns over
+`component.variable`; time is always kept) and an interval (a whole number of communication
+steps). The master asks the `Recorder` whether a step is due before it gathers a row, and the
+Recorder hands the selected values to its sink: a `CsvWriter` (a file) or a `MemoryTable` (a
+notebook's run, no file). A sink receives whole rows in time order, so a sink that buffers rows
+and writes them in blocks fits the same interface.
+
+Units travel in the header: a column of a variable with a unit is headed `name [unit]`
+(`vehicle.psi [rad]`), one without a unit is headed by its name alone. `read_csv` returns the
+columns by their bare names and `read_units` the units, so every reader of the project (and
+`pandas.read_csv`, which keeps the header as it is) finds them.
+
 Reading a results file back (`read_csv`) costs the memory of its numbers as float64 and little
 more: rows are converted in chunks into one preallocated array, so that a long run (10^6 rows)
 is not held as Python strings.
 """
 import csv
+import fnmatch
 import itertools
 import json
+import math
 import os
 import time as clock
 from dataclasses import dataclass, field
@@ -21,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import OutputError
+from .errors import OutputError, ParameterError
 
 COMPLETE_NAME = "results.csv"
 INCOMPLETE_NAME = "results.incomplete.csv"
@@ -63,12 +77,16 @@ class CsvWriter:
         return OutputError(f"{what}: {reason}", file=self.folder, element="output folder",
                            value=getattr(error, "filename", None) or str(self.folder))
 
-    def start(self, columns: list[str]) -> None:
+    def start(self, columns: list[str], units: list[str | None] | None = None) -> None:
+        """Write the header: time, then each column headed `name [unit]` (name alone when it
+        has no unit)."""
         self.columns = ["time", *columns]
+        units = [None] * len(columns) if units is None else units
+        header = ["time [s]", *(header_cell(name, unit) for name, unit in zip(columns, units))]
         try:
             self._file = open(self.path, "w", newline="")
             self._csv = csv.writer(self._file)
-            self._csv.writerow(self.columns)
+            self._csv.writerow(header)
         except OSError as error:
             self._write_failed = True
             raise self._error(f"cannot write {self.path.name}", error) from None
@@ -108,6 +126,147 @@ class CsvWriter:
                                   error) from None
             self.path = final
         return self.path
+
+
+def header_cell(name: str, unit: str | None) -> str:
+    """A column's header: `name [unit]`, or the name alone."""
+    return f"{name} [{unit}]" if unit else name
+
+
+def split_header_cell(cell: str) -> tuple[str, str | None]:
+    """(name, unit) of a header cell written by `header_cell` (a bare name: unit None)."""
+    if cell.endswith("]") and " [" in cell:
+        name, unit = cell[:-1].rsplit(" [", 1)
+        return name, unit
+    return cell, None
+
+
+class MemoryTable:
+    """A sink that keeps the rows in memory, in blocks of float64 rows (no file): the run of
+    a notebook. `close` gives no path; `table()` the columns."""
+
+    BLOCK_ROWS = 4096
+
+    def __init__(self):
+        self.columns: list[str] = []
+        self.units: list[str | None] = []
+        self.rows = 0
+        self.last_time = None   # [s] of the last row kept
+        self.path = None
+        self._blocks: list[np.ndarray] = []
+
+    def start(self, columns: list[str], units: list[str | None] | None = None) -> None:
+        self.columns = ["time", *columns]
+        self.units = ["s", *(units or [None] * len(columns))]
+
+    def row(self, time: float, values: list) -> None:
+        filled = self.rows % self.BLOCK_ROWS
+        if filled == 0:
+            self._blocks.append(np.empty((self.BLOCK_ROWS, len(self.columns))))
+        block = self._blocks[-1]
+        block[filled, 0] = time
+        block[filled, 1:] = values
+        self.rows += 1
+        self.last_time = time
+
+    def close(self, complete: bool) -> None:
+        return None
+
+    def table(self) -> dict[str, np.ndarray]:
+        if not self.columns:
+            return {}
+        data = np.concatenate(self._blocks) if self._blocks else \
+            np.empty((0, len(self.columns)))
+        data = np.asfortranarray(data[:self.rows])
+        return {name: data[:, i] for i, name in enumerate(self.columns)}
+
+
+@dataclass(frozen=True)
+class Recording:
+    """What a run records: time, then the columns whose `component.variable` name matches one
+    of `variables` (shell-style patterns, `vehicle.*`; none given: every column), every
+    `interval` seconds (a whole number of communication steps; None: every step). The stop
+    time is always recorded."""
+
+    variables: tuple[str, ...] = ()
+    interval: float | None = None
+
+    def selected(self, columns: list[str], source: str = "--output-variables") -> list[int]:
+        """The indices of the recorded columns, in the run's column order. A pattern that
+        matches no column is a ParameterError (with the closest name)."""
+        from .parameters import did_you_mean
+        if not self.variables:
+            return list(range(len(columns)))
+        for pattern in self.variables:
+            if pattern != "time" and not fnmatch.filter(columns, pattern):
+                raise ParameterError(f"matches no output or connected input of the system"
+                                     f"{did_you_mean(pattern, columns)}", file=source,
+                                     element="output variable", value=pattern)
+        return [i for i, name in enumerate(columns)
+                if any(fnmatch.fnmatchcase(name, pattern) for pattern in self.variables)]
+
+    def stride(self, step_size: float, source: str = "--output-interval") -> int:
+        """Communication steps between two recorded rows."""
+        if self.interval is None:
+            return 1
+        interval = self.interval
+        if not isinstance(interval, (int, float)) or not math.isfinite(interval) \
+                or interval <= 0:
+            raise ParameterError("the output interval must be a finite number > 0",
+                                 file=source, element="output interval", value=interval)
+        steps = interval / step_size
+        whole = round(steps)
+        if whole < 1 or abs(steps - whole) > 1e-9 * max(1.0, steps):
+            raise ParameterError(f"the output interval must be a whole number of "
+                                 f"communication steps (step size {step_size:g} s)",
+                                 file=source, element="output interval", value=interval)
+        return whole
+
+    def describe(self) -> dict:
+        return {"output_variables": list(self.variables) or "all",
+                "output_interval_s": self.interval}
+
+
+class Recorder:
+    """Between the master and a sink: which steps are recorded (`due`) and which of a row's
+    values (`row`). The master gathers a row only when `due(k)` says so."""
+
+    def __init__(self, sink, recording: Recording, step_size: float, total_steps: int):
+        self.sink = sink
+        self.recording = recording
+        self._stride = recording.stride(step_size)
+        self._total = total_steps
+        self._indices: list[int] | None = None
+        self.columns: list[str] = []
+        self.units: list[str | None] = []
+
+    def start(self, columns: list[str], units: list[str | None] | None = None) -> None:
+        units = [None] * len(columns) if units is None else units
+        indices = self.recording.selected(columns)
+        self._indices = None if len(indices) == len(columns) else indices
+        self.columns = ["time", *(columns[i] for i in indices)]
+        self.units = ["s", *(units[i] for i in indices)]
+        self.sink.start(self.columns[1:], self.units[1:])
+
+    def due(self, step: int) -> bool:
+        """Whether the row after `step` steps is recorded (step 0: the start)."""
+        return step % self._stride == 0 or step == self._total
+
+    def row(self, time: float, values: list) -> None:
+        if self._indices is not None:
+            values = [values[i] for i in self._indices]
+        self.sink.row(time, values)
+
+    def close(self, complete: bool):
+        return self.sink.close(complete)
+
+    @property
+    def last_time(self):
+        return self.sink.last_time
+
+    @property
+    def rows(self) -> int:
+        return self.sink.rows
 
 
 LOCK_NAME = ".orchestrator.lock"
@@ -161,12 +320,17 @@ class FolderLock:
 
 @dataclass
 class Results:
-    """A run's time series (column name -> numpy array) and its summary."""
+    """A run's time series (column name -> numpy array), their units and its summary.
+
+    `run["vehicle.psi"]` is one column; `run.data` all of them as a numpy structured array
+    (field names as the columns, as fmpy.simulate_fmu returns); `run.dataframe()` a pandas
+    DataFrame (pandas must be installed)."""
 
     columns: dict[str, np.ndarray]
     summary: dict = field(default_factory=dict)
     csv_path: Path | None = None
-    folder: Path | None = None   # where results.csv and summary.json are
+    folder: Path | None = None   # where results.csv and summary.json are; None: in memory only
+    units: dict[str, str | None] = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]
@@ -174,6 +338,27 @@ class Results:
     @property
     def time(self) -> np.ndarray:
         return self.columns["time"]
+
+    @property
+    def data(self) -> np.ndarray:
+        """The columns as one numpy structured array, a float64 field per column."""
+        rows = len(next(iter(self.columns.values()))) if self.columns else 0
+        array = np.empty(rows, dtype=[(name, np.float64) for name in self.columns])
+        for name, values in self.columns.items():
+            array[name] = values
+        return array
+
+    def dataframe(self):
+        """The columns as a pandas DataFrame indexed by nothing (time is a column); the units
+        are in `frame.attrs["units"]`."""
+        try:
+            import pandas
+        except ImportError:
+            raise ImportError("Results.dataframe() needs pandas: pip install pandas; "
+                              "Results.data is the same table as a numpy array") from None
+        frame = pandas.DataFrame(self.columns)
+        frame.attrs["units"] = dict(self.units)
+        return frame
 
 
 def _complete_lines(path: Path) -> int:
@@ -232,7 +417,14 @@ def read_csv(path: Path) -> dict[str, np.ndarray]:
         if chunk:
             store()
     data = data[:filled]
-    return {name: data[:, i] for i, name in enumerate(header)}
+    return {split_header_cell(cell)[0]: data[:, i] for i, cell in enumerate(header)}
+
+
+def read_units(path: Path) -> dict[str, str | None]:
+    """Column name -> unit (None: none declared), from a results CSV's header."""
+    with open(path, newline="") as handle:
+        header = next(csv.reader(handle), [])
+    return dict(split_header_cell(cell) for cell in header)
 
 
 def find_column(columns: dict, variable: str, preferred: tuple[str, ...] = ()) -> str | None:

@@ -4,12 +4,17 @@ measures) is a function the caller passes in."""
 import hashlib
 import json
 import os
+import platform
 import sys
 import time as clock
+from collections.abc import Mapping
+from importlib import metadata
 from pathlib import Path
+from typing import NamedTuple
 
 from . import checks, master, parameters, results, scratch, ssp
 from .errors import OrchestratorError, SimulationError
+from .modeldescription import model_description
 from .watchdog import CallWatchdog
 
 
@@ -44,12 +49,45 @@ def default_output_dir(archive: Path, parameter_set, overrides=(), **options) ->
     return Path("results") / name
 
 
+def override_texts(overrides) -> list[str]:
+    """Overrides as `component.variable=value` texts: from a list of such texts, or from a
+    dict {"component.variable": value} (fmpy's start_values); a bool becomes true/false."""
+    if isinstance(overrides, Mapping):
+        def text(value):
+            return ("true" if value else "false") if isinstance(value, bool) else \
+                repr(value) if isinstance(value, float) else str(value)
+        return [f"{name}={text(value)}" for name, value in overrides.items()]
+    if isinstance(overrides, str):   # one override given bare, not in a list
+        return [overrides]
+    return list(overrides)
+
+
+def recording_for(system, output_interval=None, output_variables=None) -> results.Recording:
+    """What to record: each given value, else the SSD's own default (an output annotation
+    on ssd:DefaultExperiment, see docs/ssp-reading.md), else every column at every step."""
+    experiment = system.experiment
+    variables = output_variables if output_variables is not None else \
+        experiment.output_variables
+    if isinstance(variables, str):
+        variables = variables.split()
+    return results.Recording(
+        variables=tuple(variables or ()),
+        interval=output_interval if output_interval is not None else experiment.output_interval)
+
+
 def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None,
                 stop_time=None, step_size=None, algorithm="gauss-seidel", overrides=(),
                 measures=None, progress=None, log=print, stop_request=None,
-                step_timeout=None) -> results.Results:
+                step_timeout=None, output_interval=None,
+                output_variables=None) -> results.Results:
     """Run `archive`; write results.csv (results.incomplete.csv if the run did not reach its
-    stop time) and summary.json into `output_dir`; return the Results.
+    stop time) and summary.json into `output_dir`, or keep the results in memory only when
+    `output_dir` is None; return the Results.
+
+    `overrides` are `component.variable=value` texts or a dict {name: value}. What is
+    recorded: `output_variables` (patterns of component.variable, e.g. "vehicle.*"; time is
+    always kept) every `output_interval` [s] (a whole number of steps), each defaulting to the
+    SSD's output annotation, else every column at every step.
 
     `measures(columns) -> dict` adds the caller's measures to the summary. Raises
     OrchestratorError for bad input; a run that fails raises SimulationError (or
@@ -61,20 +99,102 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
     folders are removed, and the exit code is 3 (130 after a signal). For the command line;
     in a notebook it would end the kernel, so the API leaves it off by default."""
     archive = Path(archive)
+    overrides = override_texts(overrides)
     scratch.remove_stale()   # what killed runs left behind
     with scratch.scratch_folder("ssp") as workdir:
         system = ssp.load_ssp(archive, Path(workdir))
-        values = parameters.resolve_parameters(system, parameter_set, list(overrides))
+        values = parameters.resolve_parameters(system, parameter_set, overrides)
         for warning in checks.check_system(system, values):
             log(f"warning: {warning}")
         settings = experiment_settings(system, start_time=start_time, stop_time=stop_time,
                                        step_size=step_size, algorithm=algorithm)
-        folder = Path(output_dir) if output_dir else default_output_dir(
-            archive, parameter_set, overrides, start_time=start_time, stop_time=stop_time,
-            step_size=step_size, algorithm=algorithm)
-        with results.FolderLock(folder):
-            return _run(archive, system, values, settings, folder, parameter_set, overrides,
-                        measures, progress, stop_request, step_timeout)
+        recording = recording_for(system, output_interval, output_variables)
+        recording.stride(settings.step_size)   # a bad interval is refused before any FMU loads
+        run = _RunSpec(archive, system, values, settings, parameter_set, overrides, recording)
+        if output_dir is None:
+            return _run(run, None, measures, progress, stop_request, step_timeout)
+        with results.FolderLock(Path(output_dir)):
+            return _run(run, Path(output_dir), measures, progress, stop_request,
+                        step_timeout)
+
+
+def _distribution_version(name: str) -> str | None:
+    try:
+        return metadata.version(name)
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        while chunk := handle.read(1 << 20):
+            digest.update(chunk)
+    return digest.hexdigest()
+
+
+def _typed_start(variable):
+    """A variable's start value typed (fmpy keeps it as text); None if it has none."""
+    if variable.start is None:
+        return None
+    text_type = "Integer" if variable.type == "Enumeration" else variable.type
+    try:
+        return parameters.convert_text(text_type, str(variable.start))
+    except ValueError:
+        return str(variable.start)
+
+
+def provenance(archive: Path, system, parameter_set, values) -> dict:
+    """What a summary needs to reproduce the run: the archive's digest, each FMU's identity,
+    the sets applied and every value set, and the versions of the tools."""
+    from .. import __version__
+    fmus, in_effect = {}, {}
+    for name, component in system.components.items():
+        md = model_description(component.fmu_path)
+        fmus[name] = {"source": component.source, "model_name": md.modelName,
+                      "guid": md.guid, "version": md.version,
+                      "generation_tool": md.generationTool,
+                      "sha256": _sha256(component.fmu_path)}
+        in_effect[name] = {v.name: _typed_start(v) for v in md.modelVariables
+                           if v.causality == "parameter"}
+    for value in values:   # in application order: the last value set wins
+        variable = model_description(system.components[value.component].fmu_path)
+        typed = parameters.coerce_value(value, next(
+            v for v in variable.modelVariables if v.name == value.variable))
+        in_effect[value.component][value.variable] = typed
+    return {
+        "archive_sha256": _sha256(archive),
+        "parameter_sets_applied": [
+            {"name": s.name, "component": s.component, "source": s.source}
+            for s in parameters.applied_sets(system, parameter_set)],
+        "parameter_values": [{"name": f"{v.component}.{v.variable}", "value": v.value,
+                              "origin": v.origin} for v in values],
+        # each FMU's parameters as the run set them: its start value, else the value applied
+        "parameters_in_effect": in_effect,
+        "fmus": fmus,
+        "versions": {"orchestrator": __version__, "fmpy": _distribution_version("fmpy"),
+                     "pythonfmu": _distribution_version("pythonfmu"),
+                     "python": platform.python_version()},
+    }
+
+
+def reproducing_command(run) -> str:
+    """The `orchestrator simulate` command line that makes the same run."""
+    import shlex
+    words = ["orchestrator", "simulate", str(run.archive)]
+    if run.parameter_set:
+        words += ["-p", run.parameter_set]
+    settings = run.settings
+    words += ["--start-time", repr(settings.start_time), "--stop-time",
+              repr(settings.stop_time), "--step-size", repr(settings.step_size),
+              "--algorithm", settings.algorithm]
+    for text in run.overrides:
+        words += ["--set", text]
+    if run.recording.interval is not None:
+        words += ["--output-interval", repr(run.recording.interval)]
+    if run.recording.variables:
+        words += ["--output-variables", *run.recording.variables]
+    return shlex.join(words)
 
 
 def _emergency_stop(writer, folder: Path, summary: dict, started: float, reason: str,
@@ -87,7 +207,8 @@ def _emergency_stop(writer, folder: Path, summary: dict, started: float, reason:
                    float(writer.last_time - summary["start_time_s"]),
                    results_csv=str(path) if path else None, error=reason)
     try:
-        results.write_summary(folder, summary)
+        if folder is not None:
+            results.write_summary(folder, summary)
     except OrchestratorError:
         pass   # the disk is full: the message below still says what happened
     print(f"error: {summary['ssp']}: {reason} (results so far: {path})", file=sys.stderr,
@@ -96,21 +217,37 @@ def _emergency_stop(writer, folder: Path, summary: dict, started: float, reason:
     os._exit(exit_code)
 
 
-def _run(archive, system, values, settings, folder, parameter_set, overrides, measures,
-         progress, stop_request, step_timeout=None) -> results.Results:
-    """The run itself, in its locked output folder (see run_archive)."""
-    writer = results.CsvWriter(folder)
-    summary = {"ssp": str(archive), "parameter_set": parameter_set,
+class _RunSpec(NamedTuple):
+    """What one run is: the archive, its system, the values to set and the settings."""
+    archive: Path
+    system: object   # core.system.System
+    values: list
+    settings: master.Settings
+    parameter_set: str | None
+    overrides: list[str]
+    recording: results.Recording
+
+
+def _run(run: _RunSpec, folder: Path | None, measures, progress, stop_request,
+         step_timeout=None) -> results.Results:
+    """The run itself, in its locked output folder, or in memory when `folder` is None (see
+    run_archive)."""
+    archive, settings = run.archive, run.settings
+    sink = results.MemoryTable() if folder is None else results.CsvWriter(folder)
+    writer = results.Recorder(sink, run.recording, settings.step_size, settings.step_count())
+    summary = {"ssp": str(archive), "parameter_set": run.parameter_set,
                "algorithm": settings.algorithm, "start_time_s": settings.start_time,
                "stop_time_s": settings.stop_time, "step_size_s": settings.step_size,
-               "overrides": list(overrides)}
+               "overrides": list(run.overrides), **run.recording.describe(),
+               **provenance(archive, run.system, run.parameter_set, run.values),
+               "command": reproducing_command(run)}
     started = clock.monotonic()
     failure, reached_stop = None, False
     watchdog = None if step_timeout is None else CallWatchdog(
         step_timeout or None, stop_request, lambda reason, code: _emergency_stop(
             writer, folder, summary, started, reason, code))
     try:
-        master.run(system, values, settings, writer, progress=progress,
+        master.run(run.system, run.values, settings, writer, progress=progress,
                    stop_request=stop_request, watchdog=watchdog)
         reached_stop = True
     except OrchestratorError as error:   # an FMU's failure, a refusal, a full disk...
@@ -123,7 +260,12 @@ def _run(archive, system, values, settings, folder, parameter_set, overrides, me
             watchdog.close()
         path = writer.close(complete=reached_stop)
     summary["wall_time_s"] = clock.monotonic() - started
-    columns = results.read_csv(path) if path is not None else {}
+    if folder is None:
+        columns, units = sink.table(), dict(zip(writer.columns, writer.units))
+    elif path is not None:
+        columns, units = results.read_csv(path), results.read_units(path)
+    else:
+        columns, units = {}, {}
     if measures is not None:
         summary.update(measures(columns))
     t = columns.get("time")
@@ -133,9 +275,10 @@ def _run(archive, system, values, settings, folder, parameter_set, overrides, me
     summary["results_csv"] = str(path) if path else None
     if failure is not None:
         summary["error"] = str(failure)
-    results.write_summary(folder, summary)
+    if folder is not None:
+        results.write_summary(folder, summary)
     outcome = results.Results(columns=columns, summary=summary, csv_path=path,
-                              folder=folder)
+                              folder=folder, units=units)
     if failure is not None:
         failure.results = outcome   # what the run computed, up to the failure
         raise failure

@@ -39,6 +39,11 @@ PREFIXES = {NS_SSD: "ssd", NS_SSC: "ssc", NS_SSV: "ssv", NS_SSM: "ssm", NS_SSB: 
             NS_OSP: "osp"}
 
 OSP_ANNOTATION_TYPE = "com.opensimulationplatform"
+# The run's default recording, an annotation of ssd:DefaultExperiment (docs/ssp-reading.md):
+#   <ssc:Annotation type="orchestrator.output">
+#     <out:Output xmlns:out="urn:orchestrator:output" interval="0.1" variables="a.* b.y"/>
+OUTPUT_ANNOTATION_TYPE = "orchestrator.output"
+NS_OUTPUT = "urn:orchestrator:output"
 FMU_MIME_TYPE = "application/x-fmu-sharedlibrary"
 PARAMETER_SET_MIME_TYPE = "application/x-ssp-parameter-set"
 SCALAR_TYPES = ("Real", "Integer", "Boolean", "String")
@@ -432,9 +437,12 @@ def _read_experiment(root, file: str) -> Experiment:
     start_time = _float_attribute(element, "startTime", file)
     stop_time = _float_attribute(element, "stopTime", file)
     step_size = None
+    output = {}
     annotations = _child(element, NS_SSD, "Annotations")
     if annotations is not None:
         for annotation in _children(annotations, NS_SSC, "Annotation"):
+            if annotation.get("type") == OUTPUT_ANNOTATION_TYPE:
+                output = _read_output_annotation(annotation, file)
             if annotation.get("type") != OSP_ANNOTATION_TYPE:
                 continue
             for algorithm in annotation.iter(_tag(NS_OSP, "FixedStepAlgorithm")):
@@ -450,7 +458,24 @@ def _read_experiment(root, file: str) -> Experiment:
     if stop_time is not None and stop_time <= start_time:
         raise ParameterError(f"stopTime must be > startTime = {start_time}", file=file,
                              element=describe_element(element), value=element.get("stopTime"))
-    return Experiment(start_time=start_time, stop_time=stop_time, step_size=step_size)
+    return Experiment(start_time=start_time, stop_time=stop_time, step_size=step_size,
+                      **output)
+
+
+def _read_output_annotation(annotation, file: str) -> dict:
+    """The default recording of an output annotation: {output_interval, output_variables}."""
+    found = {}
+    for output in annotation.iter(_tag(NS_OUTPUT, "Output")):
+        if output.get("interval") is not None:
+            interval = _float_attribute(output, "interval", file)
+            if interval <= 0.0:
+                raise ParameterError("interval must be > 0", file=file,
+                                     element=describe_element(output),
+                                     value=output.get("interval"))
+            found["output_interval"] = interval
+        if output.get("variables") is not None:
+            found["output_variables"] = tuple(output.get("variables").split())
+    return found
 
 
 # --------------------------------------------------------------------------------------------

@@ -60,11 +60,14 @@ class ParameterSet:
 
 @dataclass(frozen=True)
 class Experiment:
-    """Start time, stop time and communication step [s]."""
+    """Start time, stop time and communication step [s], and what to record by default
+    (the SSD's output annotation: patterns of component.variable, interval [s])."""
 
     start_time: float = 0.0
     stop_time: float | None = None
     step_size: float | None = None
+    output_interval: float | None = None
+    output_variables: tuple[str, ...] = ()
 
 
 @dataclass

@@ -1,6 +1,7 @@
 """One AUH run as `orchestrator simulate` makes it: the archive built first when it is a
 project's own and out of date, the core's run, the run's measures (measures.summarize) in its
 summary, and its plots."""
+import functools
 from pathlib import Path
 
 from ..builder import build
@@ -21,36 +22,81 @@ def ensure_built(archive, project=None, log=print) -> Path:
     return build.ensure_built(Path(archive), project, log=log)
 
 
+# What a run of this module writes beside results.csv and summary.json: removed before a
+# run into a folder, so that a folder never holds the files of two runs.
+RUN_FILES = ("trajectory.png", "errors.png", "sideslip.png", "control.png", "tracking.png",
+             "report.html")
+
+
 def simulate(ssp_path, parameter_set=None, *, stop_time=None, step_size=None,
              start_time=None, algorithm="gauss-seidel", overrides=(), output_dir=None,
              make_plots=True, settling_time=DEFAULT_SETTLING_TIME, progress=None,
-             log=print, stop_request=None, project=None,
-             step_timeout=None) -> results.Results:
-    """Run an SSP archive; write results.csv, summary.json and plots into `output_dir`.
+             log=print, stop_request=None, project=None, step_timeout=None,
+             output_interval=None, output_variables=None, html_report=None) -> results.Results:
+    """Run an SSP archive and return its Results (columns in memory, units, summary).
+
+    Files are written only into an `output_dir`: results.csv, summary.json, the PNG plots
+    (`make_plots`) and report.html (`html_report`, default: with the plots); the files of a
+    previous run there are removed first. Without `output_dir` nothing is written.
+    `overrides`: ["component.variable=value", ...] or {"component.variable": value}.
+    `output_variables` (patterns, e.g. ["vehicle.*", "guidance.y_e"]) and `output_interval`
+    [s] choose what is recorded (default: the SSD's output annotation, else everything at
+    every step); the measures are taken over the recorded rows.
 
     Raises OrchestratorError (bad input) or SimulationError (the run failed: the results up to
     the failure are in results.incomplete.csv, summary.json says so, and `error.results`
     holds them).
     """
     archive = ensure_built(Path(ssp_path), project, log=log)
+    run = functools.partial(
+        run_archive, archive, parameter_set, start_time=start_time, stop_time=stop_time,
+        step_size=step_size, algorithm=algorithm, overrides=overrides, progress=progress,
+        log=log, stop_request=stop_request, step_timeout=step_timeout,
+        output_interval=output_interval, output_variables=output_variables,
+        measures=lambda columns: measures.summarize(columns, settling_time))
+    if output_dir is None:
+        return _simulate(run, None, make_plots, html_report)
+    with results.FolderLock(Path(output_dir)):
+        _remove_previous_files(Path(output_dir))
+        return _simulate(run, Path(output_dir), make_plots, html_report)
+
+
+def _remove_previous_files(folder: Path) -> None:
+    for name in RUN_FILES:
+        path = folder / name
+        try:
+            if not path.is_dir() or path.is_symlink():
+                path.unlink(missing_ok=True)
+        except OSError as error:
+            raise OrchestratorError(f"cannot remove the previous run's {name}: "
+                                    f"{error.strerror or error}", file=folder,
+                                    element="output folder") from None
+
+
+def _simulate(run, folder: Path | None, make_plots: bool, html_report) -> results.Results:
+    """simulate's run (`run(output_dir=...)`, a run_archive with its arguments) and files."""
     failure = None
     try:
-        outcome = run_archive(
-            archive, parameter_set, output_dir=output_dir, start_time=start_time,
-            stop_time=stop_time, step_size=step_size, algorithm=algorithm,
-            overrides=overrides, progress=progress, log=log, stop_request=stop_request,
-            measures=lambda columns: measures.summarize(columns, settling_time),
-            step_timeout=step_timeout)
+        outcome = run(output_dir=folder)
     except OrchestratorError as error:
         if error.results is None:
             raise
         failure, outcome = error, error.results
-    outcome.summary["plots"] = []
-    if make_plots:
-        from . import plots  # matplotlib costs half a second: only when plotting
-        outcome.summary["plots"] = [str(p) for p in plots.write_plots(outcome.columns,
-                                                                      outcome.folder)]
-    results.write_summary(outcome.folder, outcome.summary)
+    if folder is not None:
+        _write_run_files(outcome, make_plots, html_report)
     if failure is not None:
         raise failure
     return outcome
+
+
+def _write_run_files(outcome: results.Results, make_plots: bool, html_report) -> None:
+    """The plots and the HTML report of a run, listed in its summary.json."""
+    outcome.summary["plots"] = []
+    if make_plots:
+        from . import plots  # matplotlib costs half a second: only when plotting
+        outcome.summary["plots"] = [str(p) for p in plots.write_plots(
+            outcome, outcome.folder)]
+    if make_plots if html_report is None else html_report:
+        from . import html_report as report
+        outcome.summary["report"] = str(report.write_run_report(outcome))
+    results.write_summary(outcome.folder, outcome.summary)
