@@ -275,16 +275,23 @@ def _reproduce_options(p) -> None:
 
 
 def _inspect_options(p) -> None:
-    p.add_argument("ssp", metavar="FMU|SSP", help="an FMU (its variables), an .ssp archive or "
-                   "a project's SSP source folder (its components, connections, parameter "
-                   "sets and the parameters each FMU takes)")
-    p.add_argument("--json", action="store_true", help="print as JSON")
+    p.add_argument("ssp", metavar="FMU|SSP", help="an FMU (.fmu: its identity and every "
+                   "parameter, input and output with type, start, unit and range), an .ssp "
+                   "archive or a project's SSP source folder (its components and connectors, "
+                   "connections, parameter sets with their values, default experiment, "
+                   "Gauss-Seidel order, and the parameters of each FMU that --set "
+                   "COMPONENT.NAME=VALUE can set, with default, unit and range)")
+    p.add_argument("--json", action="store_true", help="print the same as one JSON object "
+                   "(for scripts)")
 
 
 def _validate_options(p) -> None:
-    p.add_argument("paths", nargs="+", metavar="FMU|SSP", help="FMUs (fmpy's validation) and "
-                   "SSP archives or source folders (schema, connectors, connections, units and "
-                   "every parameter set against the FMUs); every problem is listed")
+    p.add_argument("paths", nargs="+", metavar="FMU|SSP", help="one or more FMUs (checked with "
+                   "fmpy's validation of the modelDescription) and SSP archives or source "
+                   "folders (the SSD against the SSP schema; every connector, connection and "
+                   "unit, and every value of every parameter set, against the FMUs' "
+                   "modelDescriptions; each FMU as above); every problem is listed, one per "
+                   "line, and warnings after them")
 
 
 def _crosscheck_options(p) -> None:
@@ -293,29 +300,54 @@ def _crosscheck_options(p) -> None:
     _project_option(p, "the one the current folder is in")
 
 
-# (name, help, options, handler): every command, registered the same way
+# (name, help, options, handler, examples): every command, registered the same way
 COMMANDS = (
     ("build", "build every FMU and pack every SSP archive",
-     lambda p: _project_option(p, "the one the current folder is in"), cmd_build),
-    ("simulate", "run an SSP archive", _simulate_options, cmd_simulate),
-    ("inspect", "show components, connections, parameter sets", _inspect_options, cmd_inspect),
-    ("validate", "static checks of FMUs or SSP archives", _validate_options, cmd_validate),
+     lambda p: _project_option(p, "the one the current folder is in"), cmd_build,
+     ["orchestrator build"]),
+    ("simulate", "run an SSP archive", _simulate_options, cmd_simulate, [
+        "orchestrator simulate ssp/circle.ssp",
+        "orchestrator simulate ssp/circle.ssp -p case1 --set guidance.Delta=3",
+        "orchestrator simulate ssp/circle.ssp --stop-time 300 --output-interval 0.1 "
+        "--output-variables 'vehicle.*' guidance.y_e"]),
+    ("inspect", "show an FMU's variables, or an SSP's components, connections, parameter "
+     "sets and the parameters --set can set", _inspect_options, cmd_inspect, [
+         "orchestrator inspect ssp/circle.ssp",
+         "orchestrator inspect build/fmus/guidance.fmu",
+         "orchestrator inspect --json ssp/circle.ssp | python -m json.tool | head"]),
+    ("validate", "static checks of FMUs or SSP archives (exit code 1 if problems are found)",
+     _validate_options, cmd_validate, [
+         "orchestrator validate ssp/circle.ssp",
+         "orchestrator validate build/fmus/*.fmu"]),
     ("compare", "run one system under several guidance laws and compare them (table, "
-     "figures)", _compare_options, cmd_compare),
+     "figures)", _compare_options, cmd_compare, [
+         "orchestrator compare ssp/circle.ssp --laws los,ilos,ielos --stop-time 300"]),
     ("reproduce", "run the paper's six cases and pool scenario and write a report "
-     "(Markdown, PNG figures, JSON)", _reproduce_options, cmd_reproduce),
+     "(Markdown, PNG figures, JSON)", _reproduce_options, cmd_reproduce,
+     ["orchestrator reproduce --quick -o results/quick"]),
     ("crosscheck", "write guidance.fmu in the FMI cross-check layout", _crosscheck_options,
-     cmd_crosscheck),
+     cmd_crosscheck, ["orchestrator crosscheck -o build/cross-check"]),
 )
 
 
+def _examples(lines: list[str]) -> str:
+    return "examples:\n" + "\n".join(f"  {line}" for line in lines)
+
+
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="orchestrator", description=(
-        "Co-simulate SSP systems of FMI 2.0 co-simulation FMUs (AUH path following)."))
+    p = argparse.ArgumentParser(
+        prog="orchestrator", formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Co-simulate SSP systems of FMI 2.0 co-simulation FMUs (AUH path "
+                    "following).",
+        epilog=_examples([examples[0] for *_rest, examples in COMMANDS[1:4]])
+        + "\n\n'orchestrator COMMAND --help' explains a command's options. Exit codes: 0 "
+          "success, 1 validation problems, 2 bad input,\n3 the run failed, 4 an internal "
+          "error, 130 interrupted.")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
-    sub = p.add_subparsers(dest="command", required=True)
-    for name, text, options, handler in COMMANDS:
-        command = sub.add_parser(name, help=text)
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, text, options, handler, examples in COMMANDS:
+        command = sub.add_parser(name, help=text, description=text, epilog=_examples(examples),
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
         options(command)
         command.set_defaults(func=handler)
     return p

@@ -22,7 +22,7 @@ The build:
 4. compiles with gcc (C99, -Wall -Wextra -Werror) against the FMI 2.0 headers shipped by
    fmpy into binaries/linux64/<modelIdentifier>.so;
 5. packs modelDescription.xml, binaries/, sources/ (the C files and the generated header) and
-   documentation/README.md with sorted entries and fixed dates, like fmubuild's archives.
+   documentation/README.md (and index.html, rendered from it) with sorted entries and fixed dates, like fmubuild's archives.
 
 The GUID is compiled into the binary (fmi2Instantiate checks it), so it cannot be the hash of
 the archive that fmubuild._repack computes (that includes the binary); the archive is written
@@ -108,7 +108,7 @@ def source_files(folder: Path) -> list[Path]:
     own = sorted(p for p in folder.iterdir() if p.is_file() and p.suffix in (".c", ".h"))
     readme = [folder / "README.md"] if (folder / "README.md").exists() else []
     return [folder / CONFIG_NAME, *own, *readme, *helpers, Path(__file__),
-            Path(fmubuild.__file__)]
+            Path(fmubuild.__file__), Path(fmubuild.__file__).with_name("markdown.py")]
 
 
 def _xml_value(value) -> str:
@@ -234,6 +234,7 @@ def build_fmu(folder: Path, destination: Path) -> Path:
         entries[f"binaries/{PLATFORM}/{binary.name}"] = binary.read_bytes()
     if (folder / "README.md").exists():
         entries["documentation/README.md"] = (folder / "README.md").read_bytes()
+        entries["documentation/index.html"] = fmubuild.documentation_page(folder).encode()
     buffer = io.BytesIO()
     ET.ElementTree(description).write(buffer, encoding="UTF-8", xml_declaration=True)
     entries["modelDescription.xml"] = buffer.getvalue() + b"\n"

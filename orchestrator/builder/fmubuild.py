@@ -58,7 +58,8 @@ def source_files(folder: Path) -> list[Path]:
     """The files an FMU is built from (for up-to-date checks)."""
     _prefix, script, helpers = block_files(folder)
     readme = [folder / "README.md"] if (folder / "README.md").exists() else []
-    return [script, *helpers, slave_base_of(folder), Path(__file__), *readme]
+    return [script, *helpers, slave_base_of(folder), Path(__file__),
+            Path(__file__).with_name("markdown.py"), *readme]
 
 
 def unit_exponents(unit: str) -> dict[str, int]:
@@ -193,6 +194,13 @@ def _repack(built: Path, description: ET.Element, destination: Path, model_name:
     write_zip(entries, destination)
 
 
+def documentation_page(folder: Path) -> str:
+    """The block's README.md as the FMU's documentation/index.html (FMI 2.0's entry point)."""
+    from . import markdown
+    return markdown.to_html((folder / "README.md").read_text(encoding="utf-8"),
+                            f"{folder.name}.fmu")
+
+
 def build_fmu(folder: Path, destination: Path, slave_base: Path | None = None) -> Path:
     """Build the FMU of one block folder into `destination` (a .fmu path); `slave_base` is the
     shared glue to inline (default: table_slave.py beside the block folder).
@@ -217,6 +225,7 @@ def build_fmu(folder: Path, destination: Path, slave_base: Path | None = None) -
             docs = Path(temp) / "documentation"
             docs.mkdir()
             shutil.copy2(folder / "README.md", docs / "README.md")
+            (docs / "index.html").write_text(documentation_page(folder), encoding="utf-8")
             command += ["--doc", str(docs)]
         run = subprocess.run(command, capture_output=True, text=True, cwd=temp,
                              env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})

@@ -15,7 +15,7 @@ notebook's run, no file). A sink receives whole rows in time order, so a sink th
 and writes them in blocks fits the same interface.
 
 Units travel in the header: a column of a variable with a unit is headed `name [unit]`
-(`vehicle.psi [rad]`), one without a unit is headed by its name alone. `read_csv` returns the
+(`plant.angle [rad]`), one without a unit is headed by its name alone. `read_csv` returns the
 columns by their bare names and `read_units` the units, so every reader of the project (and
 `pandas.read_csv`, which keeps the header as it is) finds them.
 
@@ -45,15 +45,17 @@ _COUNT_CHUNK_BYTES = 1 << 20
 
 
 class CsvWriter:
-    """Writes rows as they come; flushes at most every `flush_seconds` of wall time."""
+    """Writes rows as they come; flushes at most every `flush_seconds` of wall time. The
+    previous run's results, summary and `stale_files` (what else the caller writes there,
+    e.g. plots) are removed first: a folder never holds the files of two runs."""
 
-    def __init__(self, folder: Path, flush_seconds: float = 1.0):
+    def __init__(self, folder: Path, flush_seconds: float = 1.0, stale_files=()):
         self.folder = Path(folder)
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
         except OSError as error:
             raise self._error("cannot create the output folder", error) from None
-        for stale in (COMPLETE_NAME, INCOMPLETE_NAME, SUMMARY_NAME):
+        for stale in (COMPLETE_NAME, INCOMPLETE_NAME, SUMMARY_NAME, *stale_files):
             path = self.folder / stale
             if path.is_dir() and not path.is_symlink():
                 raise OutputError(f"{stale} is a folder: the run could not write it",
@@ -184,7 +186,7 @@ class MemoryTable:
 @dataclass(frozen=True)
 class Recording:
     """What a run records: time, then the columns whose `component.variable` name matches one
-    of `variables` (shell-style patterns, `vehicle.*`; none given: every column), every
+    of `variables` (shell-style patterns, `plant.*`; none given: every column), every
     `interval` seconds (a whole number of communication steps; None: every step). The stop
     time is always recorded."""
 
@@ -322,7 +324,7 @@ class FolderLock:
 class Results:
     """A run's time series (column name -> numpy array), their units and its summary.
 
-    `run["vehicle.psi"]` is one column; `run.data` all of them as a numpy structured array
+    `run["plant.x"]` is one column; `run.data` all of them as a numpy structured array
     (field names as the columns, as fmpy.simulate_fmu returns); `run.dataframe()` a pandas
     DataFrame (pandas must be installed)."""
 

@@ -78,16 +78,17 @@ def recording_for(system, output_interval=None, output_variables=None) -> result
 def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None,
                 stop_time=None, step_size=None, algorithm="gauss-seidel", overrides=(),
                 measures=None, progress=None, log=print, stop_request=None,
-                step_timeout=None, output_interval=None,
-                output_variables=None) -> results.Results:
+                step_timeout=None, output_interval=None, output_variables=None,
+                stale_files=()) -> results.Results:
     """Run `archive`; write results.csv (results.incomplete.csv if the run did not reach its
     stop time) and summary.json into `output_dir`, or keep the results in memory only when
     `output_dir` is None; return the Results.
 
     `overrides` are `component.variable=value` texts or a dict {name: value}. What is
-    recorded: `output_variables` (patterns of component.variable, e.g. "vehicle.*"; time is
+    recorded: `output_variables` (patterns of component.variable, e.g. "plant.*"; time is
     always kept) every `output_interval` [s] (a whole number of steps), each defaulting to the
-    SSD's output annotation, else every column at every step.
+    SSD's output annotation, else every column at every step. `stale_files`: the names of
+    the caller's own files (plots) to remove from the folder with the previous results.
 
     `measures(columns) -> dict` adds the caller's measures to the summary. Raises
     OrchestratorError for bad input; a run that fails raises SimulationError (or
@@ -110,7 +111,8 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
                                        step_size=step_size, algorithm=algorithm)
         recording = recording_for(system, output_interval, output_variables)
         recording.stride(settings.step_size)   # a bad interval is refused before any FMU loads
-        run = _RunSpec(archive, system, values, settings, parameter_set, overrides, recording)
+        run = _RunSpec(archive, system, values, settings, parameter_set, overrides, recording,
+                       tuple(stale_files))
         if output_dir is None:
             return _run(run, None, measures, progress, stop_request, step_timeout)
         with results.FolderLock(Path(output_dir)):
@@ -226,6 +228,7 @@ class _RunSpec(NamedTuple):
     parameter_set: str | None
     overrides: list[str]
     recording: results.Recording
+    stale_files: tuple[str, ...]
 
 
 def _run(run: _RunSpec, folder: Path | None, measures, progress, stop_request,
@@ -233,7 +236,8 @@ def _run(run: _RunSpec, folder: Path | None, measures, progress, stop_request,
     """The run itself, in its locked output folder, or in memory when `folder` is None (see
     run_archive)."""
     archive, settings = run.archive, run.settings
-    sink = results.MemoryTable() if folder is None else results.CsvWriter(folder)
+    sink = results.MemoryTable() if folder is None else results.CsvWriter(
+        folder, stale_files=run.stale_files)
     writer = results.Recorder(sink, run.recording, settings.step_size, settings.step_count())
     summary = {"ssp": str(archive), "parameter_set": run.parameter_set,
                "algorithm": settings.algorithm, "start_time_s": settings.start_time,

@@ -37,7 +37,7 @@ def simulate(ssp_path, parameter_set=None, *, stop_time=None, step_size=None,
 
     Files are written only into an `output_dir`: results.csv, summary.json, the PNG plots
     (`make_plots`) and report.html (`html_report`, default: with the plots); the files of a
-    previous run there are removed first. Without `output_dir` nothing is written.
+    previous run there are removed once the input is checked. Without `output_dir` nothing is written.
     `overrides`: ["component.variable=value", ...] or {"component.variable": value}.
     `output_variables` (patterns, e.g. ["vehicle.*", "guidance.y_e"]) and `output_interval`
     [s] choose what is recorded (default: the SSD's output annotation, else everything at
@@ -53,24 +53,10 @@ def simulate(ssp_path, parameter_set=None, *, stop_time=None, step_size=None,
         step_size=step_size, algorithm=algorithm, overrides=overrides, progress=progress,
         log=log, stop_request=stop_request, step_timeout=step_timeout,
         output_interval=output_interval, output_variables=output_variables,
-        measures=lambda columns: measures.summarize(columns, settling_time))
-    if output_dir is None:
-        return _simulate(run, None, make_plots, html_report)
-    with results.FolderLock(Path(output_dir)):
-        _remove_previous_files(Path(output_dir))
-        return _simulate(run, Path(output_dir), make_plots, html_report)
-
-
-def _remove_previous_files(folder: Path) -> None:
-    for name in RUN_FILES:
-        path = folder / name
-        try:
-            if not path.is_dir() or path.is_symlink():
-                path.unlink(missing_ok=True)
-        except OSError as error:
-            raise OrchestratorError(f"cannot remove the previous run's {name}: "
-                                    f"{error.strerror or error}", file=folder,
-                                    element="output folder") from None
+        measures=lambda columns: measures.summarize(columns, settling_time),
+        stale_files=RUN_FILES)
+    return _simulate(run, None if output_dir is None else Path(output_dir), make_plots,
+                     html_report)
 
 
 def _simulate(run, folder: Path | None, make_plots: bool, html_report) -> results.Results:

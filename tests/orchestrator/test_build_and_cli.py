@@ -64,9 +64,11 @@ def test_simulate_prints_the_mae_table_and_writes_results_and_plots(built, tmp_p
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["complete"] is True and summary["simulated_time_s"] == 10.0
     header = (tmp_path / "results.csv").read_text().splitlines()[0].split(",")
-    assert header[0] == "time" and "guidance.y_e" in header and "autopilot.thrust_6" in header
+    # the units travel in the header: name [unit]
+    assert header[0] == "time [s]" and "guidance.y_e [m]" in header
+    assert "autopilot.thrust_6 [N]" in header and "guidance.w_path" in header   # no unit
     # no progress bar in a pipe
-    assert "[#" not in run.stderr
+    assert "%|" not in run.stderr and "steps" not in run.stderr
 
 
 def test_simulate_applies_a_named_set_and_an_override(built, tmp_path):

@@ -13,6 +13,7 @@ import pytest
 from orchestrator import api
 from orchestrator.builder import fmubuild
 from orchestrator.core.errors import SimulationError
+from orchestrator.core import results
 
 BLOCK = Path(__file__).parent / "blocks" / "faulty"
 
@@ -90,9 +91,9 @@ def test_a_non_finite_output_stops_the_run_where_and_when_it_happened(faulty_ssp
     assert "plant" in message and "x" in message and "t = 1.01 s" in message
     # everything computed up to the fault is kept, under a name that says it is incomplete
     assert not (tmp_path / "results.csv").exists()
-    data = np.genfromtxt(tmp_path / "results.incomplete.csv", delimiter=",", names=True)
+    data = results.read_csv(tmp_path / "results.incomplete.csv")
     assert data["time"][-1] == pytest.approx(1.0)
-    assert np.allclose(data["plantx"], 0.5 * data["time"])
+    assert np.allclose(data["plant.x"], 0.5 * data["time"])
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["complete"] is False and "t = 1.01 s" in summary["error"]
     assert _leftover_temp_folders() <= before  # temporary folders removed
@@ -128,8 +129,7 @@ def test_compare_reports_every_law_that_failed_and_keeps_what_each_computed(faul
     report = json.loads((tmp_path / "compare.json").read_text())
     for law in ("los", "ielos"):
         assert "not finite" in report["laws"][law]["error"]
-        kept = np.genfromtxt(tmp_path / law / "results.incomplete.csv", delimiter=",",
-                             names=True)
+        kept = results.read_csv(tmp_path / law / "results.incomplete.csv")
         assert kept["time"][-1] == pytest.approx(1.0)      # the rows up to the fault
     assert "LOS failed" in (tmp_path / "compare.md").read_text()
 
