@@ -142,6 +142,9 @@ def cmd_inspect(args) -> int:
     e = info["default_experiment"]
     print(f"Default experiment: start {e['start_time']} s, stop {e['stop_time']} s, "
           f"step {e['step_size']} s")
+    if e.get("output_interval") is not None or e.get("output_variables"):
+        print(f"Default recording: every {e.get('output_interval') or e['step_size']} s, "
+              f"{' '.join(e.get('output_variables') or ()) or 'every column'}")
     print(f"Gauss-Seidel order: {' -> '.join(info['gauss_seidel_order'])}")
     print("Parameters (--set COMPONENT.NAME=VALUE):")
     for component, rows in info["parameters"].items():

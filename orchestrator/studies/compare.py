@@ -8,7 +8,8 @@ lists (guidance_laws.law_codes; for guidance.fmu: los, alos, ilos, elos, ielos).
 
 Output folder: one sub-folder per law with that run's results.csv and summary.json (as
 `simulate` writes them), then compare.md (table and figures), compare.json (every number) and
-the figures compare_trajectories.png, compare_errors.png, compare_control.png. A law whose run
+the figures compare_trajectories.png, compare_errors.png, compare_control.png, and
+compare.html (the table and interactive charts on one self-contained page). A law whose run
 fails is reported as such with what it computed, and the others still run.
 """
 import json
@@ -20,7 +21,7 @@ from ..core import parameters, ssp
 from ..core.modeldescription import model_description
 from ..core.run import experiment_settings
 from ..core.scratch import scratch_folder
-from . import measures, workers
+from . import html_report, measures, workers
 from .guidance_laws import law_codes, law_parameter
 from .run import DEFAULT_SETTLING_TIME, ensure_built, simulate
 from ..core.errors import (InitializationRefused, OrchestratorError, ParameterError, RunInterrupted,
@@ -175,9 +176,12 @@ def compare(ssp_path, laws=None, *, parameter_set=None, overrides=(), output_dir
               "settling_time_s": settling_time,
               "laws": {law: {k: v for k, v in outcomes[law].items() if k != "series"}
                        for law in laws}}
-    figures = write_figures({law: outcomes[law]["series"] for law in laws}, folder)
+    series = {law: outcomes[law]["series"] for law in laws}
+    figures = write_figures(series, folder)
     (folder / "compare.json").write_text(json.dumps(report, indent=2) + "\n")
     (folder / "compare.md").write_text(markdown(report, figures))
+    html_report.write_page(folder, "compare.html", html_report.render_comparison(
+        header(report), table_rows(report), series, f"Guidance laws compared: {ssp_path}"))
     failed = [law for law in laws if "error" in outcomes[law]]
     codes = {outcomes[law]["exit_code"] for law in failed}
     text = "; ".join(f"{law}: {outcomes[law]['error']}" for law in failed)

@@ -146,7 +146,7 @@ pre.tip {{ font-size: 0.8em; min-height: 3em; background: #f6f6f6; padding: 4px;
 code {{ word-break: break-all; }}
 </style></head><body>
 <h1>{title}</h1>
-<p>Run again with: <code>{command}</code></p>
+{intro}
 <table>
 {summary}
 </table>
@@ -161,28 +161,76 @@ const CHARTS = {charts};
 """
 
 
-def render(columns, summary: dict) -> str:
-    """The page of one run (columns: component.variable -> arrays; summary: summary.json)."""
-    charts = chart_data(columns)
+def page(title: str, intro: str, table_rows: str, charts: list[dict]) -> str:
+    """A self-contained page: a title, an introduction (HTML), a table (HTML rows) and the
+    charts."""
     figures = "\n".join(f'<h2>{html.escape(c["title"])}</h2>\n<div class="figure" '
                         f'id="{c["id"]}"></div>' for c in charts)
     script = resources.files(__package__).joinpath("report.js").read_text()
-    status = "complete" if summary.get("complete") else "INCOMPLETE"
-    title = f"Run {status}: {summary.get('ssp', '')} [{summary.get('parameter_set') or 'default set'}]"
-    return PAGE.format(title=html.escape(title),
-                       command=html.escape(summary.get("command", "")),
-                       summary=_summary_rows(summary), figures=figures,
+    return PAGE.format(title=html.escape(title), intro=intro,
+                       summary=table_rows, figures=figures,
                        charts=json.dumps(charts, separators=(",", ":")).replace("</", "<\\/"),
                        script=script)
 
 
+def render(columns, summary: dict) -> str:
+    """The page of one run (columns: component.variable -> arrays; summary: summary.json)."""
+    status = "complete" if summary.get("complete") else "INCOMPLETE"
+    title = f"Run {status}: {summary.get('ssp', '')} " \
+            f"[{summary.get('parameter_set') or 'default set'}]"
+    command = summary.get("command", "")
+    return page(title, f"<p>Run again with: <code>{html.escape(command)}</code></p>"
+                if command else "", _summary_rows(summary),
+                chart_data(columns))
+
+
+def comparison_charts(series: dict) -> list[dict]:
+    """Charts of a comparison: law -> its downsampled series (compare.SERIES keys)."""
+    drawn = {law: s for law, s in series.items() if s.get("time")}
+    charts = []
+    track = [{"name": law.upper(), "x": _rounded(s["y"]), "y": _rounded(s["x"]),
+              "t": _rounded(s["time"])} for law, s in drawn.items() if "x" in s and "y" in s]
+    first = next(iter(drawn.values()), {})
+    if "x_p" in first and "y_p" in first:
+        track.insert(0, {"name": "path", "x": _rounded(first["y_p"]),
+                         "y": _rounded(first["x_p"]), "dash": True, "color": "#000",
+                         "t": _rounded(first["time"])})
+    if track:
+        charts.append({"id": "trajectory", "title": "Trajectories (NED seen from above)",
+                       "xlabel": "y (east) [m]", "ylabel": "x (north) [m]", "equal": True,
+                       "series": track})
+    for key, title, ylabel in (("y_e", "Cross-track error", "y_e [m]"),
+                               ("x_e", "Along-track error", "x_e [m]"),
+                               ("tau_N", "Yaw torque", "tau_N [N.m]")):
+        lines = [{"name": law.upper(), "x": _rounded(s["time"]), "y": _rounded(s[key])}
+                 for law, s in drawn.items() if key in s]
+        if lines:
+            charts.append({"id": f"compare_{key}", "title": title, "xlabel": "time [s]",
+                           "ylabel": ylabel, "equal": False, "series": lines})
+    return charts
+
+
+def render_comparison(header: list[str], rows: list[list[str]], series: dict,
+                      title: str) -> str:
+    """The page of a comparison: its table (header, rows) and the laws' charts."""
+    cells = ["<tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in header) + "</tr>"]
+    cells += ["<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>"
+              for row in rows]
+    return page(title, "", "\n".join(cells), comparison_charts(series))
+
+
+def write_page(folder: Path, name: str, text: str) -> Path:
+    """Write a page into `folder`; an OutputError if it cannot be written."""
+    from ..core.errors import OutputError
+    path = Path(folder) / name
+    try:
+        path.write_text(text, encoding="utf-8")
+    except OSError as error:
+        raise OutputError(f"cannot write {name}: {error.strerror or error}",
+                          file=folder, element=name) from None
+    return path
+
+
 def write_run_report(outcome) -> Path:
     """report.html beside a run's results.csv (outcome: a core.results.Results)."""
-    path = Path(outcome.folder) / REPORT_NAME
-    from ..core.errors import OutputError
-    try:
-        path.write_text(render(outcome.columns, outcome.summary), encoding="utf-8")
-    except OSError as error:
-        raise OutputError(f"cannot write {REPORT_NAME}: {error.strerror or error}",
-                          file=outcome.folder, element=REPORT_NAME) from None
-    return path
+    return write_page(outcome.folder, REPORT_NAME, render(outcome.columns, outcome.summary))

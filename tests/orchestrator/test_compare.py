@@ -69,6 +69,9 @@ def test_each_law_is_the_run_simulate_makes(cross_current, built, tmp_path):
     assert "| ILOS | yes |" in text and "vehicle.current_speed=0.2" in text
     for figure in ("compare_trajectories.png", "compare_errors.png", "compare_control.png"):
         assert (folder / figure).stat().st_size > 10_000 and f"({figure})" in text
+    page = (folder / "compare.html").read_text()   # the same table, interactive charts
+    assert "<td>ILOS</td><td>yes</td>" in page and "<script src" not in page
+    assert '"name":"ILOS"' in page and "<h2>Cross-track error</h2>" in page
 
 
 @pytest.mark.parametrize("arguments, fragments", [

@@ -88,6 +88,8 @@ def test_the_ssd_can_carry_the_default_recording_and_options_override_it(built, 
     assert run.time.tolist() == [0.0, 0.25, 0.5, 0.75, 1.0]
     assert orchestrator.inspect(archive, **QUIET)["default_experiment"]["output_interval"] \
         == 0.25
+    shown = run_cli("inspect", archive)
+    assert "Default recording: every 0.25 s, vehicle.x guidance.*_e" in shown.stdout
     given = orchestrator.simulate(archive, stop_time=1, output_interval=0.5,
                                   output_variables=["vehicle.y"], **QUIET)
     assert list(given.columns) == ["time", "vehicle.y"] and len(given.time) == 3
