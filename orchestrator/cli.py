@@ -77,7 +77,7 @@ def cmd_simulate(args) -> int:
             args.ssp, args.parameter_set, start_time=args.start_time,
             stop_time=args.stop_time, step_size=args.step_size,
             algorithm=args.algorithm, overrides=args.set or [], output_dir=output,
-            make_plots=not args.no_plots, html_report=not args.no_report,
+            make_plots=not args.no_plots, html_report=False if args.no_report else None,
             settling_time=args.settling_time, progress=Progress(), log=_log,
             stop_request=args.stop_request, project=_project(args),
             step_timeout=args.step_timeout, output_interval=args.output_interval,
@@ -240,9 +240,10 @@ def _simulate_options(p) -> None:
     _run_options(p, start_time=True)
     p.add_argument("-o", "--output", help="output folder (default: results/<ssp>[-<set>], "
                    "plus a digest of the --set values and options given)")
-    p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
+    p.add_argument("--no-plots", action="store_true", help="do not write the PNG plots nor "
+                   "report.html")
     p.add_argument("--no-report", action="store_true", help="do not write report.html (the "
-                   "interactive report; written by default, with the plots)")
+                   "interactive report), only the PNG plots")
     p.add_argument("--output-interval", type=float, metavar="S", help="record a row every S "
                    "seconds, a whole number of communication steps (default: the SSD's output "
                    "annotation, else every step); the stop time is always recorded")

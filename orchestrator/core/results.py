@@ -31,6 +31,7 @@ import math
 import os
 import time as clock
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -341,9 +342,10 @@ class Results:
     def time(self) -> np.ndarray:
         return self.columns["time"]
 
-    @property
+    @cached_property
     def data(self) -> np.ndarray:
-        """The columns as one numpy structured array, a float64 field per column."""
+        """The columns as one numpy structured array, a float64 field per column (made on
+        first use: it is a copy)."""
         rows = len(next(iter(self.columns.values()))) if self.columns else 0
         array = np.empty(rows, dtype=[(name, np.float64) for name in self.columns])
         for name, values in self.columns.items():

@@ -250,19 +250,29 @@ def test_the_html_report_is_self_contained_and_draws_its_charts(built, tmp_path)
     assert "Run again with: <code>orchestrator simulate" in page
     for title in ("Trajectory (NED seen from above)", "Heading", "Speed", "Propeller thrusts"):
         assert f"<h2>{title}</h2>" in page, title
-    if shutil.which("node") is None:
-        pytest.skip("node is not installed: the page's script is not run")
+    if shutil.which("node") is not None:   # else the page's script is not run
+        charts = drawn_charts(tmp_path / "report.html")
+        trajectory = charts["trajectory"]
+        assert trajectory["paths"] == 2 and trajectory["tip"].startswith("path: (")
+        assert "vehicle: (" in trajectory["tip"] and " at t = " in trajectory["tip"]
+        assert trajectory["zoomed_ticks"] != trajectory["ticks"]   # the wheel zoomed in
+        errors = charts["chart0"]
+        assert errors["paths"] == 2 and "x_e: " in errors["tip"] and "y_e: " in errors["tip"]
+    # --no-report: the plots without the page (the previous run's page is gone too)
+    again = run_cli("simulate", built["ssp"]["circle"], "-o", tmp_path, "--stop-time", "2",
+                    "--no-report")
+    assert again.returncode == 0 and "report:" not in again.stdout
+    assert (tmp_path / "trajectory.png").exists() and not (tmp_path / "report.html").exists()
+
+
+def drawn_charts(page: Path) -> dict:
+    """The page's own script run by node on a minimal DOM (report_dom.js): for each chart,
+    the paths drawn, the hover text at the plot's middle, the x ticks before and after one
+    wheel step."""
     drawn = subprocess.run(["node", str(Path(__file__).with_name("report_dom.js")),
-                            str(tmp_path / "report.html")], capture_output=True, text=True,
-                           timeout=60)
+                            str(page)], capture_output=True, text=True, timeout=60)
     assert drawn.returncode == 0, drawn.stderr
-    charts = json.loads(drawn.stdout)
-    trajectory = charts["trajectory"]
-    assert trajectory["paths"] == 2 and trajectory["tip"].startswith("path: (")
-    assert "vehicle: (" in trajectory["tip"] and " at t = " in trajectory["tip"]
-    assert trajectory["zoomed_ticks"] != trajectory["ticks"]   # the wheel zoomed in
-    errors = charts["chart0"]
-    assert errors["paths"] == 2 and "x_e: " in errors["tip"] and "y_e: " in errors["tip"]
+    return json.loads(drawn.stdout)
 
 
 def test_the_progress_bar_shows_elapsed_eta_and_simulated_time():
