@@ -1,5 +1,5 @@
 """The `orchestrator` command: build, simulate, inspect, validate, compare, reproduce,
-crosscheck (COMMANDS: one table, the run options declared once).
+crosscheck, completion (COMMANDS: one table, the run options declared once).
 
 Exit codes: 0 success, 1 validation found problems, 2 bad input, 3 the run failed,
 130 interrupted. Errors are one clear message on stderr, never a traceback.
@@ -193,6 +193,35 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def cmd_completion(args) -> int:
+    """A bash completion script: the commands, then each command's options, then files."""
+    commands = {}
+    for name, _text, options, _handler, _examples in COMMANDS:
+        command = argparse.ArgumentParser(add_help=True)
+        options(command)
+        commands[name] = " ".join(o for a in command._actions for o in a.option_strings)
+    cases = "\n".join(f'        {name}) words="{options}" ;;' for name, options in
+                      commands.items())
+    print(f"""# orchestrator bash completion: eval "$(orchestrator completion)"
+_orchestrator() {{
+    local current=${{COMP_WORDS[COMP_CWORD]}} words
+    if [ "$COMP_CWORD" -eq 1 ]; then
+        COMPREPLY=($(compgen -W "{' '.join(commands)} --help --version" -- "$current"))
+        return
+    fi
+    case "${{COMP_WORDS[1]}}" in
+{cases}
+    esac
+    if [[ "$current" == -* ]]; then
+        COMPREPLY=($(compgen -W "$words" -- "$current"))
+    else
+        COMPREPLY=($(compgen -f -- "$current"))
+    fi
+}}
+complete -o filenames -F _orchestrator orchestrator""")
+    return 0
+
+
 def cmd_reproduce(args) -> int:
     from .studies import reproduce
     report = reproduce.reproduce(args.output, quick=args.quick, workers=args.workers,
@@ -331,6 +360,8 @@ COMMANDS = (
      ["orchestrator reproduce --quick -o results/quick"]),
     ("crosscheck", "write guidance.fmu in the FMI cross-check layout", _crosscheck_options,
      cmd_crosscheck, ["orchestrator crosscheck -o build/cross-check"]),
+    ("completion", "print a bash completion script (commands, options, files)",
+     lambda _p: None, cmd_completion, ['eval "$(orchestrator completion)"   # in ~/.bashrc']),
 )
 
 

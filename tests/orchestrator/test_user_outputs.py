@@ -306,6 +306,23 @@ def test_help_gives_examples_and_explains_inspect_and_validate():
     assert "fmpy's validation" in validate.stdout and "exit code 1" in validate.stdout
 
 
+def test_bash_completion_completes_commands_and_options():
+    script = run_cli("completion")
+    assert script.returncode == 0
+    if shutil.which("bash") is None:
+        pytest.skip("no bash")
+    probe = ('_orchestrator; echo "${COMPREPLY[@]}"')
+    def complete(*words):
+        line = " ".join(words)
+        run = subprocess.run(["bash", "-c", f"{script.stdout}\nCOMP_WORDS=({line}); "
+                              f"COMP_CWORD={len(words) - 1}; {probe}"],
+                             capture_output=True, text=True, timeout=30)
+        return run.stdout.split()
+    assert complete("orchestrator", "si") == ["simulate"]
+    assert complete("orchestrator", "simulate", "--output-v") == ["--output-variables"]
+    assert complete("orchestrator", "inspect", "--j") == ["--json"]
+
+
 def test_inspect_lists_what_set_can_set_with_default_unit_and_range(built):
     shown = run_cli("inspect", built["ssp"]["circle"])
     assert shown.returncode == 0, shown.stderr
