@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import OutputError, ParameterError
+from .parameters import did_you_mean
 
 COMPLETE_NAME = "results.csv"
 INCOMPLETE_NAME = "results.incomplete.csv"
@@ -197,7 +198,6 @@ class Recording:
     def selected(self, columns: list[str], source: str = "--output-variables") -> list[int]:
         """The indices of the recorded columns, in the run's column order. A pattern that
         matches no column is a ParameterError (with the closest name)."""
-        from .parameters import did_you_mean
         if not self.variables:
             return list(range(len(columns)))
         for pattern in self.variables:

@@ -19,6 +19,8 @@ from pathlib import Path
 
 import pytest
 
+from orchestrator.core.results import split_header_cell
+
 sys.path.append(str(Path(__file__).parent))  # robust_support (pytest runs importlib mode)
 from robust_support import (csv_lines, last_line_is_complete,  # noqa: E402
                             leftover_temporary_folders, run_cli)
@@ -62,7 +64,7 @@ def failed_run(folder: Path, ssp: Path, *options, inject=None):
     assert summary["samples"] == len(rows)
     error_line = next(line for line in run.stderr.splitlines() if line.startswith("error: "))
     assert error_line[len("error: "):] in summary["error"]
-    header = lines[0].split(",")
+    header = [split_header_cell(cell)[0] for cell in lines[0].split(",")]  # no units
     return run, header, rows
 
 
