@@ -152,7 +152,7 @@ def test_building_twice_gives_the_same_bytes_and_the_guid_is_compiled_in(tmp_pat
     assert names == sorted(names) and dates == {(1980, 1, 1, 0, 0, 0)}
     assert set(names) == {"modelDescription.xml", "binaries/linux64/vehicle_c.so",
                           "sources/vehicle_c.c", "sources/vehicle_c_interface.h",
-                          "documentation/README.md"}
+                          "documentation/README.md", "documentation/index.html"}
     guid = read_model_description(str(first)).guid
     assert f'#define FMU_GUID "{guid}"' in header
     assert guid.encode() in binary
