@@ -1,5 +1,5 @@
 """The `orchestrator` command: build, simulate, inspect, validate, compare, reproduce,
-crosscheck (COMMANDS: one table, the run options declared once).
+crosscheck, completion (COMMANDS: one table, the run options declared once).
 
 Exit codes: 0 success, 1 validation found problems, 2 bad input, 3 the run failed,
 130 interrupted. Errors are one clear message on stderr, never a traceback.
@@ -23,25 +23,32 @@ from .studies.run import DEFAULT_SETTLING_TIME
 
 
 class Progress:
-    """A progress bar on a terminal; nothing in a pipe or on CI."""
+    """A progress bar (tqdm) on a terminal, with elapsed time, ETA and simulated time;
+    nothing in a pipe or on CI."""
 
     def __init__(self, stream=sys.stderr):
         self.stream = stream
         self.enabled = stream.isatty() and not os.environ.get("CI")
-        self._last = -1
+        self._bar = None
 
-    def __call__(self, done: int, total: int) -> None:
+    def __call__(self, done: int, total: int, time_s: float | None = None) -> None:
         if not self.enabled:
             return
-        percent = int(100 * done / total)
-        if percent == self._last:
-            return
-        self._last = percent
-        bar = "#" * (percent // 4)
-        self.stream.write(f"\r  [{bar:<25}] {percent:3d} % ({done}/{total} steps)")
-        if done == total:
-            self.stream.write("\n")
-        self.stream.flush()
+        if self._bar is None:
+            from tqdm import tqdm
+            self._bar = tqdm(total=total, file=self.stream, unit="step", leave=True,
+                             dynamic_ncols=True, mininterval=0.2,
+                             bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} steps "
+                                        "[{elapsed} elapsed, {remaining} left{postfix}]")
+        bar = self._bar
+        bar.update(done - bar.n)
+        if time_s is not None and bar.n == bar.last_print_n:   # just redrawn: cheap enough
+            bar.set_postfix_str(f"t = {time_s:.2f} s", refresh=False)
+        if done >= total:
+            if time_s is not None:
+                bar.set_postfix_str(f"t = {time_s:.2f} s", refresh=False)
+            bar.close()
+            self._bar = None
 
 
 def _log(message: str) -> None:
@@ -66,15 +73,21 @@ def cmd_build(args) -> int:
 
 
 def cmd_simulate(args) -> int:
+    output = args.output or default_output_dir(
+        Path(args.ssp), args.parameter_set, args.set or [], start_time=args.start_time,
+        stop_time=args.stop_time, step_size=args.step_size, algorithm=args.algorithm,
+        output_interval=args.output_interval, output_variables=args.output_variables)
     try:
         outcome = api.simulate(
             args.ssp, args.parameter_set, start_time=args.start_time,
             stop_time=args.stop_time, step_size=args.step_size,
-            algorithm=args.algorithm, overrides=args.set or [], output_dir=args.output,
-            make_plots=not args.no_plots, settling_time=args.settling_time,
-            progress=Progress(), log=_log, stop_request=args.stop_request,
-            project=_project(args), step_timeout=args.step_timeout,
-            isolate=_isolate(args.isolate), supervise=not args.in_process)
+            algorithm=args.algorithm, overrides=args.set or [], output_dir=output,
+            make_plots=not args.no_plots, html_report=False if args.no_report else None,
+            settling_time=args.settling_time, progress=Progress(), log=_log,
+            stop_request=args.stop_request, project=_project(args),
+            step_timeout=args.step_timeout, output_interval=args.output_interval,
+            output_variables=args.output_variables, isolate=_isolate(args.isolate),
+            supervise=not args.in_process)
     except OrchestratorError as error:
         if error.results is not None:   # the run failed: show what it computed
             print(measures.format_summary(error.results.summary))
@@ -84,6 +97,8 @@ def cmd_simulate(args) -> int:
     print(f"  results: {outcome.csv_path}")
     for plot in outcome.summary.get("plots", []):
         print(f"  plot:    {plot}")
+    if outcome.summary.get("report"):
+        print(f"  report:  {outcome.summary['report']}")
     return 0
 
 
@@ -133,6 +148,9 @@ def cmd_inspect(args) -> int:
     e = info["default_experiment"]
     print(f"Default experiment: start {e['start_time']} s, stop {e['stop_time']} s, "
           f"step {e['step_size']} s")
+    if e.get("output_interval") is not None or e.get("output_variables"):
+        print(f"Default recording: every {e.get('output_interval') or e['step_size']} s, "
+              f"{' '.join(e.get('output_variables') or ()) or 'every column'}")
     print(f"Gauss-Seidel order: {' -> '.join(info['gauss_seidel_order'])}")
     print("Parameters (--set COMPONENT.NAME=VALUE):")
     for component, rows in info["parameters"].items():
@@ -179,6 +197,35 @@ def cmd_compare(args) -> int:
         raise
     print(compare.format_table(report))
     print(f"  comparison: {Path(folder) / 'compare.md'}")
+    return 0
+
+
+def cmd_completion(args) -> int:
+    """A bash completion script: the commands, then each command's options, then files."""
+    commands = {}
+    for name, _text, options, _handler, _examples in COMMANDS:
+        command = argparse.ArgumentParser(add_help=True)
+        options(command)
+        commands[name] = " ".join(o for a in command._actions for o in a.option_strings)
+    cases = "\n".join(f'        {name}) words="{options}" ;;' for name, options in
+                      commands.items())
+    print(f"""# orchestrator bash completion: eval "$(orchestrator completion)"
+_orchestrator() {{
+    local current=${{COMP_WORDS[COMP_CWORD]}} words
+    if [ "$COMP_CWORD" -eq 1 ]; then
+        COMPREPLY=($(compgen -W "{' '.join(commands)} --help --version" -- "$current"))
+        return
+    fi
+    case "${{COMP_WORDS[1]}}" in
+{cases}
+    esac
+    if [[ "$current" == -* ]]; then
+        COMPREPLY=($(compgen -W "$words" -- "$current"))
+    else
+        COMPREPLY=($(compgen -f -- "$current"))
+    fi
+}}
+complete -o filenames -F _orchestrator orchestrator""")
     return 0
 
 
@@ -229,7 +276,17 @@ def _simulate_options(p) -> None:
     _run_options(p, start_time=True)
     p.add_argument("-o", "--output", help="output folder (default: results/<ssp>[-<set>], "
                    "plus a digest of the --set values and options given)")
-    p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
+    p.add_argument("--no-plots", action="store_true", help="do not write the PNG plots nor "
+                   "report.html")
+    p.add_argument("--no-report", action="store_true", help="do not write report.html (the "
+                   "interactive report), only the PNG plots")
+    p.add_argument("--output-interval", type=float, metavar="S", help="record a row every S "
+                   "seconds, a whole number of communication steps (default: the SSD's output "
+                   "annotation, else every step); the stop time is always recorded")
+    p.add_argument("--output-variables", nargs="+", metavar="PATTERN", help="record only the "
+                   "columns matching these shell-style patterns of component.variable, e.g. "
+                   "'vehicle.*' guidance.y_e (time is always recorded; default: the SSD's "
+                   "output annotation, else every output and connected input)")
     p.add_argument("--step-timeout", type=float, default=DEFAULT_STEP_TIMEOUT_S, metavar="S",
                    help="the wall time one FMI call may take before the FMU is taken as hung "
                    f"and the run is stopped, keeping its results (default {DEFAULT_STEP_TIMEOUT_S:g}"
@@ -266,16 +323,23 @@ def _reproduce_options(p) -> None:
 
 
 def _inspect_options(p) -> None:
-    p.add_argument("ssp", metavar="FMU|SSP", help="an FMU (its variables), an .ssp archive or "
-                   "a project's SSP source folder (its components, connections, parameter "
-                   "sets and the parameters each FMU takes)")
-    p.add_argument("--json", action="store_true", help="print as JSON")
+    p.add_argument("ssp", metavar="FMU|SSP", help="an FMU (.fmu: its identity and every "
+                   "parameter, input and output with type, start, unit and range), an .ssp "
+                   "archive or a project's SSP source folder (its components and connectors, "
+                   "connections, parameter sets with their values, default experiment, "
+                   "Gauss-Seidel order, and the parameters of each FMU that --set "
+                   "COMPONENT.NAME=VALUE can set, with default, unit and range)")
+    p.add_argument("--json", action="store_true", help="print the same as one JSON object "
+                   "(for scripts)")
 
 
 def _validate_options(p) -> None:
-    p.add_argument("paths", nargs="+", metavar="FMU|SSP", help="FMUs (fmpy's validation) and "
-                   "SSP archives or source folders (schema, connectors, connections, units and "
-                   "every parameter set against the FMUs); every problem is listed")
+    p.add_argument("paths", nargs="+", metavar="FMU|SSP", help="one or more FMUs (checked with "
+                   "fmpy's validation of the modelDescription) and SSP archives or source "
+                   "folders (the SSD against the SSP schema; every connector, connection and "
+                   "unit, and every value of every parameter set, against the FMUs' "
+                   "modelDescriptions; each FMU as above); every problem is listed, one per "
+                   "line, and warnings after them")
 
 
 def _crosscheck_options(p) -> None:
@@ -284,29 +348,56 @@ def _crosscheck_options(p) -> None:
     _project_option(p, "the one the current folder is in")
 
 
-# (name, help, options, handler): every command, registered the same way
+# (name, help, options, handler, examples): every command, registered the same way
 COMMANDS = (
     ("build", "build every FMU and pack every SSP archive",
-     lambda p: _project_option(p, "the one the current folder is in"), cmd_build),
-    ("simulate", "run an SSP archive", _simulate_options, cmd_simulate),
-    ("inspect", "show components, connections, parameter sets", _inspect_options, cmd_inspect),
-    ("validate", "static checks of FMUs or SSP archives", _validate_options, cmd_validate),
+     lambda p: _project_option(p, "the one the current folder is in"), cmd_build,
+     ["orchestrator build"]),
+    ("simulate", "run an SSP archive", _simulate_options, cmd_simulate, [
+        "orchestrator simulate ssp/circle.ssp",
+        "orchestrator simulate ssp/circle.ssp -p case1 --set guidance.Delta=3",
+        "orchestrator simulate ssp/circle.ssp --stop-time 300 --output-interval 0.1 "
+        "--output-variables 'vehicle.*' guidance.y_e"]),
+    ("inspect", "show an FMU's variables, or an SSP's components, connections, parameter "
+     "sets and the parameters --set can set", _inspect_options, cmd_inspect, [
+         "orchestrator inspect ssp/circle.ssp",
+         "orchestrator inspect build/fmus/guidance.fmu",
+         "orchestrator inspect --json ssp/circle.ssp | python -m json.tool | head"]),
+    ("validate", "static checks of FMUs or SSP archives (exit code 1 if problems are found)",
+     _validate_options, cmd_validate, [
+         "orchestrator validate ssp/circle.ssp",
+         "orchestrator validate build/fmus/*.fmu"]),
     ("compare", "run one system under several guidance laws and compare them (table, "
-     "figures)", _compare_options, cmd_compare),
+     "figures)", _compare_options, cmd_compare, [
+         "orchestrator compare ssp/circle.ssp --laws los,ilos,ielos --stop-time 300"]),
     ("reproduce", "run the paper's six cases and pool scenario and write a report "
-     "(Markdown, PNG figures, JSON)", _reproduce_options, cmd_reproduce),
+     "(Markdown, PNG figures, JSON)", _reproduce_options, cmd_reproduce,
+     ["orchestrator reproduce --quick -o results/quick"]),
     ("crosscheck", "write guidance.fmu in the FMI cross-check layout", _crosscheck_options,
-     cmd_crosscheck),
+     cmd_crosscheck, ["orchestrator crosscheck -o build/cross-check"]),
+    ("completion", "print a bash completion script (commands, options, files)",
+     lambda _p: None, cmd_completion, ['eval "$(orchestrator completion)"   # in ~/.bashrc']),
 )
 
 
+def _examples(lines: list[str]) -> str:
+    return "examples:\n" + "\n".join(f"  {line}" for line in lines)
+
+
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="orchestrator", description=(
-        "Co-simulate SSP systems of FMI 2.0 co-simulation FMUs (AUH path following)."))
+    p = argparse.ArgumentParser(
+        prog="orchestrator", formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Co-simulate SSP systems of FMI 2.0 co-simulation FMUs (AUH path "
+                    "following).",
+        epilog=_examples([examples[0] for *_rest, examples in COMMANDS[1:4]])
+        + "\n\n'orchestrator COMMAND --help' explains a command's options. Exit codes: 0 "
+          "success, 1 validation problems, 2 bad input,\n3 the run failed, 4 an internal "
+          "error, 130 interrupted.")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
-    sub = p.add_subparsers(dest="command", required=True)
-    for name, text, options, handler in COMMANDS:
-        command = sub.add_parser(name, help=text)
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, text, options, handler, examples in COMMANDS:
+        command = sub.add_parser(name, help=text, description=text, epilog=_examples(examples),
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
         options(command)
         command.set_defaults(func=handler)
     return p

@@ -29,20 +29,23 @@ class _Progress:
         self.replies = replies
         self.sent = 0.0
 
-    def __call__(self, done: int, total: int) -> None:
+    def __call__(self, done: int, total: int, time_s: float) -> None:
         now = time.monotonic()
         if done == total or now - self.sent > PROGRESS_INTERVAL_S:
             self.sent = now
-            self.replies.send(("progress", done, total))
+            self.replies.send(("progress", done, total, time_s))
 
 
 def run_job(job, record: CallRecord, replies: Connection, stop_request) -> tuple:
-    """Run the master; (error fields or None, results path or None)."""
-    system, values, settings, folder, isolated = job
+    """Run the master, recording as `recording` says; (error fields or None, results path
+    or None)."""
+    system, values, settings, folder, recording, stale_files, isolated = job
     failure, reached_stop, path = None, False, None
     writer = None
     try:
-        writer = results.CsvWriter(Path(folder), flush_seconds=0.0)   # every row on disk
+        sink = results.CsvWriter(Path(folder), flush_seconds=0.0,   # every row on disk
+                                 stale_files=stale_files)
+        writer = results.Recorder(sink, recording, settings.step_size, settings.step_count())
         master.run(system, values, settings, writer, progress=_Progress(replies),
                    stop_request=stop_request, watchdog=record, isolated=set(isolated))
         reached_stop = True
@@ -57,7 +60,7 @@ def run_job(job, record: CallRecord, replies: Connection, stop_request) -> tuple
                 path = writer.close(complete=reached_stop and failure is None)
             except OrchestratorError as error:
                 failure = failure or error
-                path = writer.path
+                path = sink.path
     error = None if failure is None else (type(failure).__name__, failure.message, failure.file,
                                           failure.element, portable(failure.value))
     return error, None if path is None else str(path)

@@ -159,15 +159,17 @@ class _Child:
         return code
 
 
-def run_supervised(system, values, settings, folder: Path, *, isolated=(), progress=None,
-                   stop_request=None, step_timeout=None) -> Outcome:
+def run_supervised(system, values, settings, folder: Path, *, recording, stale_files=(),
+                   isolated=(), progress=None, stop_request=None,
+                   step_timeout=None) -> Outcome:
     """Run the master in a child process writing into `folder` (locked by the caller);
     see the module docstring."""
     record_dir = Path(tempfile.mkdtemp(prefix=f"{scratch.PREFIX}record_{os.getpid()}_"))
     try:
         child = _Child(record_dir / "call")
         try:
-            child.requests.send((system, values, settings, str(folder), sorted(isolated)))
+            child.requests.send((system, values, settings, str(folder), recording,
+                                 tuple(stale_files), sorted(isolated)))
             reply, verdict = _supervise(child, progress, stop_request, step_timeout)
             last_call = child.record.read(whole_only=False)
         finally:
@@ -215,7 +217,7 @@ def _supervise(child: _Child, progress, stop_request, step_timeout):
                 message = child.replies.recv()
                 if message[0] == "progress":
                     if progress is not None:
-                        progress(message[1], message[2])
+                        progress(*message[1:])
                     continue
                 return message, None
         except (EOFError, OSError):

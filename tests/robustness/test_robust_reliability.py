@@ -234,10 +234,10 @@ def test_two_pythonfmu_fmus_sharing_a_module_name_each_run_their_own_code(
     assert check.returncode == 0, check.text
     note = "component 'guidance2' runs in a process of its own"
     assert (note in run.stderr) == changed and (note in check.stdout) == changed
-    table = (tmp_path / "simulate" / "out" / "results.csv").read_text().splitlines()
-    header, last = table[0].split(","), table[-1].split(",")
+    from orchestrator.core.results import read_csv
+    columns = read_csv(tmp_path / "simulate" / "out" / "results.csv")
     u_ref = guidance_start_value(built["fmus"]["guidance.fmu"], "U_ref")
-    assert float(last[header.index("guidance2.U_d")]) == u_ref + (1.0 if changed else 0.0)
+    assert columns["guidance2.U_d"][-1] == u_ref + (1.0 if changed else 0.0)
     if changed:
         refused = run_cli(["simulate", archive, "-o", "out", "--no-plots", "--stop-time", "1",
                            "--isolate", "none"], tmp_path / "refused")
