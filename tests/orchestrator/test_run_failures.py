@@ -83,20 +83,26 @@ def _leftover_temp_folders():
     return set(Path(tempfile.gettempdir()).glob("orchestrator_*"))
 
 
-def test_a_non_finite_output_stops_the_run_where_and_when_it_happened(faulty_ssp, tmp_path):
-    before = _leftover_temp_folders()
+def test_a_non_finite_output_stops_the_run_where_and_when_it_happened(faulty_ssp, tmp_path,
+                                                                      monkeypatch):
+    private = tmp_path / "tmp"   # a temporary folder of this test's alone (and its children's)
+    private.mkdir()
+    monkeypatch.setenv("TMPDIR", str(private))
+    monkeypatch.setattr(tempfile, "tempdir", None)
+    output = tmp_path / "out"
     with pytest.raises(SimulationError) as error:
-        api.simulate(faulty_ssp, "nan", output_dir=tmp_path, log=lambda _m: None)
+        api.simulate(faulty_ssp, "nan", output_dir=output, log=lambda _m: None)
     message = str(error.value)
     assert "plant" in message and "x" in message and "t = 1.01 s" in message
     # everything computed up to the fault is kept, under a name that says it is incomplete
-    assert not (tmp_path / "results.csv").exists()
-    data = results.read_csv(tmp_path / "results.incomplete.csv")
+    assert not (output / "results.csv").exists()
+    data = results.read_csv(output / "results.incomplete.csv")
     assert data["time"][-1] == pytest.approx(1.0)
     assert np.allclose(data["plant.x"], 0.5 * data["time"])
-    summary = json.loads((tmp_path / "summary.json").read_text())
+    summary = json.loads((output / "summary.json").read_text())
     assert summary["complete"] is False and "t = 1.01 s" in summary["error"]
-    assert _leftover_temp_folders() <= before  # temporary folders removed
+    assert _leftover_temp_folders() == set()  # temporary folders removed
+    assert Path(tempfile.gettempdir()) == private
 
 
 def test_an_fmu_that_fails_in_do_step_is_reported_with_its_own_log(faulty_ssp, tmp_path):
