@@ -132,26 +132,6 @@ class CsvWriter:
         return self.path
 
 
-def trim_partial_row(path: Path) -> None:
-    """Cut a last row that was not written to its end (a process that died mid-write), so that
-    every row of the file is whole; a missing file is left alone."""
-    try:
-        with open(path, "rb+") as file:
-            size = file.seek(0, os.SEEK_END)
-            if size == 0:
-                return
-            file.seek(size - 1)
-            if file.read(1) in (b"\n", b"\r"):
-                return
-            tail = min(size, 1 << 20)
-            file.seek(size - tail)
-            end = file.read(tail).rfind(b"\n")
-            file.truncate(size - tail + end + 1 if end >= 0 else 0)
-    except FileNotFoundError:
-        return
-    except OSError as error:
-        raise OutputError(f"cannot repair {path.name}: {error.strerror or error}",
-                          file=path.parent, element="output folder") from None
 def header_cell(name: str, unit: str | None) -> str:
     """A column's header: `name [unit]`, or the name alone."""
     return f"{name} [{unit}]" if unit else name

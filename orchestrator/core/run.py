@@ -269,17 +269,17 @@ def _run_here(run, folder, summary, started, progress, stop_request, step_timeou
 
 
 def _run_supervised(run, folder, progress, stop_request, step_timeout):
-    """The master in a watched child (core/supervisor.py): (failure or None, results path,
-    columns, units). A run kept in memory is written by the child to a temporary file, read
-    back and removed: its rows outlive a crash of the child as a file's do."""
-    with scratch.scratch_folder("memory") as temporary:
-        target = Path(temporary) if folder is None else folder
-        outcome = supervisor.run_supervised(
-            run.system, run.values, run.settings, target, recording=run.recording,
-            stale_files=run.stale_files, isolated=run.isolated, progress=progress,
-            stop_request=stop_request, step_timeout=step_timeout)
-        columns, units = _read_back(outcome.path)
-    return outcome.failure, None if folder is None else outcome.path, columns, units
+    """The master in a watched child (core/supervisor.py), its rows written here: (failure or
+    None, results path, columns, units)."""
+    sink = results.MemoryTable() if folder is None else results.CsvWriter(
+        folder, stale_files=run.stale_files)
+    outcome = supervisor.run_supervised(
+        run.system, run.values, run.settings, sink, recording=run.recording,
+        isolated=run.isolated, progress=progress, stop_request=stop_request,
+        step_timeout=step_timeout)
+    if folder is None:
+        return outcome.failure, None, sink.table(), dict(zip(sink.columns, sink.units))
+    return (outcome.failure, outcome.path, *_read_back(outcome.path))
 
 
 class _RunSpec(NamedTuple):

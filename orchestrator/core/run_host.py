@@ -1,10 +1,10 @@
-"""The child process of a supervised run (core/supervisor.py): it runs the master and writes
-the results, flushing every row, while its supervisor watches.
+"""The child process of a supervised run (core/supervisor.py): it runs the master and sends
+each row to its supervisor, which writes them, while it watches.
 
-`python -m orchestrator.core.run_host REQUESTS REPLIES LIFELINE RECORD`: three inherited file
-descriptors and the call record's file. It receives one job (system, parameter values,
-settings, output folder, isolated components), runs it, replies ("done", error or None,
-results path) and ends. Ctrl-C, SIGTERM and SIGHUP ask its master to stop between steps;
+`python -m orchestrator.core.run_host REQUESTS REPLIES LIFELINE RECORD RING`: three inherited
+file descriptors, the call record's file and the rows' ring's file. It receives one job (system, parameter values,
+settings, recording, isolated components), runs it, sends its rows and progress, replies
+("done", error or None) and ends. Ctrl-C, SIGTERM and SIGHUP ask its master to stop between steps;
 when the supervisor is gone the lifeline reads end-of-file and this process ends at once.
 """
 import signal
@@ -16,7 +16,7 @@ from pathlib import Path
 from . import master, results
 from .children import exit_child, portable, watch_lifeline
 from .errors import OrchestratorError, SimulationError
-from .supervisor import CallRecord
+from .supervisor import CallRecord, RowRing
 
 PROGRESS_INTERVAL_S = 0.1   # at most this often a progress message
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
@@ -36,34 +36,55 @@ class _Progress:
             self.replies.send(("progress", done, total, time_s))
 
 
-def run_job(job, record: CallRecord, replies: Connection, stop_request) -> tuple:
-    """Run the master, recording as `recording` says; (error fields or None, results path
-    or None)."""
-    system, values, settings, folder, recording, stale_files, isolated = job
-    failure, reached_stop, path = None, False, None
-    writer = None
+class RowPipe:
+    """The sink of this process's results.Recorder: each row goes, as binary numbers, into
+    the supervisor's ring (supervisor.RowRing), which takes, formats and writes the rows while
+    this process computes on; a row written there survives a crash of this process."""
+
+    def __init__(self, replies: Connection, ring: RowRing):
+        self.replies = replies
+        self.ring = ring
+        self._started = False
+        self.rows = 0
+        self.last_time = None
+        self.path = None
+
+    def start(self, columns: list[str], units=None) -> None:
+        self.replies.send(("start", columns, units))
+
+    def row(self, time_s: float, values) -> None:
+        if not self._started:   # the types of the first row are those of every row
+            codes = "".join("d" if isinstance(v, float) else "?" if isinstance(v, bool)
+                            else "q" for v in values)
+            layout = f"<d{codes}"
+            self.ring.set_layout(layout)
+            self.replies.send(("format", layout))
+            self._started = True
+        self.ring.put((time_s, *values))
+        self.rows += 1
+        self.last_time = time_s
+
+    def close(self, complete: bool) -> None:
+        return None
+
+
+def run_job(job, record: CallRecord, ring: RowRing, replies: Connection,
+            stop_request) -> tuple | None:
+    """Run the master, recording as the job says; the error's fields, or None."""
+    system, values, settings, recording, isolated = job
     try:
-        sink = results.CsvWriter(Path(folder), flush_seconds=0.0,   # every row on disk
-                                 stale_files=stale_files)
-        writer = results.Recorder(sink, recording, settings.step_size, settings.step_count())
+        writer = results.Recorder(RowPipe(replies, ring), recording, settings.step_size,
+                                  settings.step_count())
         master.run(system, values, settings, writer, progress=_Progress(replies),
                    stop_request=stop_request, watchdog=record, isolated=set(isolated))
-        reached_stop = True
+        return None
     except OrchestratorError as error:
         failure = error
     except Exception as error:   # noqa: BLE001 - whatever it is, the run did not end
         failure = SimulationError(f"the run stopped on an unexpected {type(error).__name__}: "
                                   f"{error}", file=system.archive)
-    finally:
-        if writer is not None:
-            try:
-                path = writer.close(complete=reached_stop and failure is None)
-            except OrchestratorError as error:
-                failure = failure or error
-                path = sink.path
-    error = None if failure is None else (type(failure).__name__, failure.message, failure.file,
-                                          failure.element, portable(failure.value))
-    return error, None if path is None else str(path)
+    return (type(failure).__name__, failure.message, failure.file, failure.element,
+            portable(failure.value))
 
 
 def main(argv: list[str]) -> int:
@@ -77,8 +98,7 @@ def main(argv: list[str]) -> int:
     replies = Connection(replies_fd, readable=False)
     record = CallRecord(Path(argv[4]))
     job = requests.recv()
-    error, path = run_job(job, record, replies, stop_request)
-    replies.send(("done", error, path))
+    replies.send(("done", run_job(job, record, RowRing(Path(argv[5])), replies, stop_request)))
     return 0
 
 

@@ -2,8 +2,12 @@
 nothing an FMU does can end the run without a word: an FMU that crashes (a segmentation fault,
 `os._exit`, killing its process), hangs, or ignores a signal takes down at most the child. This
 process then says which component, in which FMI call and at what simulated time, keeps every
-row (the child flushes each row as it is written), writes the summary and removes what the
-child left in the temporary folder.
+row, writes the summary and removes what the child left in the temporary folder.
+
+The child writes each row as binary numbers into a ring in a mapped file (`RowRing`, no
+system call per row); this process takes them every DRAIN_S and formats and writes them (the
+CSV, or the table in memory) while the child computes on, so that the text of the results costs
+the master little, and a row written survives a crash of the child.
 
 The child publishes the FMI call under way in a small file mapped into both processes
 (`CallRecord`), written at every call without a system call; this process polls it as
@@ -20,17 +24,22 @@ import struct
 import subprocess
 import sys
 import tempfile
+import time
 from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import NamedTuple
 
-from . import results, scratch
+from . import scratch
 from .children import child_environment, end_child, how_it_ended
 from .errors import (InitializationRefused, OrchestratorError, OutputError, ParameterError,
                      RunInterrupted, SimulationError, SspError)
 from .watchdog import POLL_S, expiry
 
 RECORD_BYTES = 1 << 16
+RING_BYTES = 1 << 20   # 1 MiB: some 2 000 rows of 61 numbers, far more than a
+                       # run makes between two takes; mapped in both processes, it is in
+                       # both resident sets once the ring has gone round
+DRAIN_S = 0.02         # how often the supervisor takes the rows written
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 # The error classes a child's failure can be rebuilt as (by name; anything else: a run error).
 ERROR_CLASSES = {cls.__name__: cls for cls in (
@@ -113,39 +122,87 @@ class CallRecord:
         self._map.close()
 
 
+class RowRing:
+    """The run's rows, of one fixed binary layout, in a ring in a mapped file: written by the
+    child with no system call per row, taken by the supervisor whenever it looks (and once
+    more after the child ended, however it ended). One writer, one reader: the writer
+    publishes a row by advancing the count of rows written after writing it, and waits while
+    the ring is full; the reader frees room by advancing the count of rows read."""
+
+    _COUNTS = struct.Struct("<QQ")   # rows written, rows read
+    _WRITTEN = struct.Struct("<Q")
+
+    def __init__(self, path: Path, create: bool = False):
+        with open(path, "w+b" if create else "r+b") as file:
+            if create:
+                file.truncate(RING_BYTES)
+            self._map = mmap.mmap(file.fileno(), RING_BYTES)
+        self._row = None
+        self._capacity = 0
+        self._written = 0    # the writer's own count
+        self._room_seen = 0  # the writer's last look at the reader's count
+
+    def set_layout(self, layout: str) -> None:
+        self._row = struct.Struct(layout)
+        self._capacity = (RING_BYTES - self._COUNTS.size) // self._row.size
+
+    def _offset(self, index: int) -> int:
+        return self._COUNTS.size + (index % self._capacity) * self._row.size
+
+    def put(self, values) -> None:
+        """Write one row (the writer's side)."""
+        while self._written - self._room_seen >= self._capacity:
+            self._room_seen = self._COUNTS.unpack_from(self._map)[1]
+            if self._written - self._room_seen >= self._capacity:
+                time.sleep(0.001)   # the reader is behind: wait for room
+        self._row.pack_into(self._map, self._offset(self._written), *values)
+        self._written += 1
+        self._WRITTEN.pack_into(self._map, 0, self._written)
+
+    def take(self) -> list[tuple]:
+        """Every row written since the last take (the reader's side)."""
+        if self._row is None:
+            return []
+        written, read = self._COUNTS.unpack_from(self._map)
+        rows = [self._row.unpack_from(self._map, self._offset(i)) for i in range(read, written)]
+        self._COUNTS.pack_into(self._map, 0, written, written)
+        return rows
+
+    def close(self) -> None:
+        self._map.close()
+
+
 class Outcome(NamedTuple):
     """How the child's run ended."""
     failure: OrchestratorError | None   # None: it reached the stop time
-    path: Path | None                   # the results file, under the name it deserves
+    path: Path | None                   # the results file (the sink's), under its due name
 
 
 class _Child:
     """The child process, its pipes and its call record."""
 
-    def __init__(self, record_path: Path):
+    def __init__(self, record_path: Path, ring_path: Path):
         requests_read, requests_write = os.pipe()
         replies_read, replies_write = os.pipe()
         lifeline_read, self.lifeline = os.pipe()
         fds = (requests_read, replies_write, lifeline_read)
         self.record = CallRecord(record_path, create=True)
+        self.ring = RowRing(ring_path, create=True)
         # Signals wait until the child has its handlers (it unblocks them): one that came
         # while it imports would end it with a traceback, not stop it between steps.
         blocked = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
         try:
             self.process = subprocess.Popen(
                 [sys.executable, "-m", "orchestrator.core.run_host", *map(str, fds),
-                 str(record_path)], pass_fds=fds, env=child_environment())
+                 str(record_path), str(ring_path)], pass_fds=fds, env=child_environment())
         except OSError as error:
-            for fd in (*fds, requests_write, replies_read, self.lifeline):
+            for fd in (requests_write, replies_read, self.lifeline):
                 os.close(fd)
             raise SimulationError(f"cannot start the run's process: {error}") from None
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
             for fd in fds:
-                try:
-                    os.close(fd)
-                except OSError:
-                    pass
+                os.close(fd)
         self.requests = Connection(requests_write, readable=False)
         self.replies = Connection(replies_read, writable=False)
 
@@ -156,35 +213,32 @@ class _Child:
         code = end_child(self.process, self.lifeline)
         scratch.remove_of(self.process.pid)
         self.record.close()
+        self.ring.close()
         return code
 
 
-def run_supervised(system, values, settings, folder: Path, *, recording, stale_files=(),
-                   isolated=(), progress=None, stop_request=None,
-                   step_timeout=None) -> Outcome:
-    """Run the master in a child process writing into `folder` (locked by the caller);
-    see the module docstring."""
+def run_supervised(system, values, settings, sink, *, recording, isolated=(), progress=None,
+                   stop_request=None, step_timeout=None) -> Outcome:
+    """Run the master in a child process; the rows it sends are written to `sink` (a
+    results.CsvWriter in a folder the caller has locked, or a MemoryTable) here, while the child
+    computes the next ones. See the module docstring."""
     record_dir = Path(tempfile.mkdtemp(prefix=f"{scratch.PREFIX}record_{os.getpid()}_"))
+    failure = None
     try:
-        child = _Child(record_dir / "call")
+        child = _Child(record_dir / "call", record_dir / "rows")
         try:
-            child.requests.send((system, values, settings, str(folder), recording,
-                                 tuple(stale_files), sorted(isolated)))
-            reply, verdict = _supervise(child, progress, stop_request, step_timeout)
+            child.requests.send((system, values, settings, recording, sorted(isolated)))
+            reply, failure = _supervise(child, sink, progress, stop_request, step_timeout)
             last_call = child.record.read(whole_only=False)
         finally:
             code = child.end()
     finally:
         shutil.rmtree(record_dir, ignore_errors=True)
     if reply is not None:
-        return _outcome_of(reply)
-    partial = folder / results.INCOMPLETE_NAME
-    results.trim_partial_row(partial)
-    path = partial if partial.exists() else None
-    if verdict is not None:
-        return Outcome(SimulationError(verdict[0]) if verdict[1] == 3 else
-                       RunInterrupted(verdict[0]), path)
-    return Outcome(_crash_error(last_call, code), path)
+        failure = _failure_of(reply)
+    elif failure is None:
+        failure = _crash_error(last_call, code)
+    return Outcome(failure, sink.close(complete=failure is None))
 
 
 def _crash_error(call, code: int) -> SimulationError:
@@ -197,41 +251,80 @@ def _crash_error(call, code: int) -> SimulationError:
                            f"({how_it_ended(code)}): the FMU crashed")
 
 
-def _outcome_of(reply) -> Outcome:
-    _, error, path = reply
-    failure = None
-    if error is not None:
-        kind, message, file, element, value = error
-        failure = ERROR_CLASSES.get(kind, SimulationError)(message, file=file, element=element,
-                                                           value=value)
-    return Outcome(failure, None if path is None else Path(path))
+def _failure_of(reply) -> OrchestratorError | None:
+    """The child's own failure, from its last reply ("done", error fields or None)."""
+    error = reply[1]
+    if error is None:
+        return None
+    kind, message, file, element, value = error
+    return ERROR_CLASSES.get(kind, SimulationError)(message, file=file, element=element,
+                                                    value=value)
 
 
-def _supervise(child: _Child, progress, stop_request, step_timeout):
-    """Wait for the child's reply, passing on progress and signals and watching its FMI
-    calls. (reply or None, watchdog verdict or None)."""
+class _Rows:
+    """The child's messages (start, format, progress, done) and its rows (in the ring),
+    written to the sink here."""
+
+    def __init__(self, ring: RowRing, sink, progress):
+        self.ring = ring
+        self.sink = sink
+        self.progress = progress
+
+    def message(self, message):
+        """Handle one message; the child's last reply ("done", ...) when it is one."""
+        kind = message[0]
+        if kind == "start":
+            self.sink.start(*message[1:])
+        elif kind == "format":
+            self.ring.set_layout(message[1])
+        elif kind == "progress":
+            self.drain()
+            if self.progress is not None:
+                self.progress(*message[1:])
+        else:
+            self.drain()
+            return message
+        return None
+
+    def drain(self) -> None:
+        for row in self.ring.take():
+            self.sink.row(row[0], row[1:])
+
+
+def _supervise(child: _Child, sink, progress, stop_request, step_timeout):
+    """Write the child's rows, pass on progress and signals, watch its FMI calls, until its
+    last reply. (reply or None, a failure of this side or None)."""
     forwarded = None   # the signal passed on to the child
+    rows = _Rows(child.ring, sink, progress)
+    watched = 0.0
     while True:
         try:
-            if child.replies.poll(POLL_S):
-                message = child.replies.recv()
-                if message[0] == "progress":
-                    if progress is not None:
-                        progress(*message[1:])
-                    continue
-                return message, None
+            while child.replies.poll(DRAIN_S):
+                reply = rows.message(child.replies.recv())
+                if reply is not None:
+                    return reply, None
+            rows.drain()
         except (EOFError, OSError):
+            rows.drain()
             return None, None   # the child died
         except KeyboardInterrupt:   # no handler of ours (a notebook): pass it on
             forwarded = forwarded or _forward(child, "SIGINT")
             continue
+        except OrchestratorError as error:   # the sink cannot write (a full disk)
+            child.process.kill()
+            return None, error
+        now = time.monotonic()
+        if now - watched < POLL_S:
+            continue
+        watched = now
         asked = getattr(stop_request, "signal_name", None)
         if asked and not forwarded:
             forwarded = _forward(child, asked)
         verdict = expiry(child.record.call, step_timeout, forwarded)
         if verdict is not None:
             child.process.kill()
-            return None, verdict
+            rows.drain()
+            return None, (SimulationError if verdict[1] == 3 else RunInterrupted)(verdict[0])
 
 
 def _forward(child: _Child, signal_name: str) -> str:
