@@ -50,14 +50,30 @@ COMPILER = "gcc"
 COMPILE_FLAGS = ("-std=c99", "-pedantic", "-O2", "-fPIC", "-shared", "-fvisibility=hidden",
                  "-ffp-contract=off", "-Wall", "-Wextra", "-Werror")
 LINK_FLAGS = ("-lm",)
+# The FMI glue every C block shares (fmus/c_common/): the version-neutral core and the FMI 2.0
+# API, compiled with the block's model; its headers are packed with the sources.
+SHARED_FOLDER = "c_common"
+SHARED_SOURCES = ("fmu_instance.c", "fmi2_glue.c")
 _C_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*$")
 _CAUSALITIES = ("parameter", "input", "output", "local")
 _VARIABILITIES = ("fixed", "tunable", "continuous", "discrete")
 
 
 def is_c_block(folder: Path) -> bool:
-    """A folder with C sources and no pythonfmu adapter script."""
-    return folder.is_dir() and bool(list(folder.glob("*.c"))) and not list(folder.glob("*fmu.py"))
+    """A folder with C sources and no pythonfmu adapter script (not the shared glue)."""
+    return folder.is_dir() and folder.name != SHARED_FOLDER \
+        and bool(list(folder.glob("*.c"))) and not list(folder.glob("*fmu.py"))
+
+
+def compiled_sources(config: dict) -> list[str]:
+    """The C files of the FMU: the block's model, then the shared glue."""
+    return [*config["sources"], *SHARED_SOURCES]
+
+
+def shared_files(folder: Path) -> list[Path]:
+    """The shared glue's files a block is built with (its .c files and every header)."""
+    shared = folder.parent / SHARED_FOLDER
+    return [*(shared / name for name in SHARED_SOURCES), *sorted(shared.glob("*.h"))]
 
 
 def block_folders(root: Path) -> list[Path]:
@@ -107,12 +123,36 @@ def source_files(folder: Path) -> list[Path]:
     _prefix, _script, helpers = fmubuild.block_files(interface_folder(folder, config))
     own = sorted(p for p in folder.iterdir() if p.is_file() and p.suffix in (".c", ".h"))
     readme = [folder / "README.md"] if (folder / "README.md").exists() else []
-    return [folder / CONFIG_NAME, *own, *readme, *helpers, Path(__file__),
+    return [folder / CONFIG_NAME, *own, *shared_files(folder), *readme, *helpers, Path(__file__),
             Path(fmubuild.__file__)]
 
 
 def _xml_value(value) -> str:
     return ("true" if value else "false") if isinstance(value, bool) else str(value)
+
+
+_TYPES = ("Real", "Integer", "Boolean", "String")
+
+
+def _start_text(row) -> str:
+    """The start attribute of a table row, as FMI writes its type."""
+    if row.type == "Real":
+        return repr(float(row.start))
+    if row.type == "Integer":
+        return str(int(row.start))
+    if row.type == "Boolean":
+        return "true" if row.start else "false"
+    return str(row.start)
+
+
+def _check_row(folder: Path, row) -> None:
+    if row.type not in _TYPES:
+        raise OrchestratorError("a C block supports Real, Integer, Boolean and String variables",
+                                file=folder / CONFIG_NAME, element=row.name, value=row.type)
+    if not _C_NAME.match(row.name) or row.causality not in _CAUSALITIES \
+            or row.variability not in _VARIABILITIES:
+        raise OrchestratorError("variable not representable in C", file=folder,
+                                element=row.name, value=(row.causality, row.variability))
 
 
 def model_description(folder: Path, config: dict, interface) -> ET.Element:
@@ -128,7 +168,7 @@ def model_description(folder: Path, config: dict, interface) -> ET.Element:
     for key, value in config["capabilities"].items():
         cosim.set(key, _xml_value(value))
     files = ET.SubElement(cosim, "SourceFiles")
-    for name in config["sources"]:
+    for name in compiled_sources(config):
         ET.SubElement(files, "File", name=name)
     categories = config.get("log_categories", {})
     if categories:
@@ -137,50 +177,70 @@ def model_description(folder: Path, config: dict, interface) -> ET.Element:
             ET.SubElement(node, "Category", name=name, description=text)
     variables = ET.SubElement(root, "ModelVariables")
     for vr, row in enumerate(interface.VARIABLES):
-        name, vtype, causality, variability = row.name, row.type, row.causality, row.variability
-        if vtype != "Real":
-            raise OrchestratorError("a C block supports Real variables only",
-                                    file=folder / CONFIG_NAME, element=name, value=vtype)
-        if not _C_NAME.match(name) or causality not in _CAUSALITIES \
-                or variability not in _VARIABILITIES:
-            raise OrchestratorError("variable not representable in C", file=folder,
-                                    element=name, value=(causality, variability))
-        sv = ET.SubElement(variables, "ScalarVariable", name=name, valueReference=str(vr),
-                           causality=causality, variability=variability)
-        typed = ET.SubElement(sv, vtype)
-        if causality in ("parameter", "input"):  # the others are calculated
-            typed.set("start", repr(float(row.start)))
+        _check_row(folder, row)
+        sv = ET.SubElement(variables, "ScalarVariable", name=row.name, valueReference=str(vr),
+                           causality=row.causality, variability=row.variability)
+        typed = ET.SubElement(sv, row.type)
+        if row.causality in ("parameter", "input"):  # the others are calculated
+            typed.set("start", _start_text(row))
     ET.SubElement(root, "ModelStructure")
     return fmubuild.complete_model_description(ET.tostring(root), interface)
 
 
+def _c_string(text: str) -> str:
+    """A C string literal of `text` (UTF-8; octal escapes for anything not printable ASCII)."""
+    body = "".join(ch if 32 <= ord(ch) < 127 and ch not in '"\\?' else
+                   "".join(f"\\{byte:03o}" for byte in ch.encode()) for ch in text)
+    return f'"{body}"'
+
+
+def _header_row(row, string_slot: int) -> str:
+    start = float(row.start) if row.type != "String" else 0.0
+    text = _c_string(str(row.start)) if row.type == "String" else '""'
+    return (f'    {{"{row.name}", FMU_TYPE_{row.type.upper()}, '
+            f'FMU_CAUSALITY_{row.causality.upper()}, FMU_VARIABILITY_{row.variability.upper()}, '
+            f'{start!r}, {text}, {string_slot}}},')
+
+
 def interface_header(model_identifier: str, guid: str, interface, origin: str) -> str:
-    """The C header of the interface: GUID, value references and the variable table."""
+    """The C header of the interface (fmu_interface.h): GUID, value references and the
+    variable table that fmus/c_common/fmu_model.h and the model read."""
     rows = interface.VARIABLES
-    guard = f"{model_identifier.upper()}_INTERFACE_H"
+    guard = "FMU_INTERFACE_H"
     count = {c: sum(row.causality == c for row in rows) for c in _CAUSALITIES}
+    typed = {t: sum(row.type == t for row in rows) for t in _TYPES}
+    slots, table = 0, []
+    for row in rows:
+        table.append(_header_row(row, slots if row.type == "String" else -1))
+        slots += row.type == "String"
     lines = [
-        f"/* {model_identifier}_interface.h: generated by orchestrator/builder/cbuild.py from",
-        f"   {origin}. Do not edit: edit the table and rebuild. */",
+        f"/* fmu_interface.h of {model_identifier}: generated by orchestrator/builder/cbuild.py",
+        f"   from {origin}. Do not edit: edit the table and rebuild. */",
         f"#ifndef {guard}", f"#define {guard}", "",
         f'#define FMU_MODEL_IDENTIFIER "{model_identifier}"',
         f'#define FMU_GUID "{guid}"',
         f"#define FMU_VARIABLE_COUNT {len(rows)}",
-        *(f"#define FMU_{c.upper()}_COUNT {count[c]}" for c in _CAUSALITIES), "",
+        *(f"#define FMU_{c.upper()}_COUNT {count[c]}" for c in _CAUSALITIES),
+        *(f"#define FMU_{t.upper()}_COUNT {typed[t]}" for t in _TYPES),
+        "/* at least one slot: C has no empty arrays */",
+        f"#define FMU_STRING_SLOTS {max(1, typed['String'])}", "",
+        "enum { " + ", ".join(f"FMU_TYPE_{t.upper()}" for t in _TYPES) + " };",
         "enum { " + ", ".join(f"FMU_CAUSALITY_{c.upper()}" for c in _CAUSALITIES) + " };",
         "enum { " + ", ".join(f"FMU_VARIABILITY_{v.upper()}" for v in _VARIABILITIES) + " };",
         "", "/* value references: the index in the table */", "enum {",
         *(f"    VR_{row.name} = {vr}," for vr, row in enumerate(rows)), "};", "",
         "typedef struct {",
         "    const char *name;",
+        "    int type;         /* FMU_TYPE_* */",
         "    int causality;    /* FMU_CAUSALITY_* */",
         "    int variability;  /* FMU_VARIABILITY_* */",
-        "    double start;     /* the table's start value (the model's default) */",
+        "    double start;     /* the table's start value (the model's default); Integer and",
+        "                         Boolean as exact doubles, 0 for a String */",
+        "    const char *start_string;  /* a String's start value, else \"\" */",
+        "    int string_slot;  /* a String's index in FmuValues.strings, else -1 */",
         "} FmuVariable;", "",
         "static const FmuVariable FMU_VARIABLES[FMU_VARIABLE_COUNT] = {",
-        *(f'    {{"{row.name}", FMU_CAUSALITY_{row.causality.upper()}, '
-          f'FMU_VARIABILITY_{row.variability.upper()}, {float(row.start)!r}}},' for row in rows),
-        "};", "", f"#endif /* {guard} */", ""]
+        *table, "};", "", f"#endif /* {guard} */", ""]
     return "\n".join(lines)
 
 
@@ -213,6 +273,7 @@ def build_fmu(folder: Path, destination: Path) -> Path:
     ET.indent(description)
     headers = sorted(p.name for p in folder.glob("*.h"))
     sources = {name: (folder / name).read_bytes() for name in [*config["sources"], *headers]}
+    sources.update((path.name, path.read_bytes()) for path in shared_files(folder))
     digest = hashlib.sha256(ET.tostring(description))
     for name in sorted(sources):
         digest.update(name.encode() + b"\0" + sources[name])
@@ -221,7 +282,7 @@ def build_fmu(folder: Path, destination: Path) -> Path:
     description.set("guid", guid)
     origin = f"fmus/{table_folder.name}/{fmubuild.block_files(table_folder)[0]}interface.py"
     header = interface_header(model_identifier, guid, interface, origin)
-    sources[f"{model_identifier}_interface.h"] = header.encode()
+    sources["fmu_interface.h"] = header.encode()
 
     with tempfile.TemporaryDirectory(prefix="auh_cbuild_") as temp:
         stage = Path(temp)
@@ -229,7 +290,7 @@ def build_fmu(folder: Path, destination: Path) -> Path:
         for name, data in sources.items():
             (stage / "sources" / name).write_bytes(data)
         binary = stage / "binaries" / PLATFORM / f"{model_identifier}.so"
-        _compile(stage / "sources", binary, list(config["sources"]), folder)
+        _compile(stage / "sources", binary, compiled_sources(config), folder)
         entries = {f"sources/{name}": data for name, data in sources.items()}
         entries[f"binaries/{PLATFORM}/{binary.name}"] = binary.read_bytes()
     if (folder / "README.md").exists():

@@ -85,7 +85,9 @@ def test_same_contract_as_the_python_plant(built, fmu):
     assert cs.modelIdentifier == "vehicle_c"
     assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
     assert not cs.canNotUseMemoryManagementFunctions and not cs.needsExecutionTool
-    assert c_plant.buildConfigurations[0].sourceFileSets[0].sourceFiles == ["vehicle_c.c"]
+    # the model, then the FMI glue shared by every C block (fmus/c_common/)
+    assert c_plant.buildConfigurations[0].sourceFileSets[0].sourceFiles == \
+        ["vehicle_c.c", *cbuild.SHARED_SOURCES]
 
 
 def _api_of_the_standard_header():
@@ -146,13 +148,15 @@ def test_building_twice_gives_the_same_bytes_and_the_guid_is_compiled_in(tmp_pat
         hashlib.sha256(second.read_bytes()).digest()
     with zipfile.ZipFile(first) as archive:
         names = archive.namelist()
-        header = archive.read("sources/vehicle_c_interface.h").decode()
+        header = archive.read("sources/fmu_interface.h").decode()
         binary = archive.read("binaries/linux64/vehicle_c.so")
         dates = {info.date_time for info in archive.infolist()}
     assert names == sorted(names) and dates == {(1980, 1, 1, 0, 0, 0)}
+    shared = {f"sources/{path.name}" for path in (ROOT / "fmus" / "c_common").iterdir()
+              if path.suffix == ".h" or path.name in cbuild.SHARED_SOURCES}
     assert set(names) == {"modelDescription.xml", "binaries/linux64/vehicle_c.so",
-                          "sources/vehicle_c.c", "sources/vehicle_c_interface.h",
-                          "documentation/README.md"}
+                          "sources/vehicle_c.c", "sources/fmu_interface.h",
+                          "documentation/README.md", *shared}
     guid = read_model_description(str(first)).guid
     assert f'#define FMU_GUID "{guid}"' in header
     assert guid.encode() in binary

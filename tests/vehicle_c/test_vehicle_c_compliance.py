@@ -179,10 +179,10 @@ WRONG_CALLS = {
         "stepping", lambda i: i.raw("fmi2GetReal", _refs(10_000), 1, _one_real(0.0)), "10000"),
     "an Integer variable": (
         "stepping", lambda i: i.raw("fmi2GetInteger", _refs(0), 1,
-                                    (ctypes.c_int * 1)(0)), "Real variables only"),
+                                    (ctypes.c_int * 1)(0)), "no Integer variable"),
     "a String variable": (
         "instantiated", lambda i: i.raw("fmi2SetString", _refs(3), 1,
-                                        (ctypes.c_char_p * 1)(b"x")), "Real variables only"),
+                                        (ctypes.c_char_p * 1)(b"x")), "no String variable"),
     "cancelStep with no step pending": (
         "stepping", lambda i: i.raw("fmi2CancelStep"), "fmi2CancelStep"),
     "directional derivatives": (
@@ -275,14 +275,14 @@ def test_instantiation_checks_the_guid_and_the_fmu_type(fmu):
 
 def test_memory_comes_from_the_host_and_goes_back_to_it(fmu):
     instance = Instance(fmu, "c")
-    assert len(instance.allocated) == 2  # the instance and its name
+    assert len(instance.allocated) == 4  # the instance, its name, its callbacks, the workspace
     instance.start({}, INPUTS)
     first = instance.slave.getFMUstate()
     second = instance.slave.getFMUstate()
-    assert len(instance.allocated) == 4
+    assert len(instance.allocated) == 6
     instance.slave.freeFMUstate(first)
     instance.slave.freeFMUstate(second)
-    assert len(instance.allocated) == 2
+    assert len(instance.allocated) == 4
     instance.free()
     assert instance.allocated == {}
 
