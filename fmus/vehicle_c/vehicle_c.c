@@ -32,6 +32,7 @@
 #include <stdio.h>
 
 #include "fmu_instance.h"
+#include "fmu_math.h"
 #include "fmu_model.h"
 
 COMPILE_TIME_CHECK(interface_has_22_parameters, FMU_PARAMETER_COUNT == 22);
@@ -209,7 +210,7 @@ static void update_outputs(double *v)
     current_in_body(v[VR_current_speed], v[VR_current_direction], psi_unwrapped, &u_c, &v_c);
     u = v[VR_state_u_r] + u_c;
     v_over_ground = v[VR_state_v_r] + v_c;
-    speed = hypot(u, v_over_ground);
+    speed = fmu_hypot(u, v_over_ground);
     sideslip = speed > 0.0 ? wrap_to_pi(atan2(v_over_ground, u)) : 0.0; /* atan2(-0.0, -1) = -pi */
     v[VR_x] = v[VR_state_x];
     v[VR_y] = v[VR_state_y];
@@ -224,7 +225,7 @@ static void update_outputs(double *v)
     v[VR_u_r] = v[VR_state_u_r];
     v[VR_v_r] = v[VR_state_v_r];
     v[VR_w_r] = v[VR_state_w_r];
-    v[VR_U_r] = hypot(v[VR_state_u_r], v[VR_state_v_r]);
+    v[VR_U_r] = fmu_hypot(v[VR_state_u_r], v[VR_state_v_r]);
     v[VR_chi] = wrap_to_pi(psi_unwrapped + sideslip);
 }
 

@@ -17,10 +17,12 @@ The build:
    ModelStructure exactly as for the pythonfmu blocks;
 2. derives the GUID from that description and the C sources (a hash, so that building twice
    gives the same bytes);
-3. writes `<modelIdentifier>_interface.h` from the table: the GUID, a `VR_<name>` constant per
-   variable and the table `FMU_VARIABLES` (name, causality, variability, start value);
-4. compiles with gcc (C99, -Wall -Wextra -Werror) against the FMI 2.0 headers shipped by
-   fmpy into binaries/linux64/<modelIdentifier>.so;
+3. writes `fmu_interface.h` from the table: the GUID, a `VR_<name>` constant per variable and
+   the table `FMU_VARIABLES` (name, type, causality, variability, start value; Real, Integer,
+   Boolean and String variables);
+4. compiles the block's model with the FMI glue shared by every C block (fmus/c_common/,
+   SHARED_SOURCES) with gcc (C99, -Wall -Wextra -Werror) against the FMI 2.0 headers shipped
+   by fmpy into binaries/linux64/<modelIdentifier>.so;
 5. packs modelDescription.xml, binaries/, sources/ (the C files and the generated header) and
    documentation/README.md with sorted entries and fixed dates, like fmubuild's archives.
 
@@ -53,7 +55,7 @@ LINK_FLAGS = ("-lm",)
 # The FMI glue every C block shares (fmus/c_common/): the version-neutral core and the FMI 2.0
 # API, compiled with the block's model; its headers are packed with the sources.
 SHARED_FOLDER = "c_common"
-SHARED_SOURCES = ("fmu_instance.c", "fmi2_glue.c")
+SHARED_SOURCES = ("fmu_instance.c", "fmu_math.c", "fmi2_glue.c")
 _C_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*$")
 _CAUSALITIES = ("parameter", "input", "output", "local")
 _VARIABILITIES = ("fixed", "tunable", "continuous", "discrete")

@@ -13,7 +13,7 @@ import auh_vehicle_model as python_plant
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: fmi_driver
 from fmi_driver import FMI2_DISCARD, FMI2_ERROR, FMI2_OK, Instance  # noqa: E402
 
-TOLERANCE = 1e-6  # the agreement criterion; measured: 1.1e-16 (U, U_r), states exact
+TOLERANCE = 1e-6  # the agreement criterion; measured: 0 (every output and state identical)
 
 
 @pytest.fixture(scope="module")
