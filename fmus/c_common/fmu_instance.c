@@ -29,6 +29,10 @@
 /* More sub-steps than a model allows are refused by the model; messages longer than this
  * are cut (a path of 4095 characters fits in no log line anyway). */
 
+/* The value reference after the table's: the independent variable time [s] (FMI 3.0 declares
+ * it), which can be got, not set. */
+#define TIME_REFERENCE ((unsigned)FMU_VARIABLE_COUNT)
+
 #define IN(mode) (1u << (mode))
 #define GET_MODES (IN(MODE_INITIALIZATION) | IN(MODE_STEP_COMPLETE) | IN(MODE_STEP_FAILED) \
                    | IN(MODE_TERMINATED) | IN(MODE_ERROR))
@@ -255,7 +259,7 @@ static void refresh_initial_values(Instance *inst)
 }
 
 static int known_references(Instance *inst, int type, const unsigned vr[], size_t count,
-                            const void *array, const char *function)
+                            const void *array, int getting, const char *function)
 {
     size_t i;
     if (count > 0 && (!vr || !array)) {
@@ -264,6 +268,8 @@ static int known_references(Instance *inst, int type, const unsigned vr[], size_
         return 0;
     }
     for (i = 0; i < count; ++i) {
+        if (vr[i] == TIME_REFERENCE && type == FMU_TYPE_REAL && getting)
+            continue;
         if (vr[i] >= FMU_VARIABLE_COUNT || FMU_VARIABLES[vr[i]].type != type) {
             fmu_fail(inst, "%s: %s: no %s variable has the value reference %u",
                      inst->instance_name, function, TYPE_NAMES[type], vr[i]);
@@ -325,12 +331,13 @@ int fmu_get_numbers(Instance *inst, int type, const unsigned vr[], size_t count,
 {
     size_t i;
     if (!allowed(inst, GET_MODES, function)
-        || !known_references(inst, type, vr, count, array, function))
+        || !known_references(inst, type, vr, count, array, 1, function))
         return FMU_ERROR;
     if (inst->now.mode == MODE_INITIALIZATION)
         refresh_initial_values(inst);
     for (i = 0; i < count; ++i)
-        write(array, i, inst->now.variables.values[vr[i]]);
+        write(array, i, vr[i] == TIME_REFERENCE ? inst->now.time
+                                                : inst->now.variables.values[vr[i]]);
     return FMU_OK;
 }
 
@@ -342,7 +349,7 @@ int fmu_set_numbers(Instance *inst, int type, const unsigned vr[], size_t count,
     size_t i;
     int status = FMU_OK;
     if (!allowed(inst, SET_MODES, function)
-        || !known_references(inst, type, vr, count, array, function))
+        || !known_references(inst, type, vr, count, array, 0, function))
         return FMU_ERROR;
     candidate = (Snapshot *)inst->host.allocate(inst->host.host, 1, sizeof *candidate);
     if (!candidate)
@@ -363,7 +370,7 @@ int fmu_get_strings(Instance *inst, const unsigned vr[], size_t count, const cha
 {
     size_t i;
     if (!allowed(inst, GET_MODES, function)
-        || !known_references(inst, FMU_TYPE_STRING, vr, count, values, function))
+        || !known_references(inst, FMU_TYPE_STRING, vr, count, values, 0, function))
         return FMU_ERROR;
     for (i = 0; i < count; ++i)  /* valid until the next call that changes the instance */
         values[i] = inst->now.variables.strings[FMU_VARIABLES[vr[i]].string_slot];
@@ -377,7 +384,7 @@ int fmu_set_strings(Instance *inst, const unsigned vr[], size_t count,
     size_t i;
     int status = FMU_OK;
     if (!allowed(inst, SET_MODES, function)
-        || !known_references(inst, FMU_TYPE_STRING, vr, count, values, function))
+        || !known_references(inst, FMU_TYPE_STRING, vr, count, values, 0, function))
         return FMU_ERROR;
     for (i = 0; i < count; ++i) {
         size_t length = values[i] ? strlen(values[i]) : 0;

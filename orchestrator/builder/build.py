@@ -17,9 +17,12 @@ _SOURCE = re.compile(r'source="resources/([^"/]+\.fmu)"')
 
 
 def fmu_targets(project: Project) -> dict[str, Path]:
-    """FMU name -> block folder (pythonfmu blocks and C blocks)."""
-    folders = [*fmubuild.block_folders(project.fmus_dir), *cbuild.block_folders(project.fmus_dir)]
-    return {f"{folder.name}.fmu": folder for folder in folders}
+    """FMU name -> block folder (pythonfmu blocks; C blocks with their FMI 2.0 and FMI 3.0
+    builds)."""
+    targets = {f"{folder.name}.fmu": folder for folder in fmubuild.block_folders(project.fmus_dir)}
+    for folder in cbuild.block_folders(project.fmus_dir):
+        targets.update((name, folder) for name in cbuild.target_names(folder))
+    return targets
 
 
 def builder(folder: Path):

@@ -38,13 +38,13 @@ import tempfile
 import tomllib
 import uuid
 from pathlib import Path
+from typing import NamedTuple
 from xml.etree import ElementTree as ET
 
-from . import fmubuild
+from . import fmi3description, fmubuild
 from ..core.errors import OrchestratorError
 
 CONFIG_NAME = "build.toml"
-PLATFORM = "linux64"  # FMI 2.0 binaries folder of the only platform built here
 COMPILER = "gcc"
 # -std=c99 -pedantic: portable C; -Werror: a warning stops the build; -fvisibility=hidden:
 # only the FMI functions (FMI2_Export) are exported; -ffp-contract=off: no fused
@@ -52,10 +52,30 @@ COMPILER = "gcc"
 COMPILE_FLAGS = ("-std=c99", "-pedantic", "-O2", "-fPIC", "-shared", "-fvisibility=hidden",
                  "-ffp-contract=off", "-Wall", "-Wextra", "-Werror")
 LINK_FLAGS = ("-lm",)
-# The FMI glue every C block shares (fmus/c_common/): the version-neutral core and the FMI 2.0
-# API, compiled with the block's model; its headers are packed with the sources.
+# The FMI glue every C block shares (fmus/c_common/): the version-neutral core and the API of
+# one FMI version, compiled with the block's model; its headers are packed with the sources.
 SHARED_FOLDER = "c_common"
-SHARED_SOURCES = ("fmu_instance.c", "fmu_math.c", "fmi2_glue.c")
+SHARED_CORE = ("fmu_instance.c", "fmu_math.c")
+SHARED_SOURCES = (*SHARED_CORE, "fmi2_glue.c")  # of the FMI 2.0 build
+# The FMI 3.0 build of block <name> is the FMU <name>_fmi3.fmu, from the same folder.
+FMI3_SUFFIX = "_fmi3"
+
+
+class Standard(NamedTuple):
+    """What differs between the FMI 2.0 and the FMI 3.0 build of a block."""
+
+    version: str    # fmiVersion
+    platform: str   # the binaries folder of the platform built here (linux, x86-64)
+    glue: str       # the shared file with the standard's API
+    header: str     # the standard's function header (fmpy ships both)
+    token: str      # the modelDescription attribute the binary checks at instantiation
+
+
+STANDARDS = {
+    "2.0": Standard("2.0", "linux64", "fmi2_glue.c", "fmi2Functions.h", "guid"),
+    "3.0": Standard("3.0", "x86_64-linux", "fmi3_glue.c", "fmi3Functions.h",
+                    "instantiationToken"),
+}
 _C_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*$")
 _CAUSALITIES = ("parameter", "input", "output", "local")
 _VARIABILITIES = ("fixed", "tunable", "continuous", "discrete")
@@ -67,15 +87,26 @@ def is_c_block(folder: Path) -> bool:
         and bool(list(folder.glob("*.c"))) and not list(folder.glob("*fmu.py"))
 
 
-def compiled_sources(config: dict) -> list[str]:
+def target_names(folder: Path) -> list[str]:
+    """The FMUs of a C block: its FMI 2.0 and its FMI 3.0 build."""
+    return [f"{folder.name}.fmu", f"{folder.name}{FMI3_SUFFIX}.fmu"]
+
+
+def standard_of(destination: Path) -> Standard:
+    """The standard a destination name asks for: FMI 3.0 for <name>_fmi3.fmu, else 2.0."""
+    return STANDARDS["3.0" if destination.stem.endswith(FMI3_SUFFIX) else "2.0"]
+
+
+def compiled_sources(config: dict, standard: Standard = STANDARDS["2.0"]) -> list[str]:
     """The C files of the FMU: the block's model, then the shared glue."""
-    return [*config["sources"], *SHARED_SOURCES]
+    return [*config["sources"], *SHARED_CORE, standard.glue]
 
 
-def shared_files(folder: Path) -> list[Path]:
+def shared_files(folder: Path, standards=tuple(STANDARDS.values())) -> list[Path]:
     """The shared glue's files a block is built with (its .c files and every header)."""
     shared = folder.parent / SHARED_FOLDER
-    return [*(shared / name for name in SHARED_SOURCES), *sorted(shared.glob("*.h"))]
+    return [*(shared / name for name in SHARED_CORE),
+            *(shared / standard.glue for standard in standards), *sorted(shared.glob("*.h"))]
 
 
 def block_folders(root: Path) -> list[Path]:
@@ -83,13 +114,13 @@ def block_folders(root: Path) -> list[Path]:
     return sorted(p for p in root.iterdir() if is_c_block(p))
 
 
-def fmi2_header_folder() -> Path:
-    """The folder of fmi2Functions.h, fmi2FunctionTypes.h, fmi2TypesPlatform.h (fmpy's)."""
+def fmi2_header_folder(header: str = "fmi2Functions.h") -> Path:
+    """The folder of the FMI 2.0 (and 3.0) headers fmpy ships."""
     import fmpy
 
     folder = Path(fmpy.__file__).parent / "c-code"
-    if not (folder / "fmi2Functions.h").exists():
-        raise OrchestratorError("fmpy ships no FMI 2.0 headers here", file=folder)
+    if not (folder / header).exists():
+        raise OrchestratorError(f"fmpy ships no {header} here", file=folder)
     return folder
 
 
@@ -246,9 +277,10 @@ def interface_header(model_identifier: str, guid: str, interface, origin: str) -
     return "\n".join(lines)
 
 
-def _compile(sources_dir: Path, binary: Path, sources: list[str], folder: Path) -> None:
+def _compile(sources_dir: Path, binary: Path, sources: list[str], folder: Path,
+             standard: Standard) -> None:
     binary.parent.mkdir(parents=True, exist_ok=True)
-    command = [COMPILER, *COMPILE_FLAGS, f"-I{fmi2_header_folder()}", "-I.", "-o",
+    command = [COMPILER, *COMPILE_FLAGS, f"-I{fmi2_header_folder(standard.header)}", "-I.", "-o",
                str(Path("..") / binary.relative_to(sources_dir.parent)), *sources,
                *LINK_FLAGS]
     try:
@@ -262,8 +294,18 @@ def _compile(sources_dir: Path, binary: Path, sources: list[str], folder: Path) 
                                 f"{(run.stderr or run.stdout).strip()[-3000:]}", file=folder)
 
 
+def _description(folder: Path, config: dict, interface, standard: Standard) -> ET.Element:
+    description = model_description(folder, config, interface)
+    if standard.version == "3.0":
+        description = fmi3description.model_description(description)
+    ET.indent(description)
+    return description
+
+
 def build_fmu(folder: Path, destination: Path) -> Path:
-    """Build the source FMU of one C block folder into `destination` (a .fmu path)."""
+    """Build the source FMU of one C block folder into `destination` (a .fmu path; the FMI 3.0
+    build for a name ending in _fmi3.fmu, else the FMI 2.0 one)."""
+    standard = standard_of(destination)
     config = read_config(folder)
     table_folder = interface_folder(folder, config)
     interface = fmubuild.load_interface(table_folder)
@@ -271,17 +313,19 @@ def build_fmu(folder: Path, destination: Path) -> Path:
     if not _C_NAME.match(model_identifier):
         raise OrchestratorError("the folder name is the modelIdentifier: it must be a C name",
                                 file=folder)
-    description = model_description(folder, config, interface)
-    ET.indent(description)
+    description = _description(folder, config, interface, standard)
     headers = sorted(p.name for p in folder.glob("*.h"))
     sources = {name: (folder / name).read_bytes() for name in [*config["sources"], *headers]}
-    sources.update((path.name, path.read_bytes()) for path in shared_files(folder))
+    sources.update((path.name, path.read_bytes()) for path in shared_files(folder, [standard]))
+    if standard.version == "3.0":
+        sources["buildDescription.xml"] = fmi3description.build_description(
+            model_identifier, compiled_sources(config, standard))
     digest = hashlib.sha256(ET.tostring(description))
     for name in sorted(sources):
         digest.update(name.encode() + b"\0" + sources[name])
     digest.update(" ".join(COMPILE_FLAGS + LINK_FLAGS).encode())
     guid = "{%s}" % uuid.UUID(bytes=digest.digest()[:16])
-    description.set("guid", guid)
+    description.set(standard.token, guid)
     origin = f"fmus/{table_folder.name}/{fmubuild.block_files(table_folder)[0]}interface.py"
     header = interface_header(model_identifier, guid, interface, origin)
     sources["fmu_interface.h"] = header.encode()
@@ -291,10 +335,11 @@ def build_fmu(folder: Path, destination: Path) -> Path:
         (stage / "sources").mkdir()
         for name, data in sources.items():
             (stage / "sources" / name).write_bytes(data)
-        binary = stage / "binaries" / PLATFORM / f"{model_identifier}.so"
-        _compile(stage / "sources", binary, compiled_sources(config), folder)
+        binary = stage / "binaries" / standard.platform / f"{model_identifier}.so"
+        _compile(stage / "sources", binary, compiled_sources(config, standard), folder,
+                 standard)
         entries = {f"sources/{name}": data for name, data in sources.items()}
-        entries[f"binaries/{PLATFORM}/{binary.name}"] = binary.read_bytes()
+        entries[f"binaries/{standard.platform}/{binary.name}"] = binary.read_bytes()
     if (folder / "README.md").exists():
         entries["documentation/README.md"] = (folder / "README.md").read_bytes()
     buffer = io.BytesIO()
@@ -302,5 +347,3 @@ def build_fmu(folder: Path, destination: Path) -> Path:
     entries["modelDescription.xml"] = buffer.getvalue() + b"\n"
     fmubuild.write_zip(entries, destination)
     return destination
-
-
