@@ -121,14 +121,15 @@ class Instance:
         shutil.rmtree(self.unzipped, ignore_errors=True)
 
 
-def fmutool_check(fmu) -> str:
+def fmutool_check(fmu, fmi_version="2.0") -> str:
     """fmutool's (fmu-manipulation-toolbox) -check of an FMU: asserts that it ran and found the
-    FMU compliant with FMI 2.0 with no semantic error; returns its output."""
+    FMU compliant with its FMI version (2.0 or 3.0) with no semantic error; returns its
+    output."""
     # fmutool sits beside this interpreter, on PATH or not
     fmutool = shutil.which("fmutool") or str(Path(sys.executable).with_name("fmutool"))
     run = subprocess.run([fmutool, "-input", str(fmu), "-check"], capture_output=True,
                          text=True, timeout=120)
     text = run.stdout + run.stderr
     assert run.returncode == 0, text
-    assert "compliant with FMI-2.0" in text and "No semantic error" in text, text
+    assert f"compliant with FMI-{fmi_version}" in text and "No semantic error" in text, text
     return text

@@ -13,6 +13,7 @@ Values: the variable exists with causality parameter or input (and is not consta
 value coerces (`parameters.coerce_value`). Inputs no connection feeds are warnings, not errors.
 """
 from .errors import OrchestratorError, ParameterError, SspError
+from .fmi_versions import SUPPORTED_VERSIONS
 from .modeldescription import model_description, pythonfmu_modules, variable_unit
 from .parameters import coerce_value, did_you_mean
 from .system import ParameterValue, System
@@ -69,7 +70,7 @@ def _check(system: System, values: list[ParameterValue], findings: Findings) -> 
 
 def _readable_descriptions(system: System, findings: Findings) -> dict:
     """component -> the modelDescription of its FMU, for the FMUs this master can run (FMI 2.0
-    co-simulation); an FMU that is not is an error of its own."""
+    and FMI 3.0 co-simulation); an FMU that is not is an error of its own."""
     descriptions = {}
     for component in system.components.values():
         label = f"{system.archive}/{component.source}"
@@ -78,8 +79,8 @@ def _readable_descriptions(system: System, findings: Findings) -> dict:
         except OrchestratorError as error:
             findings.error(error)
             continue
-        if md.fmiVersion != "2.0":
-            findings.error(SspError("only FMI 2.0 FMUs are supported", file=label,
+        if md.fmiVersion not in SUPPORTED_VERSIONS:
+            findings.error(SspError("only FMI 2.0 and FMI 3.0 FMUs are supported", file=label,
                                     element=f"component {component.name}",
                                     value=md.fmiVersion))
         elif md.coSimulation is None:

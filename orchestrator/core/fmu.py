@@ -1,4 +1,5 @@
-"""One FMU instance, driven through fmpy's low-level FMU2Slave.
+"""One FMU instance, driven through fmpy's low-level FMU2Slave or FMU3Slave (the differences
+between FMI 2.0 and FMI 3.0 are in core/fmi_versions.py).
 
 Values are got and set in one batched call per FMU, type and step, through ctypes arrays
 prepared once. Every message the FMU logs is kept (with its status), so that a failure can be
@@ -10,29 +11,25 @@ from pathlib import Path
 
 from fmpy import extract
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE,
-                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                       fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real, fmi2ValueReference)
-from fmpy import calloc, free
 
-from . import pythonfmu_exit
+from . import fmi_versions, pythonfmu_exit
 from .errors import SimulationError, SspError
 from .modeldescription import model_description
 
 pythonfmu_exit.install()   # whoever loads FMUs through this module is guarded at exit
 
-STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
-_CTYPES = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}
+STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")  # FMI 2.0 and 3.0
 
 
 class Batch:
-    """The value references of one type, and a ctypes buffer for their values."""
+    """The value references of one type, and a ctypes buffer for their values (the C types
+    of the FMU's FMI version)."""
 
-    def __init__(self, vtype: str, refs: list[int]):
+    def __init__(self, vtype: str, refs: list[int], standard=fmi_versions.Fmi2):
         self.type = vtype
         self.count = len(refs)
-        self.refs = (fmi2ValueReference * self.count)(*refs)
-        self.values = (_CTYPES[vtype] * self.count)()
+        self.refs = (standard.reference_type * self.count)(*refs)
+        self.values = (standard.value_types[vtype] * self.count)()
 
 
 class FmuInstance:
@@ -51,6 +48,7 @@ class FmuInstance:
         except Exception as error:  # a full disk, an unreadable member...
             raise SimulationError(f"cannot read or unpack the FMU: {error}", file=self.label,
                                   element=name) from None
+        self.standard = fmi_versions.standard_of(self.description)
         self.variables = {v.name: v for v in self.description.modelVariables}
         self.messages: list[tuple[str, str]] = []  # (status name, text)
         self._callbacks = None
@@ -65,23 +63,23 @@ class FmuInstance:
             raise SimulationError("the FMU has no co-simulation interface",
                                   file=self.label, element=self.name)
         try:
-            self.slave = FMU2Slave(guid=self.description.guid, unzipDirectory=self._unzipped,
-                                   modelIdentifier=cs.modelIdentifier, instanceName=self.name)
+            self.slave = self.standard.slave(self.description, self._unzipped, self.name)
         except Exception as error:  # fmpy: no binary for this platform, or it does not load
             raise self.failure(f"cannot load the FMU's binary: {error}") from None
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self._callbacks = callbacks  # kept alive as long as the FMU may call it
         try:
-            self.slave.instantiate(loggingOn=True, callbacks=callbacks)
-        except Exception as error:  # fmpy raises a plain Exception when fmi2Instantiate fails
+            # the callbacks are kept alive as long as the FMU may call them
+            self._callbacks = self.standard.instantiate(self.slave, self._log)
+        except Exception as error:  # fmpy raises a plain Exception when instantiation fails
             slave, self.slave = self.slave, None
             slave.freeLibrary()
-            raise self.failure(f"fmi2Instantiate failed: {error}") from None
+            raise self.failure(f"{self.fmi}Instantiate failed: {error}") from None
 
-    def _log(self, _env, _instance, status, _category, message):
+    @property
+    def fmi(self) -> str:
+        """The prefix of the FMU's FMI functions (fmi2, fmi3), for the messages."""
+        return f"fmi{self.standard.version[0]}"
+
+    def _log(self, status, message):
         text = message.decode("utf-8", "replace") if message else ""
         text = " ".join(text.split())  # one line per message: pythonfmu's span several
         self.messages.append((STATUS_NAMES[status] if 0 <= status < 6 else str(status), text))
@@ -135,37 +133,43 @@ class FmuInstance:
         grouped: dict[str, list[str]] = {}
         for name in names:
             grouped.setdefault(self.variables[name].type, []).append(name)
-        return [(Batch(t, [self.variables[n].valueReference for n in group]), group)
-                for t, group in grouped.items()]
+        return [(Batch(t, [self.variables[n].valueReference for n in group], self.standard),
+                 group) for t, group in grouped.items()]
 
     def get(self, batch: Batch, time: float) -> list:
-        function = getattr(self.slave, f"fmi2Get{batch.type}")
-        self.call(f"fmi2Get{batch.type}",
-                  lambda: function(self.slave.component, batch.refs, batch.count, batch.values),
-                  time)
+        function = self.standard.function("Get", batch.type)
+        self.call(function, self.standard.values_call(self.slave, function, batch), time)
         return list(batch.values)
 
     def set(self, batch: Batch, values: list, time: float) -> None:
         for i, value in enumerate(values):
             batch.values[i] = value
-        function = getattr(self.slave, f"fmi2Set{batch.type}")
-        self.call(f"fmi2Set{batch.type}",
-                  lambda: function(self.slave.component, batch.refs, batch.count, batch.values),
-                  time)
+        function = self.standard.function("Set", batch.type)
+        self.call(function, self.standard.values_call(self.slave, function, batch), time)
 
     def set_start_value(self, name: str, value) -> None:
         """Set one parameter or input before initialization (any type, strings included)."""
         variable = self.variables[name]
         if variable.type == "String":
-            self.call(f"fmi2SetString {name}",
-                      lambda: self.slave.setString([variable.valueReference], [str(value)]))
+            self.call(f"{self.fmi}SetString {name}", lambda: self.standard.set_string(
+                self.slave, variable.valueReference, str(value)))
             return
-        batch = Batch(variable.type, [variable.valueReference])
+        batch = Batch(variable.type, [variable.valueReference], self.standard)
         self.set(batch, [value], None)
 
+    def enter_initialization(self, start_time: float, stop_time: float | None) -> None:
+        """FMI 2.0: fmi2SetupExperiment and fmi2EnterInitializationMode; FMI 3.0:
+        fmi3EnterInitializationMode, which takes the start and stop times."""
+        for what, function in self.standard.initialization_calls(self.slave, start_time,
+                                                                 stop_time):
+            self.call(what, function)
+
+    def exit_initialization(self, time: float) -> None:
+        self.call(f"{self.fmi}ExitInitializationMode", self.slave.exitInitializationMode, time)
+
     def do_step(self, time: float, step: float) -> None:
-        self.call("fmi2DoStep", lambda: self.slave.fmi2DoStep(self.slave.component, time,
-                                                                step, 1), time)
+        self.call(f"{self.fmi}DoStep", lambda: self.standard.do_step(self.slave, time, step),
+                  time)
 
 
 def first_non_finite(names: list[str], values: list) -> str | None:

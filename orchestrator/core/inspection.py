@@ -26,7 +26,8 @@ def describe_fmu(fmu) -> dict:
     md = model_description(Path(fmu))
     cs = md.coSimulation
     return {"model_name": md.modelName, "fmi_version": md.fmiVersion,
-            "generation_tool": md.generationTool, "guid": md.guid,
+            # FMI 3.0 calls the GUID the instantiation token
+            "generation_tool": md.generationTool, "guid": md.guid or md.instantiationToken,
             "co_simulation": cs.modelIdentifier if cs is not None else None,
             "description": md.description, "variables": _variables(md)}
 

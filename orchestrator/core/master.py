@@ -255,18 +255,15 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
 
 
 def _initialize(order, instances, wirings, values, settings) -> None:
-    """Parameter values, fmi2SetupExperiment, initialization mode, the propagation passes of
-    the module docstring, fmi2ExitInitializationMode; the outputs are then those at t0."""
+    """Parameter values, the experiment and initialization mode, the propagation passes of
+    the module docstring, the end of initialization; the outputs are then those at t0."""
     for value in values:
         instance = instances[value.component]
         variable = instance.variables[value.variable]
         instance.set_start_value(value.variable, coerce_value(value, variable))
     t0 = settings.start_time
     for name in order:
-        inst = instances[name]
-        inst.call("fmi2SetupExperiment", lambda i=inst: i.slave.setupExperiment(
-            startTime=t0, stopTime=settings.stop_time))
-        inst.call("fmi2EnterInitializationMode", inst.slave.enterInitializationMode)
+        instances[name].enter_initialization(t0, settings.stop_time)
     for name in order:
         wirings[name].read_outputs(t0)
     for _pass in range(len(order) + 1):
@@ -277,8 +274,7 @@ def _initialize(order, instances, wirings, values, settings) -> None:
         if not changed and _pass > 0:
             break
     for name in order:
-        inst = instances[name]
-        inst.call("fmi2ExitInitializationMode", inst.slave.exitInitializationMode, t0)
+        instances[name].exit_initialization(t0)
     for name in order:
         wirings[name].read_outputs(t0)
 

@@ -136,7 +136,22 @@ def _cached_model_description(path: str, mtime_ns: int, size: int):
         raise SspError(f"unreadable {MODEL_DESCRIPTION}: {error}", file=label,
                        element=MODEL_DESCRIPTION) from None
     _check_pythonfmu_resources(fmu_path, md, label)
+    if md.fmiVersion.startswith("3."):
+        _name_types_as_fmi2(md)
     return md
+
+
+# FMI 3.0 type -> the master's name for it (FMI 2.0's); core/fmi_versions.py maps it back.
+_FMI2_TYPE_NAMES = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean",
+                    "String": "String"}
+
+
+def _name_types_as_fmi2(md) -> None:
+    """Give an FMI 3.0 FMU's Float64, Int32, Boolean and String variables the names the
+    master, the SSP checks and the parameter sets use (Real, Integer, Boolean, String); the
+    other FMI 3.0 types keep their names and are refused by the checks."""
+    for variable in md.modelVariables:
+        variable.type = _FMI2_TYPE_NAMES.get(variable.type, variable.type)
 
 
 def model_description(fmu_path: Path, label: str | None = None):

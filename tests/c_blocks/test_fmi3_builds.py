@@ -1,0 +1,106 @@
+"""The FMI 3.0 builds of the C blocks (guidance_c_fmi3.fmu, vehicle_c_fmi3.fmu) and the master
+running them beside FMI 2.0 FMUs: the FMI 3.0 build computes what the FMI 2.0 build of the same
+sources computes, bit for bit, in one system with a pythonfmu FMI 2.0 autopilot; the native
+circle (C guidance, C plant) equals the circle with the same C plant and the Python guidance;
+validate, inspect, parameter sets and overrides work on FMI 3.0 FMUs."""
+import csv
+import sys
+from pathlib import Path
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi3 import FMU3Slave
+from fmpy.validation import validate_fmu
+
+import orchestrator
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: fmi_driver
+from fmi_driver import fmutool_check  # noqa: E402
+
+import auh_guidance_model as python_guidance
+
+TOLERANCE = 1e-12  # circle_native against circle_c; measured: 0 (identical)
+SHORT = {"stop_time": 40.0}  # s: long enough for every block to leave its start values
+
+
+def results(run_dir: Path) -> dict[str, list[float]]:
+    with open(run_dir / "results.csv") as stream:
+        rows = list(csv.reader(stream))
+    return {name: [float(row[i]) for row in rows[1:]] for i, name in enumerate(rows[0])}
+
+
+def run(archive, output, parameter_set=None, **options):
+    orchestrator.simulate(str(archive), parameter_set, output_dir=str(output), make_plots=False,
+                          log=lambda _message: None, **(SHORT | options))
+    return results(output)
+
+
+@pytest.mark.parametrize("name", ["guidance_c_fmi3.fmu", "vehicle_c_fmi3.fmu"])
+def test_the_fmi3_builds_are_valid_fmi3_source_fmus(built, name):
+    fmu = built["fmus"][name]
+    assert validate_fmu(str(fmu)) == []
+    md = read_model_description(str(fmu))
+    assert md.fmiVersion == "3.0" and md.instantiationToken and md.coSimulation is not None
+    assert md.buildConfigurations[0].sourceFileSets[0].sourceFiles[-1] == "fmi3_glue.c"
+    two = read_model_description(str(built["fmus"][name.replace("_fmi3", "")]))
+    fmi2_names = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean", "String": "String"}
+    assert [(v.name, v.valueReference, fmi2_names[v.type], v.causality, v.variability, v.start,
+             v.unit, v.min, v.max, v.description) for v in md.modelVariables
+            if v.causality != "independent"] == \
+        [(v.name, v.valueReference, v.type, v.causality, v.variability, v.start, v.unit, v.min,
+          v.max, v.description) for v in two.modelVariables]
+
+
+@pytest.mark.parametrize("name", ["guidance_c_fmi3.fmu", "vehicle_c_fmi3.fmu"])
+def test_fmutool_finds_the_fmi3_builds_compliant(built, name):
+    fmutool_check(built["fmus"][name], "3.0")
+
+
+def test_the_fmi3_build_equals_the_fmi2_build_bit_for_bit(built, tmp_path):
+    """circle_fmi3 is circle_native with the FMI 3.0 builds: the same numbers in every column,
+    for the default set and for another set with an override."""
+    for parameter_set, overrides in ((None, ()), ("case3", ("guidance.Delta=3",))):
+        fmi2 = run(built["ssp"]["circle_native"], tmp_path / f"native-{parameter_set}",
+                   parameter_set, overrides=list(overrides))
+        fmi3 = run(built["ssp"]["circle_fmi3"], tmp_path / f"fmi3-{parameter_set}",
+                   parameter_set, overrides=list(overrides))
+        assert list(fmi2) == list(fmi3)
+        assert fmi2 == fmi3, parameter_set
+        assert len(fmi2["time"]) == 4001
+
+
+def test_circle_native_equals_the_circle_with_the_same_plant(built, tmp_path):
+    """The C guidance against the Python guidance, each with the C plant and the autopilot."""
+    native = run(built["ssp"]["circle_native"], tmp_path / "native")
+    python = run(built["ssp"]["circle_c"], tmp_path / "circle_c")
+    assert set(native) == set(python)
+    worst = max(abs(a - b) for name in python for a, b in zip(native[name], python[name]))
+    assert worst <= TOLERANCE
+
+
+def test_validate_and_inspect_take_fmi3_fmus(built):
+    assert orchestrator.validate(str(built["ssp"]["circle_fmi3"]), log=lambda _m: None) == []
+    components = orchestrator.inspect(str(built["ssp"]["circle_fmi3"]))["components"]
+    assert components["guidance"] == "resources/guidance_c_fmi3.fmu"
+    info = orchestrator.inspect(str(built["fmus"]["guidance_c_fmi3.fmu"]))
+    assert info["fmi_version"] == "3.0" and info["guid"].startswith("{")
+    assert {row["name"]: row["type"] for row in info["variables"]}["path"] == "String"
+
+
+def test_an_fmi3_instance_refuses_a_bad_path_with_the_python_words(built, tmp_path):
+    fmu = built["fmus"]["guidance_c_fmi3.fmu"]
+    md = read_model_description(str(fmu))
+    log = []
+    slave = FMU3Slave(guid=md.instantiationToken, unzipDirectory=extract(str(fmu), str(tmp_path)),
+                      modelIdentifier="guidance_c", instanceName="g3")
+    slave.instantiate(loggingOn=True,
+                      logMessage=lambda _env, status, _category, text: log.append(text.decode()))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    slave.setString([vr["path"]], ["circle(R=-1, dir=up)"])
+    slave.enterInitializationMode(startTime=0.0)
+    with pytest.raises(Exception):
+        slave.exitInitializationMode()
+    slave.freeInstance()
+    with pytest.raises(ValueError) as error:
+        python_guidance.GuidanceModel({"path": "circle(R=-1, dir=up)"})
+    assert log[-1] == f"g3: cannot initialise: {error.value}"
