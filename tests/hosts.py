@@ -32,12 +32,10 @@ def model_variables(fmu):
     with zipfile.ZipFile(fmu) as archive:
         root = ElementTree.fromstring(archive.read("modelDescription.xml"))
     variables = {}
-    for element in root.iter("ScalarVariable"):
-        typed = next(child for child in element
-                     if child.tag in ("Real", "Integer", "Boolean", "String", "Enumeration"))
+    for element, typed, type_name in _typed_variables(root):
         variables[element.get("name")] = {
             "vr": int(element.get("valueReference")),
-            "type": typed.tag,
+            "type": type_name,
             "causality": element.get("causality", "local"),
             "variability": element.get("variability", "continuous"),
             "start": typed.get("start"),
@@ -46,6 +44,28 @@ def model_variables(fmu):
             "max": float(typed.get("max")) if typed.get("max") is not None else None,
         }
     return variables
+
+
+# FMI 3.0 element -> the FMI 2.0 type name used here
+_FMI3_TYPES = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean", "String": "String"}
+
+
+def _typed_variables(root):
+    """(variable element, element with the start and range, FMI 2.0 type name) of every
+    variable: FMI 2.0 ScalarVariables, or FMI 3.0 Float64, Int32, Boolean, String elements
+    (a String's start is its Start child's value)."""
+    if root.get("fmiVersion", "").startswith("3."):
+        for element in root.find("ModelVariables"):
+            if element.tag in _FMI3_TYPES and element.get("causality") != "independent":
+                start = element.find("Start")
+                if start is not None:
+                    element.set("start", start.get("value"))
+                yield element, element, _FMI3_TYPES[element.tag]
+        return
+    for element in root.iter("ScalarVariable"):
+        typed = next(child for child in element
+                     if child.tag in ("Real", "Integer", "Boolean", "String", "Enumeration"))
+        yield element, typed, typed.tag
 
 
 def names_of(fmu, causality):

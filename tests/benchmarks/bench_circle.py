@@ -8,7 +8,10 @@ run four ways, and each as a ratio to the first, measured in this same run:
      cost of the physics and the guidance themselves);
   2. the orchestrator, Gauss-Seidel (fmpy FMU2Slave, batched get/set);
   3. the orchestrator, Jacobi;
-  4. libcosim (libcosimpy) on the same archive, in a subprocess (its start-up included).
+  4. libcosim (libcosimpy) on the same archive, in a subprocess (its start-up included);
+then the orchestrator (Gauss-Seidel) on the circle with native C blocks: circle_c (C plant),
+circle_native (C guidance and C plant), circle_fmi3 (their FMI 3.0 builds), and the ratio of
+the pythonfmu circle to circle_native.
 Not a test: figures depend on the machine.
 """
 import argparse
@@ -80,12 +83,20 @@ def main() -> None:
                      libcosim_run(archive, args.stop_time)))
     except (subprocess.CalledProcessError, FileNotFoundError) as error:
         print(f"libcosim not run: {error}")
+    for name, label in (("circle_c", "orchestrator, circle_c (C plant)"),
+                        ("circle_native", "orchestrator, circle_native (C guidance + plant)"),
+                        ("circle_fmi3", "orchestrator, circle_fmi3 (their FMI 3.0 builds)")):
+        native = api.ensure_built(ROOT / "ssp" / f"{name}.ssp", log=lambda _m: None)
+        rows.append((label, orchestrator_run(native, args.stop_time, "gauss-seidel")))
     base = rows[0][1]
     steps = round(args.stop_time / 0.01)
     print(f"circle system, {args.stop_time:g} s simulated, {steps} steps of 0.01 s")
-    print(f"{'':44} {'wall [s]':>9} {'us/step':>9} {'x baseline':>11}")
+    print(f"{'':48} {'wall [s]':>9} {'us/step':>9} {'x baseline':>11}")
     for label, seconds in rows:
-        print(f"{label:44} {seconds:9.3f} {1e6 * seconds / steps:9.1f} {seconds / base:11.2f}")
+        print(f"{label:48} {seconds:9.3f} {1e6 * seconds / steps:9.1f} {seconds / base:11.2f}")
+    timings = dict(rows)
+    print(f"pythonfmu circle / circle_native: "
+          f"{timings['orchestrator, Gauss-Seidel'] / timings[rows[-2][0]]:.2f}")
 
 
 if __name__ == "__main__":

@@ -70,3 +70,15 @@ def test_fmpy_compile_rebuilds_the_fmu_from_its_sources(built, name, tmp_path):
     create_zip_archive(str(rebuilt), str(unzipped))
     model = read_model_description(str(fmu)).coSimulation.modelIdentifier
     assert outputs(rebuilt, model) == outputs(fmu, model)
+
+
+def test_the_pythonfmu_guidance_needs_what_the_native_one_does_not(built, tmp_path):
+    """The README's table: guidance.fmu's binary needs the C++ runtime and a Python
+    interpreter in the host process (undefined Py* symbols), and a newer glibc."""
+    binary = binary_of(built["fmus"]["guidance.fmu"], tmp_path)
+    symbols = objdump("-T", str(binary))
+    assert "libstdc++.so.6" in set(re.findall(r"NEEDED\s+(\S+)", objdump("-p", str(binary))))
+    undefined_python = re.findall(r"\*UND\*.*\s(_?Py\w+)$", symbols, flags=re.MULTILINE)
+    assert len(undefined_python) > 10
+    newest = max((int(a), int(b)) for a, b in re.findall(r"GLIBC_(\d+)\.(\d+)", symbols))
+    assert newest > OLDEST_GLIBC

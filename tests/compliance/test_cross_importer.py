@@ -14,6 +14,7 @@ The guidance runs with each of its five laws.
 """
 import itertools
 import math
+import subprocess
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,6 +47,12 @@ class Case:
     inputs: object                                  # t -> {input name: column}
     constant: dict = field(default_factory=dict)   # output -> its value by design
     check: object = None                            # (table, result, variables) -> None
+    hosts: tuple = tuple(hosts.HOSTS)               # the hosts that load the FMU
+
+
+# libcosim (libcosimpy 0.0.x) loads FMI 1.0 and 2.0 FMUs only: an FMI 3.0 FMU crashes it
+# (segmentation fault in add_local_slave); fmpy and ecospy load FMI 3.0.
+FMI3_HOSTS = ("fmpy", "ecospy")
 
 
 # -- guidance: a vehicle moving around the (shifted) 10 m circle -----------------------------------
@@ -186,9 +193,16 @@ CASES = (
     + [Case(f"guidance.fmu-{GUIDANCE_LAWS[law]}", "guidance.fmu", guidance_params(law),
             guidance_inputs, guidance_constants(law, guidance_params(law)), check_guidance)
        for law in (0, 1, 2, 3)]
+    + [Case(f"guidance_c.fmu-{GUIDANCE_LAWS[law]}", "guidance_c.fmu", guidance_params(law),
+            guidance_inputs, guidance_constants(law, guidance_params(law)), check_guidance)
+       for law in (0, 3, 4)]
+    + [Case("guidance_c_fmi3.fmu", "guidance_c_fmi3.fmu", guidance_params(4), guidance_inputs,
+            guidance_constants(4, guidance_params(4)), check_guidance, FMI3_HOSTS)]
     + [Case("vehicle.fmu", "vehicle.fmu", VEHICLE_PARAMS, vehicle_inputs, {}, check_vehicle),
        Case("vehicle_c.fmu", "vehicle_c.fmu", VEHICLE_PARAMS, vehicle_inputs, {},
             check_vehicle),
+       Case("vehicle_c_fmi3.fmu", "vehicle_c_fmi3.fmu", VEHICLE_PARAMS, vehicle_inputs, {},
+            check_vehicle, FMI3_HOSTS),
        Case("kinematic_vehicle.fmu", "kinematic_vehicle.fmu", KINEMATIC_PARAMS,
             kinematic_inputs, {}, check_kinematic),
        Case("autopilot.fmu", "autopilot.fmu", AUTOPILOT_PARAMS, autopilot_inputs, {},
@@ -211,8 +225,8 @@ def runs(request, built, tmp_path_factory):
     for name, column in generated.items():
         assert np.array_equal(table[name], column), f"{name} did not survive the CSV file"
     outputs = hosts.names_of(fmu, "output")
-    results = {host: run(fmu, case.params, table, STOP_S, STEP_S, outputs)
-               for host, run in hosts.HOSTS.items()}
+    results = {host: hosts.HOSTS[host](fmu, case.params, table, STOP_S, STEP_S, outputs)
+               for host in case.hosts}
     columns = {name: np.asarray(table[name]) for name in table.dtype.names}
     return case, fmu, columns, outputs, results
 
@@ -264,3 +278,25 @@ def test_parameters_and_initial_inputs_reached_the_fmu_in_every_host(runs):
             case.check(table, result, variables, case.params)
         except AssertionError as error:
             raise AssertionError(f"{host}: {error}") from error
+
+
+def test_libcosim_does_not_load_an_fmi3_fmu(built, tmp_path):
+    """Why FMI3_HOSTS leaves libcosim out (and the README's table says no): libcosimpy, in a
+    process of its own, runs the FMI 2.0 build of the native guidance, then fails on its FMI
+    3.0 build (it crashes)."""
+    pytest.importorskip("libcosimpy")
+    script = (
+        "import sys; sys.path.insert(0, {tests!r}); import hosts\n"
+        "grid = hosts.grid(1.0, 0.05)\n"
+        "table = hosts.read_input_csv(hosts.write_input_csv({csv!r}, {{'time': grid, "
+        "**{{n: 0.0 * grid for n in ('x', 'y', 'psi', 'u', 'v')}}}}))\n"
+        "hosts.run_libcosim({fmi2!r}, {{}}, table, 1.0, 0.05, ['psi_d'])\n"
+        "print('FMI 2.0 ran', flush=True)\n"
+        "hosts.run_libcosim({fmi3!r}, {{}}, table, 1.0, 0.05, ['psi_d'])\n"
+    ).format(tests=str(Path(__file__).resolve().parents[1]), csv=str(tmp_path / "in.csv"),
+             fmi2=str(built["fmus"]["guidance_c.fmu"]),
+             fmi3=str(built["fmus"]["guidance_c_fmi3.fmu"]))
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=300)
+    assert "FMI 2.0 ran" in run.stdout, run.stderr
+    assert run.returncode != 0

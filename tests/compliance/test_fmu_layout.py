@@ -13,14 +13,15 @@ def test_every_fmu_has_the_fmi_layout(built):
         with zipfile.ZipFile(path) as archive:
             names = archive.namelist()
         assert "modelDescription.xml" in names, name
-        assert f"binaries/linux64/{md.coSimulation.modelIdentifier}.so" in names, name
+        platform = "x86_64-linux" if md.fmiVersion == "3.0" else "linux64"  # FMI 3.0, 2.5.1.2
+        assert f"binaries/{platform}/{md.coSimulation.modelIdentifier}.so" in names, name
         assert not any("\\" in n or n.startswith("/") or ".." in n.split("/") for n in names)
         assert all(n == "modelDescription.xml" or n.split("/")[0] in
                    ("binaries", "resources", "sources", "documentation") for n in names), name
 
 
 @pytest.mark.parametrize("name", ["guidance.fmu", "vehicle.fmu", "kinematic_vehicle.fmu",
-                                  "autopilot.fmu", "vehicle_c.fmu"])
+                                  "autopilot.fmu", "vehicle_c.fmu", "guidance_c.fmu"])
 def test_a_logged_life_cycle_answers_every_call_with_ok(built, name, tmp_path):
     path = built["fmus"][name]
     md = read_model_description(str(path))
