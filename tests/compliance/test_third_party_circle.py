@@ -1,5 +1,7 @@
 """The whole circle system, unchanged, in libcosimpy and in ecospy: their trajectories agree
-with the orchestrator's Jacobi master (both are fixed-step Jacobi masters) to 1e-9.
+with the orchestrator's Jacobi master (both are fixed-step Jacobi masters) to 1e-9. So do the
+native circle (C guidance and C plant) in both, and its FMI 3.0 builds in ecospy (libcosim
+loads no FMI 3.0 FMU, tests/compliance/test_cross_importer.py).
 
 Each third-party host runs in a process of its own (tests/orchestrator/*_run.py)."""
 import json
@@ -28,10 +30,11 @@ def host_rows(script, *args):
     run = subprocess.run([sys.executable, str(RUNNERS / script), *map(str, args), *VARIABLES],
                          capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, run.stderr[-3000:]
-    return np.array(json.loads(run.stdout))
+    # the JSON is the last line: ecospy's FMI 3.0 loader prints its own lines before it
+    return np.array(json.loads(run.stdout.strip().splitlines()[-1]))
 
 
-@pytest.mark.parametrize("system", ["circle", "circle_c"])
+@pytest.mark.parametrize("system", ["circle", "circle_c", "circle_native"])
 def test_libcosim_runs_the_circle_unchanged_and_agrees(built, tmp_path, system):
     archive = built["ssp"][system]
     ours = orchestrator_rows(archive, None, tmp_path)  # each component's first set
@@ -42,7 +45,8 @@ def test_libcosim_runs_the_circle_unchanged_and_agrees(built, tmp_path, system):
 
 
 @pytest.mark.parametrize("system, set_name", [("circle", "case6"), ("circle", "case1"),
-                                              ("circle_c", "case3")])
+                                              ("circle_c", "case3"), ("circle_native", "case3"),
+                                              ("circle_fmi3", "case5")])
 def test_ecospy_runs_the_circle_unchanged_and_agrees(built, tmp_path, system, set_name):
     archive = built["ssp"][system]
     ours = orchestrator_rows(archive, set_name, tmp_path)
