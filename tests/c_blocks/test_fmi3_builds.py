@@ -104,3 +104,68 @@ def test_an_fmi3_instance_refuses_a_bad_path_with_the_python_words(built, tmp_pa
     with pytest.raises(ValueError) as error:
         python_guidance.GuidanceModel({"path": "circle(R=-1, dir=up)"})
     assert log[-1] == f"g3: cannot initialise: {error.value}"
+
+
+class Driver:
+    """The same calls on an FMI 2.0 (FMU2Slave) or FMI 3.0 (FMU3Slave) instance of an FMU."""
+
+    def __init__(self, fmu, folder, name):
+        from fmpy.fmi2 import FMU2Slave
+
+        self.md = read_model_description(str(fmu))
+        self.three = self.md.fmiVersion == "3.0"
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.outputs = [self.vr[v.name] for v in self.md.modelVariables
+                        if v.causality in ("output", "local")]
+        slave_class = FMU3Slave if self.three else FMU2Slave
+        self.slave = slave_class(guid=self.md.instantiationToken or self.md.guid,
+                                 unzipDirectory=extract(str(fmu), str(folder / name)),
+                                 modelIdentifier="guidance_c", instanceName=name)
+        self.slave.instantiate()
+
+    def start(self, path):
+        self.slave.setString([self.vr["path"]], [path])
+        if self.three:
+            self.slave.enterInitializationMode(startTime=0.0)
+        else:
+            self.slave.setupExperiment(startTime=0.0)
+            self.slave.enterInitializationMode()
+        self.slave.exitInitializationMode()
+
+    def step(self, k):
+        values = [1.0 + 0.1 * k, -0.5 * k, 0.01 * k, 0.5, 0.02]
+        refs = [self.vr[n] for n in ("x", "y", "psi", "u", "v")]
+        (self.slave.setFloat64 if self.three else self.slave.setReal)(refs, values)
+        self.slave.doStep(0.05 * k, 0.05)
+        return list((self.slave.getFloat64 if self.three else self.slave.getReal)(self.outputs))
+
+    def serialize(self):
+        if self.three:
+            return self.slave.serializeFMUState(self.slave.getFMUState())
+        return self.slave.serializeFMUstate(self.slave.getFMUstate())
+
+    def restore(self, data):
+        if self.three:
+            self.slave.setFMUState(self.slave.deserializeFMUState(data))
+        else:
+            self.slave.setFMUstate(self.slave.deSerializeFMUstate(data))
+
+    def path(self):
+        return self.slave.getString([self.vr["path"]])[0]
+
+
+@pytest.mark.parametrize("name", ["guidance_c.fmu", "guidance_c_fmi3.fmu"])
+def test_a_serialized_state_carries_the_path_and_restores_the_run_exactly(built, name,
+                                                                          tmp_path):
+    """A state saved by an instance following a lemniscate, restored into one instantiated
+    with the default circle: the second continues as the first, path (String) included."""
+    first, second = Driver(built["fmus"][name], tmp_path, "a"), \
+        Driver(built["fmus"][name], tmp_path, "b")
+    first.start("lemniscate(cx=1, a=20)")
+    second.start("circle()")
+    for k in range(40):
+        first.step(k)
+    second.restore(first.serialize())
+    assert second.path() in ("lemniscate(cx=1, a=20)", b"lemniscate(cx=1, a=20)")
+    for k in range(40, 80):
+        assert second.step(k) == first.step(k)
