@@ -1,6 +1,6 @@
 """AUH path following as FMI co-simulation: the master, its builder and the AUH studies.
 
-    orchestrator.core      a generic FMI 2.0 co-simulation master for SSP 1.0 archives
+    orchestrator.core      a generic FMI 2.0 and 3.0 co-simulation master for SSP 1.0 archives
     orchestrator.builder   block folders -> FMUs, SSP source folders -> archives
     orchestrator.studies   what knows the AUH: run measures, plots, compare, reproduce
     orchestrator.api       the Python API (simulate, inspect, validate, build_all)

@@ -287,7 +287,7 @@ COMMANDS = (
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="orchestrator", description=(
-        "Co-simulate SSP systems of FMI 2.0 co-simulation FMUs (AUH path following)."))
+        "Co-simulate SSP systems of FMI 2.0 and 3.0 co-simulation FMUs (AUH path following)."))
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     for name, text, options, handler in COMMANDS:
