@@ -169,3 +169,18 @@ def test_a_serialized_state_carries_the_path_and_restores_the_run_exactly(built,
     assert second.path() in ("lemniscate(cx=1, a=20)", b"lemniscate(cx=1, a=20)")
     for k in range(40, 80):
         assert second.step(k) == first.step(k)
+
+
+@pytest.mark.parametrize("system", ["circle", "circle_native", "circle_fmi3"])
+def test_a_bad_path_stops_every_build_with_the_same_words(built, system, tmp_path):
+    """The master reports the FMU's refusal the same way for the three guidance builds (exit
+    code 2: a parameter value the FMU refused at initialization)."""
+    from orchestrator.core.errors import InitializationRefused
+
+    with pytest.raises(InitializationRefused) as error:
+        orchestrator.simulate(str(built["ssp"][system]), None, output_dir=str(tmp_path),
+                              overrides=["guidance.path=circle(R=-1)"], stop_time=1.0,
+                              make_plots=False, log=lambda _m: None)
+    assert error.value.exit_code == 2
+    assert "guidance: cannot initialise: parameter path = 'circle(R=-1)': circle radius " \
+           "R = -1.0: must be > 0" in str(error.value)
