@@ -184,3 +184,44 @@ def test_a_bad_path_stops_every_build_with_the_same_words(built, system, tmp_pat
     assert error.value.exit_code == 2
     assert "guidance: cannot initialise: parameter path = 'circle(R=-1)': circle radius " \
            "R = -1.0: must be > 0" in str(error.value)
+
+
+def test_the_fmi3_glue_refuses_what_it_does_not_provide(built, tmp_path):
+    """Wrong instantiation token, a step before initialization, a type without variables, an
+    array count that is not the reference count, event mode: each is logged and refused."""
+    import ctypes
+
+    from fmpy.fmi3 import fmi3Float32, fmi3Float64, fmi3ValueReference
+
+    fmu = built["fmus"]["guidance_c_fmi3.fmu"]
+    md = read_model_description(str(fmu))
+    unzipped = extract(str(fmu), str(tmp_path))
+    log = []
+
+    def slave(token):
+        instance = FMU3Slave(guid=token, unzipDirectory=unzipped, modelIdentifier="guidance_c",
+                             instanceName="g3")
+        instance.instantiate(logMessage=lambda _e, status, _c, text: log.append(text.decode()))
+        return instance
+
+    with pytest.raises(Exception):
+        slave("{00000000-0000-0000-0000-000000000000}")
+    assert "does not match" in log[-1]
+    instance = slave(md.instantiationToken)
+    dll, component = instance.dll, instance.component
+    references = (fmi3ValueReference * 1)(0)
+    assert dll.fmi3DoStep(component, ctypes.c_double(0.0), ctypes.c_double(0.1), 1, None, None,
+                          None, None) == 3
+    assert "not allowed in the state 'instantiated'" in log[-1]
+    assert dll.fmi3Reset(component) == 0
+    instance.enterInitializationMode(startTime=0.0)
+    assert dll.fmi3GetFloat32(component, references, 1, (fmi3Float32 * 1)(), 1) == 3
+    assert "no Float32 variable has the value reference 0" in log[-1]
+    dll.fmi3Reset(component)
+    instance.enterInitializationMode(startTime=0.0)
+    reference = (fmi3ValueReference * 1)(md.modelVariables[2].valueReference)  # Delta
+    assert dll.fmi3GetFloat64(component, reference, 1, (fmi3Float64 * 2)(), 2) == 3
+    assert "2 values for 1 value references" in log[-1]
+    dll.fmi3Reset(component)
+    assert dll.fmi3EnterEventMode(component) == 3 and "no event mode" in log[-1]
+    instance.freeInstance()
