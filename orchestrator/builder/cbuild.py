@@ -157,7 +157,7 @@ def source_files(folder: Path) -> list[Path]:
     own = sorted(p for p in folder.iterdir() if p.is_file() and p.suffix in (".c", ".h"))
     readme = [folder / "README.md"] if (folder / "README.md").exists() else []
     return [folder / CONFIG_NAME, *own, *shared_files(folder), *readme, *helpers, Path(__file__),
-            Path(fmubuild.__file__)]
+            Path(fmubuild.__file__), Path(fmi3description.__file__)]
 
 
 def _xml_value(value) -> str:

@@ -71,9 +71,14 @@ def model_description(fmi2: ET.Element) -> ET.Element:
     cosim.set("hasEventMode", "false")
     cosim.set("providesIntermediateUpdate", "false")
     cosim.set("mightReturnEarlyFromDoStep", "false")
-    for section in ("UnitDefinitions", "LogCategories"):  # same content in FMI 3.0
-        if fmi2.find(section) is not None:
-            root.append(fmi2.find(section))
+    units = fmi2.find("UnitDefinitions")  # the same content in FMI 3.0
+    if units is None:
+        units = ET.Element("UnitDefinitions")
+    if not any(unit.get("name") == "s" for unit in units):  # the unit of time
+        ET.SubElement(ET.SubElement(units, "Unit", name="s"), "BaseUnit", s="1")
+    root.append(units)
+    if fmi2.find("LogCategories") is not None:
+        root.append(fmi2.find("LogCategories"))
     variables = ET.SubElement(root, "ModelVariables")
     references = []
     for scalar in fmi2.find("ModelVariables"):
