@@ -5,6 +5,7 @@ circle (C guidance, C plant) equals the circle with the same C plant and the Pyt
 validate, inspect, parameter sets and overrides work on FMI 3.0 FMUs."""
 import csv
 import sys
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -225,3 +226,15 @@ def test_the_fmi3_glue_refuses_what_it_does_not_provide(built, tmp_path):
     dll.fmi3Reset(component)
     assert dll.fmi3EnterEventMode(component) == 3 and "no event mode" in log[-1]
     instance.freeInstance()
+
+
+def test_building_the_fmi3_build_twice_gives_the_same_bytes(tmp_path):
+    from orchestrator.builder import cbuild
+
+    folder = Path(__file__).resolve().parents[2] / "fmus" / "guidance_c"
+    first = cbuild.build_fmu(folder, tmp_path / "a" / "guidance_c_fmi3.fmu")
+    second = cbuild.build_fmu(folder, tmp_path / "b" / "guidance_c_fmi3.fmu")
+    assert first.read_bytes() == second.read_bytes()
+    token = read_model_description(str(first)).instantiationToken
+    with zipfile.ZipFile(first) as archive:  # the binary checks the token it was built with
+        assert token.encode() in archive.read("binaries/x86_64-linux/guidance_c.so")
