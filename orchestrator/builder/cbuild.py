@@ -1,4 +1,5 @@
-"""Build a C block folder under fmus/ into a source FMU compiled by gcc.
+"""Build a C block folder under fmus/ into source FMUs compiled by gcc: `<name>.fmu` (FMI 2.0)
+and `<name>_fmi3.fmu` (FMI 3.0), from the same C sources.
 
 A C block folder holds `*.c` files, a `build.toml` and a README.md, and no `*fmu.py` adapter
 (a folder with one is a pythonfmu block, built by fmubuild). `build.toml` gives:
@@ -25,6 +26,12 @@ The build:
    by fmpy into binaries/linux64/<modelIdentifier>.so;
 5. packs modelDescription.xml, binaries/, sources/ (the C files and the generated header) and
    documentation/README.md with sorted entries and fixed dates, like fmubuild's archives.
+
+The FMI 3.0 build (a destination named `<name>_fmi3.fmu`) differs only where the standard
+does (Standard, STANDARDS): its description is derived from the FMI 2.0 one
+(fmi3description.py), the token is `instantiationToken`, the glue is fmi3_glue.c compiled
+against fmpy's FMI 3.0 headers, the binary goes to binaries/x86_64-linux/, and
+sources/buildDescription.xml lists the C files.
 
 The GUID is compiled into the binary (fmi2Instantiate checks it), so it cannot be the hash of
 the archive that fmubuild._repack computes (that includes the binary); the archive is written
