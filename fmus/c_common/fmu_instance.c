@@ -341,6 +341,20 @@ int fmu_get_numbers(Instance *inst, int type, const unsigned vr[], size_t count,
     return FMU_OK;
 }
 
+/* 1 if the call sets a parameter between steps: only then do the values need checking
+ * together (on a candidate copy); inputs, and anything before the end of initialization, are
+ * written as they come (the master sets inputs at every step). */
+static int sets_parameters_between_steps(const Instance *inst, const unsigned vr[], size_t count)
+{
+    size_t i;
+    if (inst->now.mode != MODE_STEP_COMPLETE)
+        return 0;
+    for (i = 0; i < count; ++i)
+        if (FMU_VARIABLES[vr[i]].causality == FMU_CAUSALITY_PARAMETER)
+            return 1;
+    return 0;
+}
+
 /* All values are checked before any is written: a refused call changes nothing. */
 int fmu_set_numbers(Instance *inst, int type, const unsigned vr[], size_t count,
                     const void *array, FmuRead read, const char *function)
@@ -351,6 +365,13 @@ int fmu_set_numbers(Instance *inst, int type, const unsigned vr[], size_t count,
     if (!allowed(inst, SET_MODES, function)
         || !known_references(inst, type, vr, count, array, 0, function))
         return FMU_ERROR;
+    if (!sets_parameters_between_steps(inst, vr, count)) {
+        if (!accept(inst, &inst->now, vr, count))  /* outputs and states are refused */
+            return FMU_ERROR;
+        for (i = 0; i < count; ++i)
+            inst->now.variables.values[vr[i]] = read(array, i);
+        return FMU_OK;
+    }
     candidate = (Snapshot *)inst->host.allocate(inst->host.host, 1, sizeof *candidate);
     if (!candidate)
         return fmu_fail(inst, "%s: %s: out of memory", inst->instance_name, function);
