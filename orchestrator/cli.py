@@ -387,7 +387,7 @@ def _examples(lines: list[str]) -> str:
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="orchestrator", formatter_class=argparse.RawDescriptionHelpFormatter,
-        description="Co-simulate SSP systems of FMI 2.0 co-simulation FMUs (AUH path "
+        description="Co-simulate SSP systems of FMI 2.0 and 3.0 co-simulation FMUs (AUH path "
                     "following).",
         epilog=_examples([examples[0] for *_rest, examples in COMMANDS[1:4]])
         + "\n\n'orchestrator COMMAND --help' explains a command's options. Exit codes: 0 "

@@ -1,4 +1,5 @@
-"""Build a C block folder under fmus/ into a source FMU compiled by gcc.
+"""Build a C block folder under fmus/ into source FMUs compiled by gcc: `<name>.fmu` (FMI 2.0)
+and `<name>_fmi3.fmu` (FMI 3.0), from the same C sources.
 
 A C block folder holds `*.c` files, a `build.toml` and a README.md, and no `*fmu.py` adapter
 (a folder with one is a pythonfmu block, built by fmubuild). `build.toml` gives:
@@ -17,12 +18,20 @@ The build:
    ModelStructure exactly as for the pythonfmu blocks;
 2. derives the GUID from that description and the C sources (a hash, so that building twice
    gives the same bytes);
-3. writes `<modelIdentifier>_interface.h` from the table: the GUID, a `VR_<name>` constant per
-   variable and the table `FMU_VARIABLES` (name, causality, variability, start value);
-4. compiles with gcc (C99, -Wall -Wextra -Werror) against the FMI 2.0 headers shipped by
-   fmpy into binaries/linux64/<modelIdentifier>.so;
+3. writes `fmu_interface.h` from the table: the GUID, a `VR_<name>` constant per variable and
+   the table `FMU_VARIABLES` (name, type, causality, variability, start value; Real, Integer,
+   Boolean and String variables);
+4. compiles the block's model with the FMI glue shared by every C block (fmus/c_common/,
+   SHARED_SOURCES) with gcc (C99, -Wall -Wextra -Werror) against the FMI 2.0 headers shipped
+   by fmpy into binaries/linux64/<modelIdentifier>.so;
 5. packs modelDescription.xml, binaries/, sources/ (the C files and the generated header) and
    documentation/README.md (and index.html, rendered from it) with sorted entries and fixed dates, like fmubuild's archives.
+
+The FMI 3.0 build (a destination named `<name>_fmi3.fmu`) differs only where the standard
+does (Standard, STANDARDS): its description is derived from the FMI 2.0 one
+(fmi3description.py), the token is `instantiationToken`, the glue is fmi3_glue.c compiled
+against fmpy's FMI 3.0 headers, the binary goes to binaries/x86_64-linux/, and
+sources/buildDescription.xml lists the C files.
 
 The GUID is compiled into the binary (fmi2Instantiate checks it), so it cannot be the hash of
 the archive that fmubuild._repack computes (that includes the binary); the archive is written
@@ -36,13 +45,13 @@ import tempfile
 import tomllib
 import uuid
 from pathlib import Path
+from typing import NamedTuple
 from xml.etree import ElementTree as ET
 
-from . import fmubuild
+from . import fmi3description, fmubuild
 from ..core.errors import OrchestratorError
 
 CONFIG_NAME = "build.toml"
-PLATFORM = "linux64"  # FMI 2.0 binaries folder of the only platform built here
 COMPILER = "gcc"
 # -std=c99 -pedantic: portable C; -Werror: a warning stops the build; -fvisibility=hidden:
 # only the FMI functions (FMI2_Export) are exported; -ffp-contract=off: no fused
@@ -50,14 +59,61 @@ COMPILER = "gcc"
 COMPILE_FLAGS = ("-std=c99", "-pedantic", "-O2", "-fPIC", "-shared", "-fvisibility=hidden",
                  "-ffp-contract=off", "-Wall", "-Wextra", "-Werror")
 LINK_FLAGS = ("-lm",)
+# The FMI glue every C block shares (fmus/c_common/): the version-neutral core and the API of
+# one FMI version, compiled with the block's model; its headers are packed with the sources.
+SHARED_FOLDER = "c_common"
+SHARED_CORE = ("fmu_instance.c", "fmu_math.c")
+SHARED_SOURCES = (*SHARED_CORE, "fmi2_glue.c")  # of the FMI 2.0 build
+# The FMI 3.0 build of block <name> is the FMU <name>_fmi3.fmu, from the same folder.
+FMI3_SUFFIX = "_fmi3"
+
+
+class Standard(NamedTuple):
+    """What differs between the FMI 2.0 and the FMI 3.0 build of a block."""
+
+    version: str    # fmiVersion
+    platform: str   # the binaries folder of the platform built here (linux, x86-64)
+    glue: str       # the shared file with the standard's API
+    header: str     # the standard's function header (fmpy ships both)
+    token: str      # the modelDescription attribute the binary checks at instantiation
+
+
+STANDARDS = {
+    "2.0": Standard("2.0", "linux64", "fmi2_glue.c", "fmi2Functions.h", "guid"),
+    "3.0": Standard("3.0", "x86_64-linux", "fmi3_glue.c", "fmi3Functions.h",
+                    "instantiationToken"),
+}
 _C_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*$")
 _CAUSALITIES = ("parameter", "input", "output", "local")
 _VARIABILITIES = ("fixed", "tunable", "continuous", "discrete")
 
 
 def is_c_block(folder: Path) -> bool:
-    """A folder with C sources and no pythonfmu adapter script."""
-    return folder.is_dir() and bool(list(folder.glob("*.c"))) and not list(folder.glob("*fmu.py"))
+    """A folder with C sources and no pythonfmu adapter script (not the shared glue)."""
+    return folder.is_dir() and folder.name != SHARED_FOLDER \
+        and bool(list(folder.glob("*.c"))) and not list(folder.glob("*fmu.py"))
+
+
+def target_names(folder: Path) -> list[str]:
+    """The FMUs of a C block: its FMI 2.0 and its FMI 3.0 build."""
+    return [f"{folder.name}.fmu", f"{folder.name}{FMI3_SUFFIX}.fmu"]
+
+
+def standard_of(destination: Path) -> Standard:
+    """The standard a destination name asks for: FMI 3.0 for <name>_fmi3.fmu, else 2.0."""
+    return STANDARDS["3.0" if destination.stem.endswith(FMI3_SUFFIX) else "2.0"]
+
+
+def compiled_sources(config: dict, standard: Standard = STANDARDS["2.0"]) -> list[str]:
+    """The C files of the FMU: the block's model, then the shared glue."""
+    return [*config["sources"], *SHARED_CORE, standard.glue]
+
+
+def shared_files(folder: Path, standards=tuple(STANDARDS.values())) -> list[Path]:
+    """The shared glue's files a block is built with (its .c files and every header)."""
+    shared = folder.parent / SHARED_FOLDER
+    return [*(shared / name for name in SHARED_CORE),
+            *(shared / standard.glue for standard in standards), *sorted(shared.glob("*.h"))]
 
 
 def block_folders(root: Path) -> list[Path]:
@@ -65,13 +121,13 @@ def block_folders(root: Path) -> list[Path]:
     return sorted(p for p in root.iterdir() if is_c_block(p))
 
 
-def fmi2_header_folder() -> Path:
-    """The folder of fmi2Functions.h, fmi2FunctionTypes.h, fmi2TypesPlatform.h (fmpy's)."""
+def fmi2_header_folder(header: str = "fmi2Functions.h") -> Path:
+    """The folder of the FMI 2.0 (and 3.0) headers fmpy ships."""
     import fmpy
 
     folder = Path(fmpy.__file__).parent / "c-code"
-    if not (folder / "fmi2Functions.h").exists():
-        raise OrchestratorError("fmpy ships no FMI 2.0 headers here", file=folder)
+    if not (folder / header).exists():
+        raise OrchestratorError(f"fmpy ships no {header} here", file=folder)
     return folder
 
 
@@ -107,12 +163,37 @@ def source_files(folder: Path) -> list[Path]:
     _prefix, _script, helpers = fmubuild.block_files(interface_folder(folder, config))
     own = sorted(p for p in folder.iterdir() if p.is_file() and p.suffix in (".c", ".h"))
     readme = [folder / "README.md"] if (folder / "README.md").exists() else []
-    return [folder / CONFIG_NAME, *own, *readme, *helpers, Path(__file__),
-            Path(fmubuild.__file__), Path(fmubuild.__file__).with_name("markdown.py")]
+    return [folder / CONFIG_NAME, *own, *shared_files(folder), *readme, *helpers, Path(__file__),
+            Path(fmubuild.__file__), Path(fmubuild.__file__).with_name("markdown.py"),
+            Path(fmi3description.__file__)]
 
 
 def _xml_value(value) -> str:
     return ("true" if value else "false") if isinstance(value, bool) else str(value)
+
+
+_TYPES = ("Real", "Integer", "Boolean", "String")
+
+
+def _start_text(row) -> str:
+    """The start attribute of a table row, as FMI writes its type."""
+    if row.type == "Real":
+        return repr(float(row.start))
+    if row.type == "Integer":
+        return str(int(row.start))
+    if row.type == "Boolean":
+        return "true" if row.start else "false"
+    return str(row.start)
+
+
+def _check_row(folder: Path, row) -> None:
+    if row.type not in _TYPES:
+        raise OrchestratorError("a C block supports Real, Integer, Boolean and String variables",
+                                file=folder / CONFIG_NAME, element=row.name, value=row.type)
+    if not _C_NAME.match(row.name) or row.causality not in _CAUSALITIES \
+            or row.variability not in _VARIABILITIES:
+        raise OrchestratorError("variable not representable in C", file=folder,
+                                element=row.name, value=(row.causality, row.variability))
 
 
 def model_description(folder: Path, config: dict, interface) -> ET.Element:
@@ -128,7 +209,7 @@ def model_description(folder: Path, config: dict, interface) -> ET.Element:
     for key, value in config["capabilities"].items():
         cosim.set(key, _xml_value(value))
     files = ET.SubElement(cosim, "SourceFiles")
-    for name in config["sources"]:
+    for name in compiled_sources(config):
         ET.SubElement(files, "File", name=name)
     categories = config.get("log_categories", {})
     if categories:
@@ -137,56 +218,77 @@ def model_description(folder: Path, config: dict, interface) -> ET.Element:
             ET.SubElement(node, "Category", name=name, description=text)
     variables = ET.SubElement(root, "ModelVariables")
     for vr, row in enumerate(interface.VARIABLES):
-        name, vtype, causality, variability = row.name, row.type, row.causality, row.variability
-        if vtype != "Real":
-            raise OrchestratorError("a C block supports Real variables only",
-                                    file=folder / CONFIG_NAME, element=name, value=vtype)
-        if not _C_NAME.match(name) or causality not in _CAUSALITIES \
-                or variability not in _VARIABILITIES:
-            raise OrchestratorError("variable not representable in C", file=folder,
-                                    element=name, value=(causality, variability))
-        sv = ET.SubElement(variables, "ScalarVariable", name=name, valueReference=str(vr),
-                           causality=causality, variability=variability)
-        typed = ET.SubElement(sv, vtype)
-        if causality in ("parameter", "input"):  # the others are calculated
-            typed.set("start", repr(float(row.start)))
+        _check_row(folder, row)
+        sv = ET.SubElement(variables, "ScalarVariable", name=row.name, valueReference=str(vr),
+                           causality=row.causality, variability=row.variability)
+        typed = ET.SubElement(sv, row.type)
+        if row.causality in ("parameter", "input"):  # the others are calculated
+            typed.set("start", _start_text(row))
     ET.SubElement(root, "ModelStructure")
     return fmubuild.complete_model_description(ET.tostring(root), interface)
 
 
+def _c_string(text: str) -> str:
+    """A C string literal of `text` (UTF-8; octal escapes for anything not printable ASCII)."""
+    body = "".join(ch if 32 <= ord(ch) < 127 and ch not in '"\\?' else
+                   "".join(f"\\{byte:03o}" for byte in ch.encode()) for ch in text)
+    return f'"{body}"'
+
+
+def _header_row(row, string_slot: int) -> str:
+    start = float(row.start) if row.type != "String" else 0.0
+    text = _c_string(str(row.start)) if row.type == "String" else '""'
+    return (f'    {{"{row.name}", FMU_TYPE_{row.type.upper()}, '
+            f'FMU_CAUSALITY_{row.causality.upper()}, FMU_VARIABILITY_{row.variability.upper()}, '
+            f'{start!r}, {text}, {string_slot}}},')
+
+
 def interface_header(model_identifier: str, guid: str, interface, origin: str) -> str:
-    """The C header of the interface: GUID, value references and the variable table."""
+    """The C header of the interface (fmu_interface.h): GUID, value references and the
+    variable table that fmus/c_common/fmu_model.h and the model read."""
     rows = interface.VARIABLES
-    guard = f"{model_identifier.upper()}_INTERFACE_H"
+    guard = "FMU_INTERFACE_H"
     count = {c: sum(row.causality == c for row in rows) for c in _CAUSALITIES}
+    typed = {t: sum(row.type == t for row in rows) for t in _TYPES}
+    slots, table = 0, []
+    for row in rows:
+        table.append(_header_row(row, slots if row.type == "String" else -1))
+        slots += row.type == "String"
     lines = [
-        f"/* {model_identifier}_interface.h: generated by orchestrator/builder/cbuild.py from",
-        f"   {origin}. Do not edit: edit the table and rebuild. */",
+        f"/* fmu_interface.h of {model_identifier}: generated by orchestrator/builder/cbuild.py",
+        f"   from {origin}. Do not edit: edit the table and rebuild. */",
         f"#ifndef {guard}", f"#define {guard}", "",
         f'#define FMU_MODEL_IDENTIFIER "{model_identifier}"',
         f'#define FMU_GUID "{guid}"',
         f"#define FMU_VARIABLE_COUNT {len(rows)}",
-        *(f"#define FMU_{c.upper()}_COUNT {count[c]}" for c in _CAUSALITIES), "",
+        *(f"#define FMU_{c.upper()}_COUNT {count[c]}" for c in _CAUSALITIES),
+        *(f"#define FMU_{t.upper()}_COUNT {typed[t]}" for t in _TYPES),
+        "/* at least one slot: C has no empty arrays */",
+        f"#define FMU_STRING_SLOTS {max(1, typed['String'])}", "",
+        "enum { " + ", ".join(f"FMU_TYPE_{t.upper()}" for t in _TYPES) + " };",
         "enum { " + ", ".join(f"FMU_CAUSALITY_{c.upper()}" for c in _CAUSALITIES) + " };",
         "enum { " + ", ".join(f"FMU_VARIABILITY_{v.upper()}" for v in _VARIABILITIES) + " };",
         "", "/* value references: the index in the table */", "enum {",
         *(f"    VR_{row.name} = {vr}," for vr, row in enumerate(rows)), "};", "",
         "typedef struct {",
         "    const char *name;",
+        "    int type;         /* FMU_TYPE_* */",
         "    int causality;    /* FMU_CAUSALITY_* */",
         "    int variability;  /* FMU_VARIABILITY_* */",
-        "    double start;     /* the table's start value (the model's default) */",
+        "    double start;     /* the table's start value (the model's default); Integer and",
+        "                         Boolean as exact doubles, 0 for a String */",
+        "    const char *start_string;  /* a String's start value, else \"\" */",
+        "    int string_slot;  /* a String's index in FmuValues.strings, else -1 */",
         "} FmuVariable;", "",
         "static const FmuVariable FMU_VARIABLES[FMU_VARIABLE_COUNT] = {",
-        *(f'    {{"{row.name}", FMU_CAUSALITY_{row.causality.upper()}, '
-          f'FMU_VARIABILITY_{row.variability.upper()}, {float(row.start)!r}}},' for row in rows),
-        "};", "", f"#endif /* {guard} */", ""]
+        *table, "};", "", f"#endif /* {guard} */", ""]
     return "\n".join(lines)
 
 
-def _compile(sources_dir: Path, binary: Path, sources: list[str], folder: Path) -> None:
+def _compile(sources_dir: Path, binary: Path, sources: list[str], folder: Path,
+             standard: Standard) -> None:
     binary.parent.mkdir(parents=True, exist_ok=True)
-    command = [COMPILER, *COMPILE_FLAGS, f"-I{fmi2_header_folder()}", "-I.", "-o",
+    command = [COMPILER, *COMPILE_FLAGS, f"-I{fmi2_header_folder(standard.header)}", "-I.", "-o",
                str(Path("..") / binary.relative_to(sources_dir.parent)), *sources,
                *LINK_FLAGS]
     try:
@@ -200,8 +302,18 @@ def _compile(sources_dir: Path, binary: Path, sources: list[str], folder: Path) 
                                 f"{(run.stderr or run.stdout).strip()[-3000:]}", file=folder)
 
 
+def _description(folder: Path, config: dict, interface, standard: Standard) -> ET.Element:
+    description = model_description(folder, config, interface)
+    if standard.version == "3.0":
+        description = fmi3description.model_description(description)
+    ET.indent(description)
+    return description
+
+
 def build_fmu(folder: Path, destination: Path) -> Path:
-    """Build the source FMU of one C block folder into `destination` (a .fmu path)."""
+    """Build the source FMU of one C block folder into `destination` (a .fmu path; the FMI 3.0
+    build for a name ending in _fmi3.fmu, else the FMI 2.0 one)."""
+    standard = standard_of(destination)
     config = read_config(folder)
     table_folder = interface_folder(folder, config)
     interface = fmubuild.load_interface(table_folder)
@@ -209,29 +321,33 @@ def build_fmu(folder: Path, destination: Path) -> Path:
     if not _C_NAME.match(model_identifier):
         raise OrchestratorError("the folder name is the modelIdentifier: it must be a C name",
                                 file=folder)
-    description = model_description(folder, config, interface)
-    ET.indent(description)
+    description = _description(folder, config, interface, standard)
     headers = sorted(p.name for p in folder.glob("*.h"))
     sources = {name: (folder / name).read_bytes() for name in [*config["sources"], *headers]}
+    sources.update((path.name, path.read_bytes()) for path in shared_files(folder, [standard]))
+    if standard.version == "3.0":
+        sources["buildDescription.xml"] = fmi3description.build_description(
+            model_identifier, compiled_sources(config, standard))
     digest = hashlib.sha256(ET.tostring(description))
     for name in sorted(sources):
         digest.update(name.encode() + b"\0" + sources[name])
     digest.update(" ".join(COMPILE_FLAGS + LINK_FLAGS).encode())
     guid = "{%s}" % uuid.UUID(bytes=digest.digest()[:16])
-    description.set("guid", guid)
+    description.set(standard.token, guid)
     origin = f"fmus/{table_folder.name}/{fmubuild.block_files(table_folder)[0]}interface.py"
     header = interface_header(model_identifier, guid, interface, origin)
-    sources[f"{model_identifier}_interface.h"] = header.encode()
+    sources["fmu_interface.h"] = header.encode()
 
     with tempfile.TemporaryDirectory(prefix="auh_cbuild_") as temp:
         stage = Path(temp)
         (stage / "sources").mkdir()
         for name, data in sources.items():
             (stage / "sources" / name).write_bytes(data)
-        binary = stage / "binaries" / PLATFORM / f"{model_identifier}.so"
-        _compile(stage / "sources", binary, list(config["sources"]), folder)
+        binary = stage / "binaries" / standard.platform / f"{model_identifier}.so"
+        _compile(stage / "sources", binary, compiled_sources(config, standard), folder,
+                 standard)
         entries = {f"sources/{name}": data for name, data in sources.items()}
-        entries[f"binaries/{PLATFORM}/{binary.name}"] = binary.read_bytes()
+        entries[f"binaries/{standard.platform}/{binary.name}"] = binary.read_bytes()
     if (folder / "README.md").exists():
         entries["documentation/README.md"] = (folder / "README.md").read_bytes()
         entries["documentation/index.html"] = fmubuild.documentation_page(folder).encode()
@@ -240,5 +356,3 @@ def build_fmu(folder: Path, destination: Path) -> Path:
     entries["modelDescription.xml"] = buffer.getvalue() + b"\n"
     fmubuild.write_zip(entries, destination)
     return destination
-
-

@@ -1,4 +1,5 @@
-"""One FMU instance, driven through fmpy's low-level FMU2Slave.
+"""One FMU instance, driven through fmpy's low-level FMU2Slave or FMU3Slave (the differences
+between FMI 2.0 and FMI 3.0 are in core/fmi_versions.py).
 
 Values are got and set in one batched call per FMU, type and step, through ctypes arrays
 prepared once. Every message the FMU logs is kept (with its status), so that a failure can be
@@ -10,39 +11,36 @@ from pathlib import Path
 
 from fmpy import extract
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE,
-                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                       fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real, fmi2ValueReference)
-from fmpy import calloc, free
 
-from . import pythonfmu_exit
+from . import fmi_versions, pythonfmu_exit
 from .errors import SimulationError, SspError
 from .modeldescription import model_description
 
 pythonfmu_exit.install()   # whoever loads FMUs through this module is guarded at exit
 
-STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
-_CTYPES = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}
+STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")  # FMI 2.0 and 3.0
 
 
 class Batch:
-    """The value references of one type, and a ctypes buffer for their values."""
+    """The value references of one type, and a ctypes buffer for their values (the C types
+    of the FMU's FMI version)."""
 
-    def __init__(self, vtype: str, refs: list[int]):
+    def __init__(self, vtype: str, refs: list[int], standard=fmi_versions.Fmi2):
         self.type = vtype
         self.count = len(refs)
         self.ref_list = list(refs)   # plain ints, for a request to an isolated FMU
-        self.refs = (fmi2ValueReference * self.count)(*refs)
-        self.values = (_CTYPES[vtype] * self.count)()
+        self.refs = (standard.reference_type * self.count)(*refs)
+        self.values = (standard.value_types[vtype] * self.count)()
 
 
-def batches_of(variables: dict, names: list[str]) -> list[tuple[Batch, list[str]]]:
+def batches_of(variables: dict, names: list[str], standard=fmi_versions.Fmi2
+               ) -> list[tuple[Batch, list[str]]]:
     """Group variable names by type into batches (Real, Integer, Boolean); `variables` maps
-    names to fmpy ModelVariables."""
+    names to fmpy ModelVariables, `standard` is the FMU's FMI version (core/fmi_versions)."""
     grouped: dict[str, list[str]] = {}
     for name in names:
         grouped.setdefault(variables[name].type, []).append(name)
-    return [(Batch(t, [variables[n].valueReference for n in group]), group)
+    return [(Batch(t, [variables[n].valueReference for n in group], standard), group)
             for t, group in grouped.items()]
 
 
@@ -62,6 +60,7 @@ class FmuInstance:
         except Exception as error:  # a full disk, an unreadable member...
             raise SimulationError(f"cannot read or unpack the FMU: {error}", file=self.label,
                                   element=name) from None
+        self.standard = fmi_versions.standard_of(self.description)
         self.variables = {v.name: v for v in self.description.modelVariables}
         self.messages: list[tuple[str, str]] = []  # (status name, text)
         self._callbacks = None
@@ -76,23 +75,23 @@ class FmuInstance:
             raise SimulationError("the FMU has no co-simulation interface",
                                   file=self.label, element=self.name)
         try:
-            self.slave = FMU2Slave(guid=self.description.guid, unzipDirectory=self._unzipped,
-                                   modelIdentifier=cs.modelIdentifier, instanceName=self.name)
+            self.slave = self.standard.slave(self.description, self._unzipped, self.name)
         except Exception as error:  # fmpy: no binary for this platform, or it does not load
             raise self.failure(f"cannot load the FMU's binary: {error}") from None
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self._callbacks = callbacks  # kept alive as long as the FMU may call it
         try:
-            self.slave.instantiate(loggingOn=True, callbacks=callbacks)
-        except Exception as error:  # fmpy raises a plain Exception when fmi2Instantiate fails
+            # the callbacks are kept alive as long as the FMU may call them
+            self._callbacks = self.standard.instantiate(self.slave, self._log)
+        except Exception as error:  # fmpy raises a plain Exception when instantiation fails
             slave, self.slave = self.slave, None
             slave.freeLibrary()
-            raise self.failure(f"fmi2Instantiate failed: {error}") from None
+            raise self.failure(f"{self.fmi}Instantiate failed: {error}") from None
 
-    def _log(self, _env, _instance, status, _category, message):
+    @property
+    def fmi(self) -> str:
+        """The prefix of the FMU's FMI functions (fmi2, fmi3), for the messages."""
+        return f"fmi{self.standard.version[0]}"
+
+    def _log(self, status, message):
         text = message.decode("utf-8", "replace") if message else ""
         text = " ".join(text.split())  # one line per message: pythonfmu's span several
         self.messages.append((STATUS_NAMES[status] if 0 <= status < 6 else str(status), text))
@@ -142,7 +141,7 @@ class FmuInstance:
 
     # -- values ----------------------------------------------------------------------------
     def batches(self, names: list[str]) -> list[tuple[Batch, list[str]]]:
-        return batches_of(self.variables, names)
+        return batches_of(self.variables, names, self.standard)
 
     def _direct(self, name: str, time: float | None, *arguments) -> None:
         """One FMI call through its ctypes function, its status checked as fmpy checks it.
@@ -155,43 +154,47 @@ class FmuInstance:
             self.call(name, lambda: wrapped(*arguments), time)
             return
         status = self.call(name, lambda: function(*arguments), time)
-        if status > 1:   # above fmi2Warning, as fmpy raises
+        if status > 1:   # above Warning (FMI 2.0 and 3.0), as fmpy raises
             self.worst_status = max(self.worst_status, status)
             text = STATUS_NAMES[status] if 0 <= status < 6 else str(status)
             raise self.failure(f"{name} returned {text}", time)
 
     def get(self, batch: Batch, time: float) -> list:
-        self._direct(f"fmi2Get{batch.type}", time, self.slave.component, batch.refs,
-                     batch.count, batch.values)
+        self._direct(self.standard.function("Get", batch.type), time,
+                     *self.standard.values_arguments(self.slave, batch))
         return batch.values[:]
 
     def set(self, batch: Batch, values: list, time: float) -> None:
         batch.values[:] = values
-        self._direct(f"fmi2Set{batch.type}", time, self.slave.component, batch.refs,
-                     batch.count, batch.values)
+        self._direct(self.standard.function("Set", batch.type), time,
+                     *self.standard.values_arguments(self.slave, batch))
 
     def set_start_value(self, name: str, value) -> None:
         """Set one parameter or input before initialization (any type, strings included)."""
         variable = self.variables[name]
         if variable.type == "String":
-            self.call(f"fmi2SetString {name}",
-                      lambda: self.slave.setString([variable.valueReference], [str(value)]))
+            self.call(f"{self.fmi}SetString {name}", lambda: self.standard.set_string(
+                self.slave, variable.valueReference, str(value)))
             return
-        batch = Batch(variable.type, [variable.valueReference])
+        batch = Batch(variable.type, [variable.valueReference], self.standard)
         self.set(batch, [value], None)
 
-    def setup_experiment(self, start_time: float, stop_time: float) -> None:
-        self.call("fmi2SetupExperiment", lambda: self.slave.setupExperiment(
-            startTime=start_time, stopTime=stop_time))
-
-    def enter_initialization(self) -> None:
-        self.call("fmi2EnterInitializationMode", self.slave.enterInitializationMode)
+    def enter_initialization(self, start_time: float, stop_time: float | None) -> None:
+        """FMI 2.0: fmi2SetupExperiment and fmi2EnterInitializationMode; FMI 3.0:
+        fmi3EnterInitializationMode, which takes the start and stop times."""
+        for what, function in self.standard.initialization_calls(self.slave, start_time,
+                                                                 stop_time):
+            self.call(what, function)
 
     def exit_initialization(self, time: float) -> None:
-        self.call("fmi2ExitInitializationMode", self.slave.exitInitializationMode, time)
+        self.call(f"{self.fmi}ExitInitializationMode", self.slave.exitInitializationMode, time)
 
     def do_step(self, time: float, step: float) -> None:
-        self._direct("fmi2DoStep", time, self.slave.component, time, step, 1)
+        if self.standard is fmi_versions.Fmi2:   # the call of every step: straight through
+            self._direct("fmi2DoStep", time, self.slave.component, time, step, 1)
+            return
+        self.call(f"{self.fmi}DoStep", lambda: self.standard.do_step(self.slave, time, step),
+                  time)
 
 
 def first_non_finite(names: list[str], values: list) -> str | None:

@@ -37,11 +37,8 @@ class Host:
     def set_start_value(self, name, value):
         self.fmu.set_start_value(name, value)
 
-    def setup_experiment(self, start_time, stop_time):
-        self.fmu.setup_experiment(start_time, stop_time)
-
-    def enter_initialization(self):
-        self.fmu.enter_initialization()
+    def enter_initialization(self, start_time, stop_time):
+        self.fmu.enter_initialization(start_time, stop_time)
 
     def exit_initialization(self, time):
         self.fmu.exit_initialization(time)

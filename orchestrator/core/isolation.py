@@ -24,6 +24,7 @@ from typing import NamedTuple
 
 from .children import child_environment, end_child, how_it_ended
 from .errors import OrchestratorError, ParameterError, SimulationError
+from .fmi_versions import standard_of
 from .fmu import Batch, batches_of
 from .modeldescription import model_description, pythonfmu_modules
 
@@ -103,6 +104,8 @@ class IsolatedFmu:
         except OrchestratorError as error:
             raise SimulationError(error.message, file=self.label, element=name) from None
         self.variables = {v.name: v for v in self.description.modelVariables}
+        self.standard = standard_of(self.description)
+        self.fmi = f"fmi{self.standard.version[0]}"   # fmi2, fmi3: how calls are named
         self.messages: list[tuple[str, str]] = []   # the child keeps the FMU's own log
         self.watchdog = None
         self._pending: list[tuple[str, list[int], list]] = []   # sets not yet sent
@@ -165,23 +168,21 @@ class IsolatedFmu:
 
     # -- what FmuInstance offers -----------------------------------------------------------
     def instantiate(self) -> None:
-        self._request("instantiate", (), what="fmi2Instantiate")
+        self._request("instantiate", (), what=f"{self.fmi}Instantiate")
 
     def batches(self, names: list[str]) -> list[tuple[Batch, list[str]]]:
-        return batches_of(self.variables, names)
+        return batches_of(self.variables, names, self.standard)
 
     def set_start_value(self, name: str, value) -> None:
         self._stepped.clear()
         self._request("set_start_value", (name, value), what=f"setting {name}")
 
-    def setup_experiment(self, start_time: float, stop_time: float) -> None:
-        self._request("setup_experiment", (start_time, stop_time), what="fmi2SetupExperiment")
-
-    def enter_initialization(self) -> None:
-        self._request("enter_initialization", (), what="fmi2EnterInitializationMode")
+    def enter_initialization(self, start_time: float, stop_time: float | None) -> None:
+        self._request("enter_initialization", (start_time, stop_time),
+                      what="entering initialization mode")
 
     def exit_initialization(self, time: float) -> None:
-        self._request("exit_initialization", (time,), what="fmi2ExitInitializationMode",
+        self._request("exit_initialization", (time,), what=f"{self.fmi}ExitInitializationMode",
                       time=time)
 
     def set(self, batch: Batch, values: list, time: float) -> None:
@@ -197,7 +198,7 @@ class IsolatedFmu:
         if values is None:
             sets, self._pending = self._pending, []
             values = self._request("get", (sets, batch.type, batch.ref_list, time),
-                                   what=f"fmi2Get{batch.type}", time=time)
+                                   what=self.standard.function("Get", batch.type), time=time)
         for i, value in enumerate(values):
             batch.values[i] = value
         return values
@@ -206,7 +207,7 @@ class IsolatedFmu:
         sets, self._pending = self._pending, []
         reads = list(self._read_after_step.values())
         values = self._request("step", (sets, time, step, [(b.type, b.ref_list) for b in reads]),
-                               what="fmi2DoStep", time=time)
+                               what=f"{self.fmi}DoStep", time=time)
         self._stepped = {id(b): v for b, v in zip(reads, values)}
 
     def free(self) -> None:
@@ -216,7 +217,7 @@ class IsolatedFmu:
         self._freed = True
         if self.process.poll() is None:
             try:
-                self._request("free", (), what="fmi2FreeInstance")
+                self._request("free", (), what=f"{self.fmi}FreeInstance")
             except OrchestratorError:
                 pass
         for connection in (self._requests, self._replies):

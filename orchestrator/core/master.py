@@ -264,16 +264,15 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
 
 
 def _initialize(order, instances, wirings, values, settings) -> None:
-    """Parameter values, fmi2SetupExperiment, initialization mode, the propagation passes of
-    the module docstring, fmi2ExitInitializationMode; the outputs are then those at t0."""
+    """Parameter values, the experiment and initialization mode, the propagation passes of
+    the module docstring, the end of initialization; the outputs are then those at t0."""
     for value in values:
         instance = instances[value.component]
         variable = instance.variables[value.variable]
         instance.set_start_value(value.variable, coerce_value(value, variable))
     t0 = settings.start_time
     for name in order:
-        instances[name].setup_experiment(t0, settings.stop_time)
-        instances[name].enter_initialization()
+        instances[name].enter_initialization(t0, settings.stop_time)
     for name in order:
         wirings[name].read_outputs(t0)
     for _pass in range(len(order) + 1):
