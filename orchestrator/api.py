@@ -38,22 +38,33 @@ def validate(path, log=print) -> list[str]:
     warnings: list[str] = []
     path = ensure_built(path, log=log)   # what `simulate` would run, not a stale archive
     with scratch_folder("ssp") as workdir:
-        system = ssp.load_ssp(path, Path(workdir))
+        system = ssp.load_ssp(path, Path(workdir) / "default")
         for component in system.components.values():
             problems += [f"{component.name} ({component.source}): {p}"
                          for p in modeldescription.validate_fmu(component.fmu_path)]
-        for name in system.set_names() or [None]:
-            try:
-                values = parameters.resolve_parameters(system, name, [])
-            except OrchestratorError as error:
-                problems.append(str(error))
-                continue
-            findings = checks.find_problems(system, values)
-            for error in findings.errors:   # the system's own problems: the same in every set
-                text = str(error) if name is None or not isinstance(error, ParameterError) \
-                    else f"parameter set {name}: {error}"
-                if text not in problems:
-                    problems.append(text)
-            warnings += [w for w in findings.warnings if w not in warnings]
+        warnings += checks.ambiguous_bindings(system)
+        cases = [(system, name) for name in system.set_names() if name not in system.variants]
+        cases += [(ssp.load_ssp(path, Path(workdir) / name, case=name), name)
+                  for name in system.variants]
+        for case_system, name in cases or [(system, None)]:
+            _check_case(case_system, name, problems, warnings)
     return [f"{path}: {p}" for p in problems] + [f"{path}: warning: {w}" for w in warnings]
 
+
+def _check_case(system, name, problems: list[str], warnings: list[str]) -> None:
+    """Add the problems and warnings of one case (a set name, None: no sets) that are not
+    listed yet: the system's own are the same in every case and listed once."""
+    try:
+        values = parameters.resolve_parameters(system, name, [])
+    except OrchestratorError as error:
+        problems.append(str(error))
+        return
+    findings = checks.find_problems(system, values)
+    listed = {p.replace(f"/{ssp.SSD_NAME}", "/") for p in problems}
+    for error in findings.errors:
+        text = str(error) if name is None or not isinstance(error, ParameterError) \
+            else f"parameter set {name}: {error}"
+        if text.replace(f"/{system.ssd_name}", "/") not in listed:   # the same in every SSD
+            problems.append(text)
+            listed.add(text.replace(f"/{system.ssd_name}", "/"))
+    warnings += [w for w in findings.warnings if w not in warnings]

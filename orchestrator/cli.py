@@ -120,7 +120,11 @@ def cmd_inspect(args) -> int:
     print("Connections:")
     for connection in info["connections"]:
         print(f"  {connection}")
-    print("Parameter sets (a component's first set is its default):")
+    print("Cases (-p NAME; the first line is the run without -p):")
+    for case in info["cases"]:
+        sets = ", ".join(f"{s['component']} {s['source']}" for s in case["sets"]) or "none"
+        print(f"  {case['name'] or '(default)':<10} {case['ssd']:<20} {sets}")
+    print("Parameter sets:")
     for p in info["parameter_sets"]:
         values = ", ".join(f"{k}={v}" for k, v in p["values"].items())
         print(f"  {p['name']:<10} {p['component']:<12} {p['source']}: {values}")

@@ -2,9 +2,10 @@
 
 An SSP source is a folder `ssp/<name>/` holding `SystemStructure.ssd` and its `resources/`
 (the `.ssv` parameter files). Each `source="resources/<fmu>.fmu"` of the SSD is taken from
-build/fmus/. The archive `ssp/<name>.ssp` gets `SystemStructure.ssd` at its root and the
-FMUs and parameter files under `resources/`, with sorted entries and fixed timestamps, so
-that building twice from the same sources gives archives with the same contents.
+build/fmus/. The archive `ssp/<name>.ssp` gets `SystemStructure.ssd` (the default case) and
+one `<case>.ssd` per other case at its root (sspcases), and the FMUs and parameter files under
+`resources/`, with sorted entries and fixed timestamps, so that building twice from the same
+sources gives archives with the same contents.
 """
 import re
 from pathlib import Path
@@ -60,7 +61,8 @@ def ssp_is_stale(project: Project, archive: Path) -> bool:
     known = fmu_targets(project)
     fmu_sources = [f for name in fmus if name in known
                    for f in builder(known[name]).source_files(known[name])]
-    return archive.stat().st_mtime < newest([*files, *fmu_sources, Path(__file__)])
+    return archive.stat().st_mtime < newest([*files, *fmu_sources, Path(__file__),
+                                                   Path(__file__).with_name("sspcases.py")])
 
 
 def build_fmus(project: Project, names=None, log=print) -> list[Path]:
@@ -77,6 +79,8 @@ def build_fmus(project: Project, names=None, log=print) -> list[Path]:
 def pack_ssp(project: Project, source: Path, archive: Path) -> Path:
     files, fmus = ssp_inputs(source)
     entries = {p.relative_to(source).as_posix(): p.read_bytes() for p in files}
+    from . import sspcases   # lxml and the core's SSP reader: only when packing
+    entries.update(sspcases.archive_ssds(source))   # one SSD per case
     for name in fmus:
         fmu = project.build_dir / name
         if not fmu.exists():

@@ -1,14 +1,16 @@
 """Check a loaded System against its FMUs' modelDescription.xml.
 
 `check_system(system, values) -> list[str]` raises SspError (interface) or ParameterError
-(values) on the first error and returns warnings (unconnected inputs).
+(values) on the first error and returns warnings (unconnected inputs, units the FMU does not
+confirm).
 
 Connectors: every SSD connector names a variable of the FMU; SSD kind input/output/parameter/
 calculatedParameter must equal the FMI causality (`inout` does not exist in FMI 2.0); the SSD type
-(Real, Integer, Boolean, String) must equal the FMI type; the units must be equal where the SSD
-(`ssc:Real unit=`) and the FMU (`Real unit=`, else its declaredType's unit) both give one.
+(Real, Integer, Boolean, String) must equal the FMI type. A connector unit (`ssc:Real unit=`) that
+the FMU's variable (`Real unit=`, else its declaredType's unit) does not give, another or none,
+is a warning naming both (`unit_warning`).
 Connections: output -> input, the same type at both ends, the same unit where both ends give
-one, and each input fed by one connection at most.
+one (the FMU's, else the SSD connector's), and each input fed by one connection at most.
 Values: the variable exists with causality parameter or input (and is not constant), and its
 value coerces (`parameters.coerce_value`). Inputs no connection feeds are warnings, not errors.
 """
@@ -16,7 +18,6 @@ from .errors import OrchestratorError, ParameterError, SspError
 from .modeldescription import model_description, pythonfmu_modules, variable_unit
 from .parameters import coerce_value, did_you_mean
 from .system import ParameterValue, System
-from .ssp import SSD_NAME
 
 # SSD connector kind -> FMI 2.0 causality ('inout' has none).
 KIND_TO_CAUSALITY = {"input": "input", "output": "output", "parameter": "parameter",
@@ -67,6 +68,19 @@ def _check(system: System, values: list[ParameterValue], findings: Findings) -> 
     return findings
 
 
+def ambiguous_bindings(system: System) -> list[str]:
+    """Warnings for the components bound to more than one parameter set in one SSD: hosts
+    disagree on which they apply (docs/ssp-reading.md, "Cases")."""
+    counts: dict[str, int] = {}
+    for parameter_set in system.parameter_sets:
+        if parameter_set.component is not None:
+            counts[parameter_set.component] = counts.get(parameter_set.component, 0) + 1
+    return [f"component {name} has {count} parameter bindings in {system.ssd_name}: hosts "
+            f"differ on which apply (libcosim the first, OMSimulator each in turn, Ecos the one "
+            f"named); one binding per component and one SSD per case read the same everywhere"
+            for name, count in counts.items() if count > 1]
+
+
 def _readable_descriptions(system: System, findings: Findings) -> dict:
     """component -> the modelDescription of its FMU, for the FMUs this master can run (FMI 2.0
     co-simulation); an FMU that is not is an error of its own."""
@@ -103,10 +117,13 @@ def _fmu_variables(system: System, descriptions: dict, findings: Findings) -> di
                 connector.name), label)
             if problem is not None:
                 message, value = problem
-                findings.error(SspError(message, file=f"{system.archive}/{SSD_NAME}",
+                findings.error(SspError(message, file=f"{system.archive}/{system.ssd_name}",
                                         element=f'ssd:Connector name="{connector.name}" in '
                                                 f'ssd:Component name="{component.name}"',
                                         value=value))
+            elif (warning := unit_warning(name, connector,
+                                          variables[name][connector.name])) is not None:
+                findings.warnings.append(warning)
     return variables
 
 
@@ -149,15 +166,24 @@ def _connector_problem(connector, variable, label: str) -> tuple[str, object] | 
                 connector.kind)
     if variable.type != connector.type:
         return f"connector type does not match the FMU's type {variable.type!r}", connector.type
-    fmu_unit = variable_unit(variable)
-    if connector.unit and fmu_unit and connector.unit != fmu_unit:
-        return f"connector unit does not match the FMU's unit {fmu_unit!r}", connector.unit
     return None
+
+
+def unit_warning(component: str, connector, variable) -> str | None:
+    """The warning for an SSD connector whose unit the FMU's variable does not confirm: a
+    different unit, or none where the SSD gives one (no unit conversion is ever done)."""
+    fmu_unit = variable_unit(variable)
+    if not connector.unit or fmu_unit == connector.unit:
+        return None
+    where = f"unit of connector {component}.{connector.name}: SSD {connector.unit!r}"
+    if not fmu_unit:
+        return f"{where}, FMU none: the FMU's unit cannot be checked"
+    return f"{where}, FMU {fmu_unit!r}: values pass unconverted"
 
 
 def _check_connections(system: System, variables: dict, findings: Findings) -> dict:
     """Check every connection; return {(component, input): the connection feeding it}."""
-    ssd = f"{system.archive}/{SSD_NAME}"
+    ssd = f"{system.archive}/{system.ssd_name}"
     fed_by: dict[tuple[str, str], str] = {}
     for connection in system.connections:
         def error(message, value):

@@ -2,7 +2,7 @@
 `describe_fmu(fmu)`."""
 from pathlib import Path
 
-from . import master, ssp
+from . import master, parameters, ssp
 from .modeldescription import model_description, variable_unit
 from .scratch import scratch_folder
 
@@ -32,10 +32,13 @@ def describe_fmu(fmu) -> dict:
 
 
 def describe(archive) -> dict:
-    """Components, connectors, connections, parameter sets with their values, the default
+    """Components, connections, the cases (what `-p NAME` selects: the SSD read and the
+    parameter set each component gets), the parameter sets with their values, the default
     experiment and the Gauss-Seidel order of an SSP archive."""
     with scratch_folder("ssp") as workdir:
-        system = ssp.load_ssp(Path(archive), Path(workdir))
+        system = ssp.load_ssp(Path(archive), Path(workdir) / "default")
+        systems = [system] + [ssp.load_ssp(Path(archive), Path(workdir) / name, case=name)
+                              for name in system.variants]
         return {
             "name": system.name,
             "components": {n: c.source for n, c in system.components.items()},
@@ -43,13 +46,35 @@ def describe(archive) -> dict:
                                for k in c.connectors.values()}
                            for n, c in system.components.items()},
             "connections": [str(c) for c in system.connections],
-            "parameter_sets": [
-                {"name": p.name, "component": p.component or "(system)", "source": p.source,
-                 "values": {f"{v.variable}": v.value for v in p.values}}
-                for p in system.parameter_sets],
+            "cases": _cases(system, systems[1:]),
+            "parameter_sets": _unique_sets(systems),
             "default_experiment": vars(system.experiment),
             "gauss_seidel_order": master.gauss_seidel_order(system),
             # what `--set component.variable=value` can set: each FMU's parameters
             "parameters": {n: _variables(model_description(c.fmu_path), ("parameter",))
                            for n, c in system.components.items()},
         }
+
+
+def _cases(system, variant_systems) -> list[dict]:
+    """Each name `-p` takes, with the SSD it reads and the sets it applies (the first entry is
+    the run without `-p`)."""
+    def case(name, ssd):
+        return {"name": name, "ssd": ssd.ssd_name,
+                "sets": [{"component": p.component or "(system)", "source": p.source}
+                         for p in parameters.selected_sets(ssd, name)]}
+    own = [ps.name for ps in system.parameter_sets]
+    rows = [case(None, system)] + [case(name, system) for name in dict.fromkeys(own)]
+    return rows + [case(s.ssd_name.removesuffix(".ssd"), s) for s in variant_systems]
+
+
+def _unique_sets(systems) -> list[dict]:
+    """Every parameter set of the archive's SSDs, once each."""
+    rows = []
+    for system in systems:
+        for p in system.parameter_sets:
+            row = {"name": p.name, "component": p.component or "(system)", "source": p.source,
+                   "values": {f"{v.variable}": v.value for v in p.values}}
+            if row not in rows:
+                rows.append(row)
+    return rows

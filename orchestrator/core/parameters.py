@@ -122,15 +122,21 @@ def resolve_parameters(system: System, set_name: str | None,
                              f" (available: {available})",
                              file=str(system.archive), element="parameter set", value=set_name)
     values: list[ParameterValue] = []
-    for component in system.components:
-        own = [ps for ps in system.parameter_sets if ps.component == component]
-        for parameter_set in _select(own, set_name):
-            values += parameter_set.values
-    system_level = [ps for ps in system.parameter_sets if ps.component is None]
-    for parameter_set in _select(system_level, set_name):
+    for parameter_set in selected_sets(system, set_name):
         values += parameter_set.values
     values += [parse_override(text, system.components) for text in overrides]
     return values
+
+
+def selected_sets(system: System, set_name: str | None) -> list[ParameterSet]:
+    """The parameter sets a run of `set_name` applies, in application order: each
+    component's (document order), then the system's (rules 1 and 2 of the module docstring)."""
+    chosen: list[ParameterSet] = []
+    for component in system.components:
+        chosen += _select([ps for ps in system.parameter_sets if ps.component == component],
+                          set_name)
+    return chosen + _select([ps for ps in system.parameter_sets if ps.component is None],
+                            set_name)
 
 
 def _bound(variable, attribute: str):

@@ -63,7 +63,7 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
     archive = Path(archive)
     scratch.remove_stale()   # what killed runs left behind
     with scratch.scratch_folder("ssp") as workdir:
-        system = ssp.load_ssp(archive, Path(workdir))
+        system = ssp.load_ssp(archive, Path(workdir), case=parameter_set)
         values = parameters.resolve_parameters(system, parameter_set, list(overrides))
         for warning in checks.check_system(system, values):
             log(f"warning: {warning}")

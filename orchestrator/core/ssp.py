@@ -164,9 +164,10 @@ def unsafe_entry_reason(name: str) -> str | None:
 
 
 def _extract(archive: Path, workdir: Path, limits: ArchiveLimits,
-             wanted: set[str] | None = None) -> None:
+             wanted: set[str] | None = None) -> set[str]:
     """Extract `archive` under `workdir`, refusing unsafe names and enforcing `limits`. Every
-    entry is checked; only those named in `wanted` (normalized names; None: all) are written."""
+    entry is checked; only those named in `wanted` (normalized names; None: all) are written.
+    Returns the normalized names of all entries."""
     label = str(archive)
     try:
         zip_file = zipfile.ZipFile(archive)
@@ -231,13 +232,14 @@ def _extract(archive: Path, workdir: Path, limits: ArchiveLimits,
                     target.unlink()
                 raise SspError(f"corrupt or unwritable archive entry: {error}", file=label,
                                element=f"entry {name!r}", value=name) from None
+    return targets
 
 
 def _referenced_entries(ssd_path: Path, label: str, limits: ArchiveLimits) -> set[str]:
     """The archive entries the SSD refers to (components' and parameter bindings' `source=`),
     as normalized names; one that is not a plain relative reference is left for
     `resolve_source` to refuse, with its message, when the SSD is read."""
-    root = read_xml_file(ssd_path, f"{label}/{SSD_NAME}", limits)
+    root = read_xml_file(ssd_path, f"{label}/{ssd_path.name}", limits)
     names = set()
     for element in root.iter(_tag(NS_SSD, "Component"), _tag(NS_SSD, "ParameterBinding")):
         parts = urlsplit(element.get("source") or "")
@@ -281,6 +283,7 @@ class _Context:
     archive: Path
     root: Path  # folder of the SSD (the archive root), resolved
     limits: ArchiveLimits
+    ssd_name: str = SSD_NAME   # the SSD read: SystemStructure.ssd or a case's <case>.ssd
 
     def label(self, relative: str) -> str:
         """How a file inside the archive is named in messages: `<archive>/<entry>`."""
@@ -288,7 +291,7 @@ class _Context:
 
     @property
     def ssd_label(self) -> str:
-        return self.label(SSD_NAME)
+        return self.label(self.ssd_name)
 
 
 def resolve_source(source: str, context: _Context, file: str, element: str) -> tuple[str, Path]:
@@ -541,9 +544,9 @@ def _read_bindings(owner_element, component: str | None, context: _Context,
     return sets
 
 
-def _read_ssd(context: _Context, archive: Path) -> System:
-    ssd_path = context.root / SSD_NAME
-    if not ssd_path.is_file():
+def _read_ssd(context: _Context, archive: Path, variants: list[str]) -> System:
+    ssd_path = context.root / context.ssd_name
+    if not (context.root / SSD_NAME).is_file():
         raise SspError(f"no {SSD_NAME} at the root of the archive", file=str(archive),
                        element=SSD_NAME)
     file = context.ssd_label
@@ -586,12 +589,23 @@ def _read_ssd(context: _Context, archive: Path) -> System:
 
     return System(archive=archive, name=system_element.get("name"), components=components,
                   connections=connections, parameter_sets=parameter_sets,
-                  experiment=_read_experiment(root, file))
+                  experiment=_read_experiment(root, file), ssd_name=context.ssd_name,
+                  variants=variants)
 
 
-def load_ssp(archive: Path, workdir: Path, *, limits: ArchiveLimits | None = None) -> System:
+def _case_ssds(entry_names) -> list[str]:
+    """The cases of an archive: the stems of the SSDs at its root other than the default."""
+    return sorted(posixpath.splitext(name)[0] for name in entry_names
+                  if "/" not in name and name.endswith(".ssd") and name != SSD_NAME)
+
+
+def load_ssp(archive: Path, workdir: Path, *, limits: ArchiveLimits | None = None,
+             case: str | None = None) -> System:
     """Read an SSP archive (or a directory holding SystemStructure.ssd) into a System.
 
+    With `case`, the archive's `<case>.ssd` is read when it has one (one SSD per case,
+    docs/ssp-reading.md), else its SystemStructure.ssd, whose parameter bindings then name
+    the case (`parameters.resolve_parameters`).
     The archive is extracted under `workdir` (created if needed; use a fresh directory); a
     directory is read in place (`workdir` unused). Raises SspError (unreadable, unsafe or
     unsupported input) or ParameterError (experiment settings out of range).
@@ -600,12 +614,17 @@ def load_ssp(archive: Path, workdir: Path, *, limits: ArchiveLimits | None = Non
     limits = DEFAULT_LIMITS if limits is None else limits
     if not archive.exists():
         raise SspError("SSP archive not found", file=str(archive))
+    case_ssd = f"{case}.ssd" if case else SSD_NAME
     if archive.is_dir():
         root = archive.resolve()
-    else:   # the SSD first, then only what it refers to: an unused member is never unpacked
-        _extract(archive, Path(workdir), limits, wanted={SSD_NAME})
+        variants = _case_ssds(p.name for p in root.glob("*.ssd"))
+    else:   # the SSDs first, then only what one refers to: an unused member is never unpacked
+        names = _extract(archive, Path(workdir), limits, wanted={SSD_NAME, case_ssd})
+        variants = _case_ssds(names)
         root = Path(workdir).resolve()
-        if (root / SSD_NAME).is_file():
-            _extract(archive, Path(workdir), limits,
-                     wanted=_referenced_entries(root / SSD_NAME, str(archive), limits))
-    return _read_ssd(_Context(archive=archive, root=root, limits=limits), archive)
+    ssd_name = case_ssd if case in variants else SSD_NAME
+    if not archive.is_dir() and (root / ssd_name).is_file():
+        _extract(archive, Path(workdir), limits,
+                 wanted=_referenced_entries(root / ssd_name, str(archive), limits))
+    return _read_ssd(_Context(archive=archive, root=root, limits=limits, ssd_name=ssd_name),
+                     archive, variants)

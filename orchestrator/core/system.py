@@ -77,11 +77,14 @@ class System:
     connections: list[Connection]
     parameter_sets: list[ParameterSet]  # in document order, component level first
     experiment: Experiment
+    ssd_name: str = "SystemStructure.ssd"   # the SSD read: the default, or a case's
+    variants: list[str] = field(default_factory=list)   # the cases of the archive's other SSDs
 
     def set_names(self) -> list[str]:
-        """The names of the selectable parameter sets, in document order, without repeats."""
+        """The names of the selectable parameter sets: the SSD's, in document order, then the
+        archive's other SSDs' (its cases, docs/ssp-reading.md), without repeats."""
         names: list[str] = []
-        for ps in self.parameter_sets:
-            if ps.name not in names:
-                names.append(ps.name)
+        for name in [ps.name for ps in self.parameter_sets] + self.variants:
+            if name not in names:
+                names.append(name)
         return names

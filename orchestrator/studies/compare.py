@@ -76,7 +76,7 @@ def guidance_component(archive: Path, parameter_set, overrides, settings: dict) 
     overrides and the experiment settings are checked here, once, so that bad input stops
     before any run."""
     with scratch_folder("ssp") as workdir:
-        system = ssp.load_ssp(archive, Path(workdir))
+        system = ssp.load_ssp(archive, Path(workdir), case=parameter_set)
         parameters.resolve_parameters(system, parameter_set, list(overrides))
         experiment_settings(system, **settings)
         found = [name for name, component in system.components.items()

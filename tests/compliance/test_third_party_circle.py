@@ -1,7 +1,14 @@
-"""The whole circle system, unchanged, in libcosimpy and in ecospy: their trajectories agree
-with the orchestrator's Jacobi master (both are fixed-step Jacobi masters) to 1e-9.
+"""Every SSP archive the project builds, unchanged, in three third-party hosts beside the
+orchestrator: libcosim, Ecos and OMSimulator (all three fixed-step Jacobi masters) give the
+orchestrator's Jacobi trajectories to 1e-9, for the default run and for each case in every
+host that can select it (docs/ssp-reading.md, "Cases", says how each host selects one).
 
-Each third-party host runs in a process of its own (tests/orchestrator/*_run.py)."""
+Each third-party host runs in a process of its own (tests/orchestrator/*_run.py). The default
+run is 10 s (1000 steps: the vehicle is well under way and every loop has acted); each other
+case 1 s (100 steps), enough for a case's parameters, applied at initialization, to show:
+`test_each_case_is_a_different_run` checks that each case's trajectory differs from the
+default's by far more than the 1e-9 agreement, so a host that ignored the case would fail.
+"""
 import json
 import subprocess
 import sys
@@ -11,41 +18,109 @@ import numpy as np
 import pytest
 
 from orchestrator import api
+from orchestrator.builder import build
+from orchestrator.builder.project import Project
+from orchestrator.core import ssp
 
+ROOT = Path(__file__).resolve().parents[2]
 RUNNERS = Path(__file__).parents[1] / "orchestrator"
-VARIABLES = ["vehicle.x", "vehicle.y", "vehicle.psi", "vehicle.u", "vehicle.beta",
-             "guidance.psi_d", "guidance.y_e", "guidance.beta_hat", "autopilot.tau_N"]
-STOP, STEP = 30.0, 0.01
+SYSTEMS = [source.name for source in build.ssp_sources(Project.at(ROOT))]
+DEFAULT_STOP, CASE_STOP = 10.0, 1.0   # s
+TOLERANCE = 1e-9
+# Ecos applies only the sets named as the case (ecospy_run.py); the pool's vehicle and
+# autopilot sets, shared by every case and named "pool", are then not applied, so Ecos runs the
+# pool from the FMUs' own start values (docs/ssp-reading.md, "Cases").
+ECOS_SYSTEMS = [name for name in SYSTEMS if name != "pool"]
 
 
-def orchestrator_rows(archive, set_name, tmp_path):
-    run = api.simulate(archive, set_name, stop_time=STOP, step_size=STEP, algorithm="jacobi",
-                       output_dir=tmp_path, make_plots=False, log=lambda _m: None)
-    return np.column_stack([run[name][1:] for name in VARIABLES])
+class Case:
+    """One run to compare: an archive, a case (None: the default), its stop time, what to
+    record (every output a connection carries) and the step."""
+
+    def __init__(self, archive: Path, case: str | None, workdir: Path):
+        system = ssp.load_ssp(archive, workdir, case=case)
+        self.archive, self.case = archive, case
+        self.stop = DEFAULT_STOP if case is None else CASE_STOP
+        self.step = system.experiment.step_size
+        self.variables = list(dict.fromkeys(
+            f"{c.start_component}.{c.start_connector}" for c in system.connections))
+        self.default_set = system.parameter_sets[0].name   # the name Ecos is given by default
+
+    def orchestrator_rows(self, folder: Path) -> np.ndarray:
+        run = api.simulate(self.archive, self.case, stop_time=self.stop, step_size=self.step,
+                           algorithm="jacobi", output_dir=folder, make_plots=False,
+                           log=lambda _m: None)
+        return np.column_stack([run[name][1:] for name in self.variables])
+
+    def host_rows(self, script: str, *arguments, env=None) -> np.ndarray:
+        run = subprocess.run([sys.executable, str(RUNNERS / script), *map(str, arguments),
+                              *self.variables], capture_output=True, text=True, timeout=600,
+                             env=env)
+        assert run.returncode == 0, run.stderr[-3000:]
+        # the JSON line (OMSimulator says at exit where its log went)
+        rows = [line for line in run.stdout.splitlines() if line.startswith("[")]
+        return np.array(json.loads(rows[-1]))
 
 
-def host_rows(script, *args):
-    run = subprocess.run([sys.executable, str(RUNNERS / script), *map(str, args), *VARIABLES],
-                         capture_output=True, text=True, timeout=600)
-    assert run.returncode == 0, run.stderr[-3000:]
-    return np.array(json.loads(run.stdout))
+def cases_of(name: str) -> list[tuple[str, str | None]]:
+    """(system, case) for the default run and every other case of a source folder."""
+    from orchestrator.builder import sspcases
+    from orchestrator.core.xmlsafe import DEFAULT_LIMITS, read_xml_file
+    source = ROOT / "ssp" / name
+    root = read_xml_file(source / ssp.SSD_NAME, str(source), DEFAULT_LIMITS)
+    _defaults, others = sspcases.case_names(sspcases.component_sets(root, source))
+    return [(name, None)] + [(name, case) for case in others]
 
 
-@pytest.mark.parametrize("system", ["circle", "circle_c"])
-def test_libcosim_runs_the_circle_unchanged_and_agrees(built, tmp_path, system):
-    archive = built["ssp"][system]
-    ours = orchestrator_rows(archive, None, tmp_path)  # each component's first set
-    theirs = host_rows("libcosim_run.py", archive, STOP, STEP)
-    assert ours.shape == theirs.shape
-    assert np.max(np.abs(ours - theirs)) < 1e-9
-    assert np.ptp(ours[:, 0]) > 5.0  # the vehicle went round a good part of the circle
+ALL_CASES = [pair for name in SYSTEMS for pair in cases_of(name)]
+ids = [f"{name}-{case or 'default'}" for name, case in ALL_CASES]
 
 
-@pytest.mark.parametrize("system, set_name", [("circle", "case6"), ("circle", "case1"),
-                                              ("circle_c", "case3")])
-def test_ecospy_runs_the_circle_unchanged_and_agrees(built, tmp_path, system, set_name):
-    archive = built["ssp"][system]
-    ours = orchestrator_rows(archive, set_name, tmp_path)
-    theirs = host_rows("ecospy_run.py", archive, set_name, STOP, STEP)
-    assert ours.shape == theirs.shape
-    assert np.max(np.abs(ours - theirs)) < 1e-9
+def _agree(ours: np.ndarray, theirs: np.ndarray, run: Case) -> None:
+    assert ours.shape == theirs.shape == (round(run.stop / run.step), len(run.variables))
+    worst = np.max(np.abs(ours - theirs), axis=0)
+    assert worst.max() < TOLERANCE, dict(zip(run.variables, worst))
+
+
+@pytest.fixture
+def make_case(built, tmp_path):
+    return lambda name, case: Case(built["ssp"][name], case, tmp_path / "ssp")
+
+
+@pytest.mark.parametrize("name, case", ALL_CASES, ids=ids)
+def test_libcosim_runs_each_case_unchanged_and_agrees(make_case, tmp_path, name, case):
+    run = make_case(name, case)
+    arguments = ["--case", case] if case else []
+    theirs = run.host_rows("libcosim_run.py", *arguments, run.archive, run.stop, run.step)
+    _agree(run.orchestrator_rows(tmp_path / "ours"), theirs, run)
+
+
+@pytest.mark.parametrize("name, case", ALL_CASES, ids=ids)
+def test_omsimulator_runs_each_case_unchanged_and_agrees(make_case, omsimulator_env, tmp_path,
+                                                         name, case):
+    run = make_case(name, case)
+    (tmp_path / "oms").mkdir()
+    theirs = run.host_rows("omsimulator_run.py", run.archive, case or "-", run.stop, run.step,
+                           tmp_path / "oms", env=omsimulator_env)
+    _agree(run.orchestrator_rows(tmp_path / "ours"), theirs, run)
+
+
+@pytest.mark.parametrize("name, case", [p for p in ALL_CASES if p[0] in ECOS_SYSTEMS],
+                         ids=[i for i, p in zip(ids, ALL_CASES) if p[0] in ECOS_SYSTEMS])
+def test_ecos_runs_each_case_unchanged_and_agrees(make_case, tmp_path, name, case):
+    run = make_case(name, case)
+    theirs = run.host_rows("ecospy_run.py", run.archive, case or run.default_set, run.stop,
+                           run.step)
+    _agree(run.orchestrator_rows(tmp_path / "ours"), theirs, run)
+
+
+@pytest.mark.parametrize("name", SYSTEMS)
+def test_each_case_is_a_different_run(make_case, tmp_path, name):
+    """Each case differs from the default run within the compared span by far more than the
+    tolerance: the agreement above shows that each host ran the case, not the default."""
+    default = make_case(name, None)
+    default.stop = CASE_STOP
+    first = default.orchestrator_rows(tmp_path / "default")
+    for _name, case in cases_of(name)[1:]:
+        other = make_case(name, case).orchestrator_rows(tmp_path / case)
+        assert np.max(np.abs(other - first)) > 1e3 * TOLERANCE, case

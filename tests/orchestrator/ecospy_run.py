@@ -6,11 +6,18 @@ Ecos applies only the parameter set it is given by name (init(parameter_set=...)
 components that have one of that name; its fixed-step master is Jacobi, and it accumulates
 time in floating point, so the steps are counted here rather than stepping until a time.
 
+Ecos reads only an archive's SystemStructure.ssd: a case that is an SSD of its own
+(`SET.ssd`, docs/ssp-reading.md, "Cases") is run from the unpacked archive with that SSD in
+SystemStructure.ssd's place.
+
 usage: python ecospy_run.py ARCHIVE SET STOP STEP component.variable ...
 """
 import ctypes
 import json
+import shutil
 import sys
+import tempfile
+import zipfile
 from pathlib import Path
 
 from orchestrator.core import pythonfmu_exit
@@ -42,4 +49,11 @@ def trajectory(archive, set_name, stop_time, step_size, names):
 
 if __name__ == "__main__":
     archive, set_name, stop, step, *variables = sys.argv[1:]
-    print(json.dumps(trajectory(archive, set_name, float(stop), float(step), variables)))
+    with tempfile.TemporaryDirectory() as folder:
+        with zipfile.ZipFile(archive) as members:
+            if f"{set_name}.ssd" in members.namelist():
+                members.extractall(folder)   # the project's own archive
+                shutil.copy(Path(folder) / f"{set_name}.ssd",
+                            Path(folder) / "SystemStructure.ssd")
+                archive = folder
+        print(json.dumps(trajectory(archive, set_name, float(stop), float(step), variables)))

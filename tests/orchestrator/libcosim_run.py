@@ -4,10 +4,17 @@ A separate process: libcosim loads the FMUs' pythonfmu binaries into the process
 it, and loading the same pythonfmu FMU again in that process after libcosim has unloaded it
 can crash; a process of its own keeps each host's libraries apart.
 
-usage: python libcosim_run.py ARCHIVE STOP STEP component.variable ...
+A case other than the default is its own SSD in the archive (docs/ssp-reading.md, "Cases");
+libcosim reads an SSD given by its path in an unpacked archive, so `--case NAME` unpacks the
+archive and runs `<folder>/NAME.ssd`.
+
+usage: python libcosim_run.py [--case NAME] ARCHIVE STOP STEP component.variable ...
 """
 import json
 import sys
+import tempfile
+import zipfile
+from pathlib import Path
 
 from orchestrator.core import pythonfmu_exit
 
@@ -37,5 +44,11 @@ def trajectory(archive, stop_time, step_size, variables):
 
 
 if __name__ == "__main__":
-    archive, stop, step, *names = sys.argv[1:]
-    print(json.dumps(trajectory(archive, float(stop), float(step), names)))
+    arguments = sys.argv[1:]
+    case = arguments[1] if arguments[0] == "--case" else None
+    archive, stop, step, *names = arguments[2:] if case else arguments
+    with tempfile.TemporaryDirectory() as folder:
+        if case:
+            zipfile.ZipFile(archive).extractall(folder)   # the project's own archive
+            archive = Path(folder) / f"{case}.ssd"
+        print(json.dumps(trajectory(archive, float(stop), float(step), names)))

@@ -42,7 +42,10 @@ def test_ssp_archive_layout(built):
     assert "SystemStructure.ssd" in names
     assert {"resources/vehicle.fmu", "resources/guidance.fmu",
             "resources/autopilot.fmu"} <= set(names)
-    assert all(n == "SystemStructure.ssd" or n.startswith("resources/") for n in names)
+    # the default case's SSD and one SSD per other case at the root (docs/ssp-reading.md)
+    assert sorted(n for n in names if "/" not in n) == \
+        ["SystemStructure.ssd"] + [f"case{k}.ssd" for k in range(1, 6)]
+    assert all("/" not in n or n.startswith("resources/") for n in names)
     assert sum(n.startswith("resources/guidance_case") for n in names) == 6
 
 

@@ -142,7 +142,8 @@ def test_validate_lists_every_problem_in_one_run_and_exits_1(circle, tmp_path):
     assert run.returncode == 1, run.text
     problems = [line.strip() for line in run.stdout.splitlines()[1:]]
     expected = ['connector not found among the variables', "'north'",
-                "connector unit does not match the FMU's unit 'm'",
+                "warning: unit of connector guidance.y: SSD 's', FMU 'm': values pass "
+                "unconverted",
                 "parameter set case1: ", "above the FMU's max = 4",
                 "input connected more than once", "connects guidance to itself"]
     for fragment in expected:
