@@ -52,9 +52,16 @@ def expected_unconnected(connected):
 
 @pytest.mark.parametrize("fmu_name", ["block", "raw", "typed"])
 def test_consistent_system_warns_only_about_unconnected_inputs(fmus, tmp_path, fmu_name):
+    """... and, for the raw FMU (pythonfmu's, without units), about each SSD unit it cannot
+    confirm."""
     system = load(tmp_path, getattr(fmus, fmu_name))
+    unit_warnings = [] if fmu_name != "raw" else [
+        f"unit of connector {component}.{name}: SSD {UNITS[name]!r}, FMU none: the FMU's unit "
+        f"cannot be checked" for component, name in (("source", "y"), ("sink", "u"))]
     for set_name in (None, "A", "B", "C", "S1"):
         warnings = checked(system, set_name, ["sink.label=3"])
+        assert [w for w in warnings if w.startswith("unit of")] == unit_warnings
+        warnings = [w for w in warnings if not w.startswith("unit of")]
         named = {warning.split()[1] for warning in warnings}
         assert named == expected_unconnected({"sink.u", "sink.k"})
         assert all("not connected" in warning for warning in warnings)
@@ -93,17 +100,23 @@ def test_wrong_type(fmus, tmp_path):  # noqa: F811
     assert "FMU's type 'Integer'" in message and "(value: 'Real')" in message
 
 
-def test_connector_unit_mismatch(fmus, tmp_path):  # noqa: F811
+def test_connector_unit_mismatch_is_a_warning_naming_both_units(fmus, tmp_path):  # noqa: F811
     sink = (connector("u", "input", unit="s"), connector("k", "input", "Integer"))
-    message = interface_error(load(tmp_path, fmus.block, reference_ssd(sink_connectors=sink)))
-    assert 'ssd:Connector name="u" in ssd:Component name="sink"' in message
-    assert f"FMU's unit '{UNITS['u']}'" in message and "(value: 's')" in message
+    warnings = checked(load(tmp_path, fmus.block, reference_ssd(sink_connectors=sink)))
+    assert f"unit of connector sink.u: SSD 's', FMU {UNITS['u']!r}: values pass unconverted" \
+        in warnings
 
 
 def test_connector_unit_from_the_declared_type(fmus, tmp_path):  # noqa: F811
     sink = (connector("u", "input", unit="km"), connector("k", "input", "Integer"))
-    message = interface_error(load(tmp_path, fmus.typed, reference_ssd(sink_connectors=sink)))
-    assert f"FMU's unit '{DECLARED_TYPE[1]}'" in message and "(value: 'km')" in message
+    warnings = checked(load(tmp_path, fmus.typed, reference_ssd(sink_connectors=sink)))
+    assert f"unit of connector sink.u: SSD 'km', FMU {DECLARED_TYPE[1]!r}: values pass " \
+        f"unconverted" in warnings
+    same = (connector("u", "input", unit=DECLARED_TYPE[1]), connector("k", "input", "Integer"))
+    (tmp_path / "same").mkdir()
+    assert not [w for w in checked(load(tmp_path / "same", fmus.typed,
+                                        reference_ssd(sink_connectors=same)))
+                if w.startswith("unit of")]
 
 
 # --------------------------------------------------------------------------------------------

@@ -234,13 +234,22 @@ def test_a_component_whose_fmu_is_not_an_fmu(cli):
     ("guidance", "law", lambda c: c.replace("<ssc:Integer/>", "<ssc:Real/>"),
      ['ssd:Connector name="law" in ssd:Component name="guidance"', "type 'Integer'",
       "(value: 'Real')"]),
-    ("vehicle", "x", lambda c: c.replace('unit="m"', 'unit="km"'),
-     ['ssd:Connector name="x" in ssd:Component name="vehicle"', "unit 'm'", "(value: 'km')"]),
-], ids=["unknown connector", "wrong causality", "wrong type", "mismatched unit"])
+], ids=["unknown connector", "wrong causality", "wrong type"])
 def test_a_connector_that_does_not_match_the_fmu(cli, component, connector, edit, fragments):
     ssp = cli.archive("mismatch.ssp",
                       edit=lambda t: edit_connector(t, component, connector, edit))
     assert_refused(cli.simulate(ssp), f"{ssp}/{SSD}", *fragments)
+
+
+def test_a_connector_unit_the_fmu_does_not_give_is_warned_naming_both_and_runs(cli):
+    """No unit conversion is done: the run goes on with the FMU's values, and the warning,
+    printed once, says both units."""
+    ssp = cli.archive("unit.ssp", edit=lambda t: edit_connector(
+        t, "vehicle", "x", lambda c: c.replace('unit="m"', 'unit="km"')))
+    run = cli.simulate(ssp)
+    assert run.returncode == 0, run.text
+    warning = "warning: unit of connector vehicle.x: SSD 'km', FMU 'm': values pass unconverted"
+    assert run.stderr.splitlines().count(warning) == 1, run.stderr
 
 
 VEHICLE_FMU = "resources/vehicle.fmu"
