@@ -46,25 +46,25 @@ def preload_tbb():
     return False
 
 
-def omsimulator_folder() -> Path | None:
+@pytest.fixture(scope="session")
+def omsimulator():
     """OMSimulator's install folder: $OMSIMULATOR, else ../shared/tools/omsimulator beside the
-    checkout (it is not a pip package; its README says why); None if it is not there."""
+    checkout (it is not a pip package; its README says why); skips the test without it."""
     import os
 
     folder = Path(os.environ.get("OMSIMULATOR", ROOT.parent / "shared" / "tools" / "omsimulator"))
-    return folder if (folder / "bin" / "OMSimulator").is_file() else None
+    if not (folder / "bin" / "OMSimulator").is_file():
+        pytest.skip("OMSimulator not found (set OMSIMULATOR or put it in ../shared/tools)")
+    return folder
 
 
 @pytest.fixture(scope="session")
-def omsimulator_env():
+def omsimulator_env(omsimulator):
     """The environment of a Python process that imports OMSimulator's Python API (its
-    lib/x86_64-linux-gnu on PYTHONPATH and LD_LIBRARY_PATH); skips the test without it."""
+    lib/x86_64-linux-gnu on PYTHONPATH and LD_LIBRARY_PATH)."""
     import os
 
-    folder = omsimulator_folder()
-    if folder is None:
-        pytest.skip("OMSimulator not found (set OMSIMULATOR or put it in ../shared/tools)")
-    lib = str(folder / "lib" / "x86_64-linux-gnu")
+    lib = str(omsimulator / "lib" / "x86_64-linux-gnu")
     env = dict(os.environ)
     for name in ("PYTHONPATH", "LD_LIBRARY_PATH"):
         env[name] = os.pathsep.join(filter(None, [lib, env.get(name)]))

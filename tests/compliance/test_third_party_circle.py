@@ -9,9 +9,12 @@ case 1 s (100 steps), enough for a case's parameters, applied at initialization,
 `test_each_case_is_a_different_run` checks that each case's trajectory differs from the
 default's by far more than the 1e-9 agreement, so a host that ignored the case would fail.
 """
+import csv
 import json
+import os
 import subprocess
 import sys
+import sysconfig
 from pathlib import Path
 
 import numpy as np
@@ -124,3 +127,29 @@ def test_each_case_is_a_different_run(make_case, tmp_path, name):
     for _name, case in cases_of(name)[1:]:
         other = make_case(name, case).orchestrator_rows(tmp_path / case)
         assert np.max(np.abs(other - first)) > 1e3 * TOLERANCE, case
+
+
+def test_the_omsimulator_command_line_runs_the_circle_with_libpython_preloaded(
+        make_case, omsimulator, tmp_path):
+    """The README's command: OMSimulator's own executable, which has no Python in it, runs the
+    pythonfmu FMUs with libpython preloaded. Its CSV holds 12 significant digits, so the
+    agreement is relative, 1e-9; a time written twice (an event row) counts once, its last."""
+    run = make_case("circle", None)
+    run.stop = 2.0
+    result = tmp_path / "oms.csv"
+    libpython = Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("LDLIBRARY")
+    done = subprocess.run([str(omsimulator / "bin" / "OMSimulator"), str(run.archive),
+                           f"--stopTime={run.stop}", f"--stepSize={run.step}",
+                           f"--resultFile={result}", f"--tempDir={tmp_path / 'oms'}"],
+                          capture_output=True, text=True, timeout=600, cwd=tmp_path,
+                          env={**os.environ, "LD_PRELOAD": str(libpython)})
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    with open(result, newline="") as stream:
+        table = list(csv.DictReader(stream))
+    last_row_at = {round(float(row["time"]) / run.step): row for row in table}
+    prefix = "circle.circle"   # the model (the SSD's name=) and its root system
+    theirs = np.array([[float(last_row_at[k][f"{prefix}.{name}"]) for name in run.variables]
+                       for k in range(1, round(run.stop / run.step) + 1)])
+    ours = run.orchestrator_rows(tmp_path / "ours")
+    assert ours.shape == theirs.shape
+    assert np.max(np.abs(ours - theirs) / np.maximum(1.0, np.abs(ours))) < TOLERANCE
