@@ -135,8 +135,10 @@ def build_stale(project: Project, log=print) -> dict[str, Path]:
 def ensure_built(archive: Path, project: Project | None = None, log=print) -> Path:
     """The archive to run: one of the project's own archives is built first if it is missing
     or older than its sources (and the command says so); any other archive as it is. The
-    source folder of a project's archive (`ssp/<name>/`) stands for its archive."""
+    source folder of a project's archive (`ssp/<name>/`), or its SSD, stands for its archive."""
     archive = Path(archive)
+    if archive.name == SSD_NAME and archive.is_file():
+        archive = archive.parent
     if archive.is_dir() and Project.of_archive(archive.with_suffix(".ssp")) is not None:
         archive = archive.with_suffix(".ssp")
     project = Project.of_archive(archive) if project is None else project

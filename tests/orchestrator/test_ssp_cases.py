@@ -137,3 +137,25 @@ def test_validate_checks_every_case_and_warns_of_several_bindings_once(built, tm
                 f"and one SSD per case read the same everywhere")
     assert lines.count(expected) == 1, lines
     assert api.validate(built["ssp"]["circle"], log=None) == []
+
+
+@pytest.mark.parametrize("command", ["validate", "inspect"])
+def test_validate_and_inspect_see_the_edited_source_not_the_old_archive(built, project,
+                                                                        tmp_path, command):
+    """After the SSD is edited, both say the archive is older than its sources, rebuild it
+    and report what the edited source holds (here: a connector renamed to one the FMU lacks)."""
+    copy = _copy_project(project, tmp_path / "project", "circle_kinematic")
+    archive = build.build_ssp(copy, copy.ssp_dir / "circle_kinematic.ssp", log=lambda _m: None)
+    ssd = copy.ssp_dir / "circle_kinematic" / ssp.SSD_NAME
+    ssd.write_text(ssd.read_text().replace('<ssd:Connector name="psi_d" kind="output">',
+                                           '<ssd:Connector name="heading_d" kind="output">', 1)
+                   .replace('startConnector="psi_d"', 'startConnector="heading_d"'))
+    said = []
+    if command == "validate":
+        lines = api.validate(archive, log=said.append)
+        assert any("connector not found among the variables" in line and "'heading_d'" in line
+                   for line in lines), lines
+    else:
+        info = api.inspect(archive, log=said.append)
+        assert "heading_d" in info["connectors"]["guidance"]
+    assert said[0] == f"{archive} is older than its sources: building it first"

@@ -153,15 +153,19 @@ def test_validate_lists_every_problem_in_one_run_and_exits_1(circle, tmp_path):
 
 @pytest.mark.parametrize("command", [["validate"], ["inspect"],
                                      ["simulate", "--stop-time", "1", "--no-plots"]])
-def test_a_projects_source_folder_stands_for_its_archive(built, project, tmp_path, command):
+@pytest.mark.parametrize("given", ["folder", "ssd"])
+def test_a_projects_source_folder_stands_for_its_archive(built, project, tmp_path, command,
+                                                         given):
     source = project.ssp_dir / "circle"
+    if given == "ssd":   # the file a user just edited
+        source = source / "SystemStructure.ssd"
     arguments = [command[0], source, *command[1:]]
     if command[0] == "simulate":
         arguments += ["-o", tmp_path / "out"]
     run = run_cli(arguments, tmp_path)
     assert run.returncode == 0, run.text
     assert "Traceback" not in run.text
-    assert not source.with_suffix(".partial").exists()
+    assert not (project.ssp_dir / "circle.partial").exists()
     if command[0] == "inspect":
         assert "Gauss-Seidel order: vehicle -> guidance -> autopilot" in run.stdout
 
