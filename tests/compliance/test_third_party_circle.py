@@ -24,6 +24,7 @@ from orchestrator import api
 from orchestrator.builder import build
 from orchestrator.builder.project import Project
 from orchestrator.core import ssp
+from orchestrator.core.modeldescription import model_description
 
 ROOT = Path(__file__).resolve().parents[2]
 RUNNERS = Path(__file__).parents[1] / "orchestrator"
@@ -48,6 +49,8 @@ class Case:
         self.variables = list(dict.fromkeys(
             f"{c.start_component}.{c.start_connector}" for c in system.connections))
         self.default_set = system.parameter_sets[0].name   # the name Ecos is given by default
+        self.fmi_versions = {model_description(c.fmu_path).fmiVersion
+                             for c in system.components.values()}
 
     def orchestrator_rows(self, folder: Path) -> np.ndarray:
         run = api.simulate(self.archive, self.case, stop_time=self.stop, step_size=self.step,
@@ -87,7 +90,12 @@ def _agree(ours: np.ndarray, theirs: np.ndarray, run: Case) -> None:
 
 @pytest.fixture
 def make_case(built, tmp_path):
-    return lambda name, case: Case(built["ssp"][name], case, tmp_path / "ssp")
+    def make(name, case):
+        run = Case(built["ssp"][name], case, tmp_path / "ssp")
+        if run.fmi_versions != {"2.0"}:   # an SSP of FMI 3.0 FMUs (libcosim 0.0.6 runs 2.0)
+            pytest.skip(f"{name}: FMI {sorted(run.fmi_versions)} FMUs; these hosts run FMI 2.0")
+        return run
+    return make
 
 
 @pytest.mark.parametrize("name, case", ALL_CASES, ids=ids)

@@ -159,3 +159,11 @@ def test_validate_and_inspect_see_the_edited_source_not_the_old_archive(built, p
         info = api.inspect(archive, log=said.append)
         assert "heading_d" in info["connectors"]["guidance"]
     assert said[0] == f"{archive} is older than its sources: building it first"
+
+
+def test_validate_takes_a_source_folder_never_packed(built, project, tmp_path):
+    copy = _copy_project(project, tmp_path / "project", "circle_kinematic")
+    source = copy.ssp_dir / "circle_kinematic"
+    said = []
+    assert api.validate(source, log=said.append) == []
+    assert said[0] == f"{source.with_suffix('.ssp')} is missing: building it first"
