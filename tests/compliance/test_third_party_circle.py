@@ -8,6 +8,9 @@ run is 10 s (1000 steps: the vehicle is well under way and every loop has acted)
 case 1 s (100 steps), enough for a case's parameters, applied at initialization, to show:
 `test_each_case_is_a_different_run` checks that each case's trajectory differs from the
 default's by far more than the 1e-9 agreement, so a host that ignored the case would fail.
+Ecos applies only the sets named as it is told: a run in which it would leave out a set that
+changes a start value (the pool's, whose vehicle set all cases share under the name "pool") is
+skipped, saying which set.
 """
 import csv
 import json
@@ -23,7 +26,7 @@ import pytest
 from orchestrator import api
 from orchestrator.builder import build
 from orchestrator.builder.project import Project
-from orchestrator.core import ssp
+from orchestrator.core import parameters, ssp
 from orchestrator.core.modeldescription import model_description
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -31,10 +34,6 @@ RUNNERS = Path(__file__).parents[1] / "orchestrator"
 SYSTEMS = [source.name for source in build.ssp_sources(Project.at(ROOT))]
 DEFAULT_STOP, CASE_STOP = 10.0, 1.0   # s
 TOLERANCE = 1e-9
-# Ecos applies only the sets named as the case (ecospy_run.py); the pool's vehicle and
-# autopilot sets, shared by every case and named "pool", are then not applied, so Ecos runs the
-# pool from the FMUs' own start values (docs/ssp-reading.md, "Cases").
-ECOS_SYSTEMS = [name for name in SYSTEMS if name != "pool"]
 
 
 class Case:
@@ -51,6 +50,24 @@ class Case:
         self.default_set = system.parameter_sets[0].name   # the name Ecos is given by default
         self.fmi_versions = {model_description(c.fmu_path).fmiVersion
                              for c in system.components.values()}
+        self.system = system
+
+    def sets_ecos_skips(self, name: str) -> list[str]:
+        """The sets of this run that Ecos, given `name`, does not apply although they change
+        a start value: Ecos applies only the sets of that name (docs/ssp-reading.md, "Cases"),
+        e.g. the pool's vehicle set, shared by every case under the name "pool"."""
+        skipped = []
+        for chosen in parameters.selected_sets(self.system, self.case):
+            if chosen.name == name:
+                continue
+            component = self.system.components[chosen.component]
+            starts = {v.name: v for v in model_description(component.fmu_path).modelVariables}
+            if any(parameters.coerce_value(value, starts[value.variable]) !=
+                   parameters.convert_text(starts[value.variable].type,
+                                           str(starts[value.variable].start))
+                   for value in chosen.values):
+                skipped.append(f"{chosen.component}: {chosen.source}")
+        return skipped
 
     def orchestrator_rows(self, folder: Path) -> np.ndarray:
         run = api.simulate(self.archive, self.case, stop_time=self.stop, step_size=self.step,
@@ -116,12 +133,14 @@ def test_omsimulator_runs_each_case_unchanged_and_agrees(make_case, omsimulator_
     _agree(run.orchestrator_rows(tmp_path / "ours"), theirs, run)
 
 
-@pytest.mark.parametrize("name, case", [p for p in ALL_CASES if p[0] in ECOS_SYSTEMS],
-                         ids=[i for i, p in zip(ids, ALL_CASES) if p[0] in ECOS_SYSTEMS])
+@pytest.mark.parametrize("name, case", ALL_CASES, ids=ids)
 def test_ecos_runs_each_case_unchanged_and_agrees(make_case, tmp_path, name, case):
     run = make_case(name, case)
-    theirs = run.host_rows("ecospy_run.py", run.archive, case or run.default_set, run.stop,
-                           run.step)
+    given = case or run.default_set
+    skipped = run.sets_ecos_skips(given)
+    if skipped:
+        pytest.skip(f"Ecos, given {given!r}, does not apply {', '.join(skipped)}")
+    theirs = run.host_rows("ecospy_run.py", run.archive, given, run.stop, run.step)
     _agree(run.orchestrator_rows(tmp_path / "ours"), theirs, run)
 
 
