@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
-from ..core import parameters, ssp
+from ..core import checks, parameters, ssp
 from ..core.modeldescription import model_description
 from ..core.run import experiment_settings
 from ..core.scratch import scratch_folder
@@ -71,13 +71,16 @@ def check_laws(laws: list[str], codes: dict[str, int]) -> None:
                              value=",".join(laws))
 
 
-def guidance_component(archive: Path, parameter_set, overrides, settings: dict) -> Guidance:
+def guidance_component(archive: Path, parameter_set, overrides, settings: dict,
+                       log=print) -> Guidance:
     """The component whose FMU has an Integer parameter `law`, with its law codes. The set, the
-    overrides and the experiment settings are checked here, once, so that bad input stops
-    before any run."""
+    overrides, the system and the experiment settings are checked here, once, so that bad input
+    stops before any run and the warnings are said once, not once per law."""
     with scratch_folder("ssp") as workdir:
         system = ssp.load_ssp(archive, Path(workdir), case=parameter_set)
-        parameters.resolve_parameters(system, parameter_set, list(overrides))
+        values = parameters.resolve_parameters(system, parameter_set, list(overrides))
+        for warning in checks.check_system(system, values):
+            log(f"warning: {warning}")
         experiment_settings(system, **settings)
         found = [name for name, component in system.components.items()
                  if law_parameter(model_description(component.fmu_path)) is not None]
@@ -155,7 +158,7 @@ def compare(ssp_path, laws=None, *, parameter_set=None, overrides=(), output_dir
     check_worker_count(workers)
     archive = ensure_built(Path(ssp_path), project, log=log)   # once, before the workers
     guidance = guidance_component(archive, parameter_set, overrides, {
-        "stop_time": stop_time, "step_size": step_size, "algorithm": algorithm})
+        "stop_time": stop_time, "step_size": step_size, "algorithm": algorithm}, log=log)
     laws = list(guidance.law_codes) if laws is None else list(laws)
     check_laws(laws, guidance.law_codes)
     folder = Path(output_dir)

@@ -117,3 +117,15 @@ def test_an_input_left_unconnected_is_warned_once_over_every_case(user_project, 
     archive = source.with_suffix(".ssp")
     assert lines == [f"{archive}: warning: input vehicle.yaw_moment is not connected: held at "
                      f"its start value 0.0"]
+
+
+def test_compare_says_a_swapped_plants_warning_once_not_once_per_law(user_project, tmp_path):
+    from orchestrator.studies import compare
+    source = user_project / "ssp" / "circle_auv"
+    connect_by_ssd(source / SSD_NAME, "auv_plant.fmu", renames(EXAMPLE / "to_auv_plant.csv"),
+                   drop={("vehicle", "yaw_moment")})
+    said = []
+    compare.compare(source, ["los", "ielos"], stop_time=0.5, output_dir=tmp_path / "cmp",
+                    workers=1, log=said.append)
+    warning = "warning: input vehicle.yaw_moment is not connected: held at its start value 0.0"
+    assert said.count(warning) == 1, said
