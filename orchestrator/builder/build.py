@@ -51,8 +51,9 @@ def ssp_inputs(source: Path) -> tuple[list[Path], list[str]]:
 
 
 def ssp_is_stale(project: Project, archive: Path) -> bool:
-    """True if one of the project's own archives is missing or older than its SSP sources or
-    its FMUs' sources; False for any other archive (it is never rebuilt)."""
+    """True if one of the project's own archives is missing or older than its SSP sources, its
+    FMUs' sources or (an FMU the project does not build) its FMU in build/fmus; False for any
+    other archive (it is never rebuilt)."""
     if not project.owns(archive):
         return False
     if not archive.exists():
@@ -61,6 +62,8 @@ def ssp_is_stale(project: Project, archive: Path) -> bool:
     known = fmu_targets(project)
     fmu_sources = [f for name in fmus if name in known
                    for f in builder(known[name]).source_files(known[name])]
+    # an FMU made elsewhere: the file in build/fmus itself (a user's plant, replaced)
+    fmu_sources += [project.build_dir / name for name in fmus if name not in known]
     return archive.stat().st_mtime < newest([*files, *fmu_sources, Path(__file__),
                                                    Path(__file__).with_name("sspcases.py")])
 

@@ -129,3 +129,18 @@ def test_compare_says_a_swapped_plants_warning_once_not_once_per_law(user_projec
                     workers=1, log=said.append)
     warning = "warning: input vehicle.yaw_moment is not connected: held at its start value 0.0"
     assert said.count(warning) == 1, said
+
+
+def test_a_replaced_plant_fmu_repacks_the_archive(user_project, tmp_path):
+    """The plant is not built by the project: replacing its file in build/fmus is a change of
+    the archive's sources like an edit of the SSD."""
+    import os
+    source = user_project / "ssp" / "circle_auv"
+    connect_by_ssd(source / SSD_NAME, "auv_plant.fmu", renames(EXAMPLE / "to_auv_plant.csv"))
+    archive = api.ensure_built(source, log=lambda _m: None)
+    plant = user_project / "build" / "fmus" / "auv_plant.fmu"
+    later = archive.stat().st_mtime + 10
+    os.utime(plant, (later, later))
+    said = []
+    api.ensure_built(source, log=said.append)
+    assert said[0] == f"{archive} is older than its sources: building it first"
