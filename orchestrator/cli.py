@@ -141,7 +141,11 @@ def cmd_inspect(args) -> int:
     print("Connections:")
     for connection in info["connections"]:
         print(f"  {connection}")
-    print("Parameter sets (a component's first set is its default):")
+    print("Cases (-p NAME; the first line is the run without -p):")
+    for case in info["cases"]:
+        sets = ", ".join(f"{s['component']} {s['source']}" for s in case["sets"]) or "none"
+        print(f"  {case['name'] or '(default)':<10} {case['ssd']:<20} {sets}")
+    print("Parameter sets:")
     for p in info["parameter_sets"]:
         values = ", ".join(f"{k}={v}" for k, v in p["values"].items())
         print(f"  {p['name']:<10} {p['component']:<12} {p['source']}: {values}")
@@ -255,8 +259,9 @@ def _run_options(p, *, start_time: bool) -> None:
     """The SSP and the options of one run, for `simulate` and `compare`."""
     p.add_argument("ssp", help="the .ssp archive, or a project's SSP source folder (a "
                    "project's own archive is built first if missing or out of date)")
-    p.add_argument("-p", "--parameter-set", help="named parameter set (default: each "
-                   "component's first set, e.g. case6 for ssp/circle.ssp)")
+    p.add_argument("-p", "--parameter-set", metavar="NAME", help="a case: the archive's "
+                   "NAME.ssd, or its sets named NAME (default: SystemStructure.ssd, e.g. case6 "
+                   "for ssp/circle.ssp; `orchestrator inspect` lists the cases)")
     if start_time:
         p.add_argument("--start-time", type=float, help="start time [s] (default: the SSD's)")
     p.add_argument("--stop-time", type=float, help="stop time [s] (default: the SSD's)")

@@ -44,3 +44,28 @@ def preload_tbb():
             ctypes.CDLL(str(lib), mode=ctypes.RTLD_GLOBAL)
             return True
     return False
+
+
+@pytest.fixture(scope="session")
+def omsimulator():
+    """OMSimulator's install folder: $OMSIMULATOR, else ../shared/tools/omsimulator beside the
+    checkout (it is not a pip package; its README says why); skips the test without it."""
+    import os
+
+    folder = Path(os.environ.get("OMSIMULATOR", ROOT.parent / "shared" / "tools" / "omsimulator"))
+    if not (folder / "bin" / "OMSimulator").is_file():
+        pytest.skip("OMSimulator not found (set OMSIMULATOR or put it in ../shared/tools)")
+    return folder
+
+
+@pytest.fixture(scope="session")
+def omsimulator_env(omsimulator):
+    """The environment of a Python process that imports OMSimulator's Python API (its
+    lib/x86_64-linux-gnu on PYTHONPATH and LD_LIBRARY_PATH)."""
+    import os
+
+    lib = str(omsimulator / "lib" / "x86_64-linux-gnu")
+    env = dict(os.environ)
+    for name in ("PYTHONPATH", "LD_LIBRARY_PATH"):
+        env[name] = os.pathsep.join(filter(None, [lib, env.get(name)]))
+    return env

@@ -2,9 +2,10 @@
 
 An SSP source is a folder `ssp/<name>/` holding `SystemStructure.ssd` and its `resources/`
 (the `.ssv` parameter files). Each `source="resources/<fmu>.fmu"` of the SSD is taken from
-build/fmus/. The archive `ssp/<name>.ssp` gets `SystemStructure.ssd` at its root and the
-FMUs and parameter files under `resources/`, with sorted entries and fixed timestamps, so
-that building twice from the same sources gives archives with the same contents.
+build/fmus/. The archive `ssp/<name>.ssp` gets `SystemStructure.ssd` (the default case) and
+one `<case>.ssd` per other case at its root (sspcases), and the FMUs and parameter files under
+`resources/`, with sorted entries and fixed timestamps, so that building twice from the same
+sources gives archives with the same contents.
 """
 import re
 from pathlib import Path
@@ -53,8 +54,9 @@ def ssp_inputs(source: Path) -> tuple[list[Path], list[str]]:
 
 
 def ssp_is_stale(project: Project, archive: Path) -> bool:
-    """True if one of the project's own archives is missing or older than its SSP sources or
-    its FMUs' sources; False for any other archive (it is never rebuilt)."""
+    """True if one of the project's own archives is missing or older than its SSP sources, its
+    FMUs' sources or (an FMU the project does not build) its FMU in build/fmus; False for any
+    other archive (it is never rebuilt)."""
     if not project.owns(archive):
         return False
     if not archive.exists():
@@ -63,7 +65,10 @@ def ssp_is_stale(project: Project, archive: Path) -> bool:
     known = fmu_targets(project)
     fmu_sources = [f for name in fmus if name in known
                    for f in builder(known[name]).source_files(known[name])]
-    return archive.stat().st_mtime < newest([*files, *fmu_sources, Path(__file__)])
+    # an FMU made elsewhere: the file in build/fmus itself (a user's plant, replaced)
+    fmu_sources += [project.build_dir / name for name in fmus if name not in known]
+    return archive.stat().st_mtime < newest([*files, *fmu_sources, Path(__file__),
+                                                   Path(__file__).with_name("sspcases.py")])
 
 
 def build_fmus(project: Project, names=None, log=print) -> list[Path]:
@@ -80,6 +85,8 @@ def build_fmus(project: Project, names=None, log=print) -> list[Path]:
 def pack_ssp(project: Project, source: Path, archive: Path) -> Path:
     files, fmus = ssp_inputs(source)
     entries = {p.relative_to(source).as_posix(): p.read_bytes() for p in files}
+    from . import sspcases   # lxml and the core's SSP reader: only when packing
+    entries.update(sspcases.archive_ssds(source))   # one SSD per case
     for name in fmus:
         fmu = project.build_dir / name
         if not fmu.exists():
@@ -134,8 +141,10 @@ def build_stale(project: Project, log=print) -> dict[str, Path]:
 def ensure_built(archive: Path, project: Project | None = None, log=print) -> Path:
     """The archive to run: one of the project's own archives is built first if it is missing
     or older than its sources (and the command says so); any other archive as it is. The
-    source folder of a project's archive (`ssp/<name>/`) stands for its archive."""
+    source folder of a project's archive (`ssp/<name>/`), or its SSD, stands for its archive."""
     archive = Path(archive)
+    if archive.name == SSD_NAME and archive.is_file():
+        archive = archive.parent
     if archive.is_dir() and Project.of_archive(archive.with_suffix(".ssp")) is not None:
         archive = archive.with_suffix(".ssp")
     project = Project.of_archive(archive) if project is None else project

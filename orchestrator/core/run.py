@@ -112,7 +112,7 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
     overrides = override_texts(overrides)
     scratch.remove_stale()   # what killed runs left behind
     with scratch.scratch_folder("ssp") as workdir:
-        system = ssp.load_ssp(archive, Path(workdir))
+        system = ssp.load_ssp(archive, Path(workdir), case=parameter_set)
         values = parameters.resolve_parameters(system, parameter_set, overrides)
         findings = checks.check_system(system, values, isolate)
         for warning in findings.warnings:
