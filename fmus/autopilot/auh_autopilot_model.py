@@ -65,6 +65,46 @@ def substep_count(h, dt):
     return math.ceil(h / dt - _SUBSTEP_ROUNDING)
 
 
+class HeadingGains(NamedTuple):
+    """The heading PID's gains in use (README "Tuning", "Heading loop by bandwidth")."""
+
+    Kp: float   # N.m/rad
+    Ki: float   # N.m/(rad.s)
+    Kd: float   # N.m.s/rad
+
+
+_RAW_HEADING_GAINS = ("Kp_psi", "Ki_psi", "Kd_psi")
+# Integral pole a decade below the bandwidth (Fossen 2021 Handbook, section 15.3).
+_INTEGRAL_POLE_PER_BANDWIDTH = 0.1
+
+
+def heading_gains(params):
+    """The heading gains: the raw Kp_psi, Ki_psi, Kd_psi when heading_bandwidth = 0; otherwise
+    placed on Iz r_dot + N_r r = tau_N (Iz = heading_design_inertia) at the poles
+    (s^2 + 2 zeta wn s + wn^2)(s + p), p = wn/10, by matching
+    Iz s^3 + (N_r + Kd) s^2 + Kp s + Ki:
+      Kp = Iz (wn^2 + 2 zeta wn p),  Kd = Iz (2 zeta wn + p) - N_r,  Ki = Iz wn^2 p.
+    Raises ValueError when the bandwidth is in use and a raw gain is not at its default (the
+    two would contradict each other), or when the placed Kd would be negative."""
+    bandwidth = params["heading_bandwidth"]
+    if bandwidth == 0.0:
+        return HeadingGains(params["Kp_psi"], params["Ki_psi"], params["Kd_psi"])
+    for name in _RAW_HEADING_GAINS:
+        if params[name] != DEFAULT_PARAMETERS[name]:
+            raise ValueError(f"parameter {name} = {params[name]!r}: the heading gains follow "
+                             f"from heading_bandwidth = {bandwidth!r}; set heading_bandwidth "
+                             f"= 0 to use raw gains")
+    zeta, inertia = params["heading_damping"], params["heading_design_inertia"]
+    pole = _INTEGRAL_POLE_PER_BANDWIDTH * bandwidth
+    derivative = inertia * (2.0 * zeta * bandwidth + pole) - params["N_r"]
+    if derivative < 0.0:
+        raise ValueError(f"parameter heading_bandwidth = {bandwidth!r}: the placed Kd_psi "
+                         f"= {derivative:.4g} would be negative (the plant's N_r = "
+                         f"{params['N_r']!r} alone damps more); raise it or heading_damping")
+    return HeadingGains(inertia * (bandwidth ** 2 + 2.0 * zeta * bandwidth * pole),
+                        inertia * bandwidth ** 2 * pole, derivative)
+
+
 class IntegralRates(NamedTuple):
     """Rates of the integral actions (the states), conditional integration applied."""
 
@@ -153,6 +193,7 @@ class AutopilotModel:
         for name, value in params.items():
             check_parameter(name, value)
         self.params = params
+        heading_gains(params)   # refuses contradicting heading parameters
         self.states = {name: 0.0 for name in STATE_NAMES}
         self.outputs = {name: 0.0 for name in OUTPUT_NAMES}
 
@@ -163,6 +204,7 @@ class AutopilotModel:
         error is integrated again (bumpless retuning).
         """
         check_parameter(name, value)
+        heading_gains(dict(self.params, **{name: value}))   # refused: nothing changes
         self.params[name] = value
 
     def start(self, inputs):
@@ -173,6 +215,7 @@ class AutopilotModel:
         """
         for name, value in self.params.items():
             check_parameter(name, value)
+        heading_gains(self.params)
         for name in STATE_NAMES:
             self.states[name] = 0.0
         self.outputs.update(self._evaluate(self._held_inputs(inputs)).outputs)
@@ -225,7 +268,8 @@ class AutopilotModel:
 
         Control laws (README "Control laws"):
           e_psi = wrap(psi_d - psi),
-          tau_N_d = Kp_psi e_psi + I_psi + Kd_psi (r_d - r) + N_r r_d + N_rr |r_d| r_d,
+          tau_N_d = Kp_psi e_psi + I_psi + Kd_psi (r_d - r) + N_r r_d + N_rr |r_d| r_d
+            (the heading gains of heading_gains: raw, or placed by bandwidth),
           tau_X_d = X_u U_d + X_uu |U_d| U_d + Kp_u (U_d - u) + I_u,
           tau_Z_d = Kp_z (z_d - z) + I_z - Kd_z w,
         with dI/dt = Ki e (conditional integration against the realized force).
@@ -239,8 +283,10 @@ class AutopilotModel:
 
         # Yaw: PID with the derivative on the measured rate (no kick on set-point steps) and the
         # steady-turn damping feed-forward for an optional desired rate.
-        tau_N_demand = (p["Kp_psi"] * heading_error + states["heading_integral"]
-                        + p["Kd_psi"] * (desired_rate - held["r"])
+        # computed here, not cached: a restored FMU state may bring other heading parameters
+        gains = heading_gains(p)
+        tau_N_demand = (gains.Kp * heading_error + states["heading_integral"]
+                        + gains.Kd * (desired_rate - held["r"])
                         + (p["N_r"] + p["N_rr"] * abs(desired_rate)) * desired_rate)
         # Surge: the drag of the plant at U_d (exact steady force balance for a matching model)
         # plus PI on the surge speed over ground.
@@ -266,7 +312,7 @@ class AutopilotModel:
             "depth_error": depth_error,
         }
         rates = IntegralRates(
-            heading=self._integral_rate(p["Ki_psi"], heading_error, tau_N_demand, tau_N),
+            heading=self._integral_rate(gains.Ki, heading_error, tau_N_demand, tau_N),
             speed=self._integral_rate(p["Ki_u"], speed_error, tau_X_demand, tau_X),
             depth=self._integral_rate(p["Ki_z"], depth_error, tau_Z_demand, tau_Z),
         )
