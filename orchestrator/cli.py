@@ -1,5 +1,5 @@
-"""The `orchestrator` command: build, simulate, inspect, validate, compare, reproduce,
-crosscheck (COMMANDS: one table, the run options declared once).
+"""The `orchestrator` command: build, simulate, inspect, validate, compare, stability,
+reproduce, crosscheck (COMMANDS: one table, the run options declared once).
 
 Exit codes: 0 success, 1 validation found problems, 2 bad input, 3 the run failed,
 130 interrupted. Errors are one clear message on stderr, never a traceback.
@@ -175,6 +175,23 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def cmd_stability(args) -> int:
+    from .studies import stability
+    axes = [stability.parse_grid(text) for text in args.grid or []]
+    marks = [name.strip() for name in (args.mark or "").split(",") if name.strip()]
+    folder = args.output or str(default_output_dir(Path(args.ssp), args.parameter_set)) \
+        + "-stability"
+    report = stability.stability(
+        args.ssp, axes, output_dir=folder, parameter_set=args.parameter_set,
+        overrides=args.set or [], marks=marks, perturbation=args.perturb,
+        observed=args.observe, stop_time=args.stop_time, step_size=args.step_size,
+        algorithm=args.algorithm, fit_from_s=args.fit_from, workers=args.workers,
+        log=_log, project=_project(args))
+    print(stability.format_table(report))
+    print(f"  map: {Path(folder) / 'stability.md'}")
+    return 0
+
+
 def cmd_reproduce(args) -> int:
     from .studies import reproduce
     report = reproduce.reproduce(args.output, quick=args.quick, workers=args.workers,
@@ -240,6 +257,29 @@ def _compare_options(p) -> None:
     p.add_argument("--plots", action="store_true", help="also write each run's own plots")
 
 
+def _stability_options(p) -> None:
+    from .studies import stability
+    _run_options(p, start_time=False)
+    p.add_argument("--grid", action="append", required=True,
+                   metavar="COMPONENT.VARIABLE=V1,V2,...", help="an axis of the map (one or "
+                   "two), e.g. --grid guidance.k_eso=0.05,0.1,0.2")
+    p.add_argument("--mark", metavar="SET,SET,...", help="parameter sets to compute and mark "
+                   "on the map where their values put them, e.g. case3,case4,case5,case6")
+    p.add_argument("--perturb", default=stability.DEFAULT_PERTURBATION,
+                   metavar="COMPONENT.VARIABLE=SIZE", help="the parameter the second run "
+                   f"moves, and by how much (default {stability.DEFAULT_PERTURBATION})")
+    p.add_argument("--observe", default=stability.DEFAULT_OBSERVED, metavar="VARIABLE",
+                   help="the output whose difference is fitted (default y_e, the guidance's "
+                   "if several components have it)")
+    p.add_argument("--fit-from", type=float, default=stability.DEFAULT_FIT_FROM_S,
+                   metavar="S", help="the fit window's start [s] (default "
+                   f"{stability.DEFAULT_FIT_FROM_S:g})")
+    p.add_argument("-o", "--output", help="output folder (default: "
+                   "results/<ssp>[-<set>]-stability)")
+    p.add_argument("--workers", type=int, default=2, help="parallel worker processes "
+                   "(default 2)")
+
+
 def _reproduce_options(p) -> None:
     p.add_argument("-o", "--output", default="results/reproduction",
                    help="output folder (default: results/reproduction)")
@@ -278,6 +318,9 @@ COMMANDS = (
     ("validate", "static checks of FMUs or SSP archives", _validate_options, cmd_validate),
     ("compare", "run one system under several guidance laws and compare them (table, "
      "figures)", _compare_options, cmd_compare),
+    ("stability", "map the growth rate of the closed loop's dominant mode over one or two "
+     "parameters (two runs per point; table, heat map, JSON)", _stability_options,
+     cmd_stability),
     ("reproduce", "run the paper's six cases and pool scenario and write a report "
      "(Markdown, PNG figures, JSON)", _reproduce_options, cmd_reproduce),
     ("crosscheck", "write guidance.fmu in the FMI cross-check layout", _crosscheck_options,

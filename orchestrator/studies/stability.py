@@ -1,0 +1,334 @@
+"""`orchestrator stability`: a map of the closed loop's stability, computed through the FMUs.
+
+For each point of a grid of parameter values (`--grid COMPONENT.VARIABLE=v1,v2,...`, one or two
+axes) the system runs twice as the SSP wires it (its plant, its autopilot: any FMUs), the second
+time with one parameter moved by a small amount (`--perturb`, default the plant's initial east
+position `vehicle.y0` by 1e-7 m). While the two runs stay close, their difference in an observed
+output (`--observe`, default the guidance's cross-track error `y_e`) is a sum of the modes of
+the loop linearised about the first run; `mode_fit` fits them and reports the dominant one:
+its growth rate [1/s] and period [s]. Nothing here knows the plant: the perturbed parameter and
+the observed output are names.
+
+Where it cannot decide, it says so: the difference leaves the linear range before enough of it
+is seen; it is no sum of exponentials over the window (not linear); the first run itself is not
+steady over the window (a limit cycle from the start: the difference then measures the cycle's
+own Floquet modes, not the stability of path following); or the growth rate changes the
+difference by less than 10 % over the window.
+
+Output folder: stability.json (every point), stability.md (the table) and stability.png (the
+heat map of the growth rate, the boundary growth = 0 drawn, the `--mark` parameter sets shown
+where their values put them). The per-point computation is the plain function
+`measure_point(StabilityPoint) -> dict`, run in worker processes (workers.run_each).
+"""
+import itertools
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from ..core import parameters, results, ssp
+from ..core.errors import OrchestratorError, ParameterError
+from ..core.modeldescription import model_description
+from ..core.run import experiment_settings, run_archive
+from ..core.scratch import scratch_folder
+from . import workers
+from .mode_fit import fit_dominant_mode
+from .run import ensure_built
+from .workers import check_worker_count, run_each
+
+DEFAULT_PERTURBATION = "vehicle.y0=1e-7"   # m: far below any nonlinearity of the loop
+DEFAULT_OBSERVED = "y_e"                   # the guidance's cross-track error [m]
+DEFAULT_FIT_FROM_S = 5.0    # s: the fast modes (heading loop, TD) have decayed by then
+LINEAR_GROWTH = 1e4         # the difference is taken as linear up to this times its start
+ROUNDING_FLOOR = 1e-7       # ... and as rounding below this times its start
+STEADY_SHARE = 1.0          # the base run's std over the window, in units of the linear limit
+MARGINAL_CHANGE = 0.1       # |growth| x window below this: the window cannot tell the sign
+
+
+class GridAxis(NamedTuple):
+    """One axis of the map: a parameter `component.variable` and its values."""
+    name: str
+    values: tuple
+
+
+@dataclass(frozen=True)
+class StabilityPoint:
+    """One point of the map: everything its two runs need (picklable)."""
+    label: str
+    archive: str
+    parameter_set: str | None
+    overrides: tuple           # the map's --set values, then this point's grid values
+    perturbed: str             # component.variable moved in the second run
+    perturbed_base: float      # its value in the first run
+    perturbation: float        # how far it is moved
+    observed: str              # the output variable whose difference is fitted
+    stop_time: float | None
+    step_size: float | None
+    algorithm: str
+    fit_from_s: float
+    coordinates: tuple = ()    # the point's values of the map's axes
+
+
+def parse_grid(text: str) -> GridAxis:
+    """'guidance.k_eso=0.1,0.2' -> GridAxis('guidance.k_eso', (0.1, 0.2))."""
+    name, _, values = text.partition("=")
+    name = name.strip()
+    try:
+        numbers = tuple(float(v) for v in values.split(",") if v.strip())
+    except ValueError:
+        raise ParameterError("values must be numbers separated by commas", element="--grid",
+                             value=text) from None
+    if "." not in name or not numbers:
+        raise ParameterError("must read component.variable=v1,v2,...", element="--grid",
+                             value=text)
+    if not all(math.isfinite(v) for v in numbers) or len(set(numbers)) != len(numbers):
+        raise ParameterError("values must be finite and distinct", element="--grid", value=text)
+    return GridAxis(name, numbers)
+
+
+def parse_perturbation(text: str) -> tuple[str, float]:
+    """'vehicle.y0=1e-7' -> ('vehicle.y0', 1e-7)."""
+    name, _, size = text.partition("=")
+    try:
+        delta = float(size)
+    except ValueError:
+        delta = math.nan
+    if "." not in name or not math.isfinite(delta) or delta == 0.0:
+        raise ParameterError("must read component.variable=size, size a finite non-zero number",
+                             element="--perturb", value=text)
+    return name.strip(), delta
+
+
+def _real_parameter(system, name: str, what: str):
+    """The FMU variable (fmpy ModelVariable) of a Real or Integer parameter
+    `component.variable`."""
+    component = parameters.component_for(name, system.components)
+    found = None
+    if component is not None:
+        variable = name[len(component) + 1:]
+        found = next((v for v in model_description(system.components[component].fmu_path)
+                      .modelVariables if v.name == variable and v.causality == "parameter"
+                      and v.type in ("Real", "Integer")), None)
+    if found is None:
+        raise ParameterError("is no Real or Integer parameter of a component of the system",
+                             element=what,
+                             value=name, file=system.archive)
+    return component, found
+
+
+def resolved_value(system, values, name: str, what: str) -> float:
+    """The value `component.variable` gets in a run: the last of the resolved values that sets
+    it, else the FMU's start value."""
+    component, variable = _real_parameter(system, name, what)
+    chosen = [v for v in values if v.component == component and v.variable == variable.name]
+    if chosen:
+        return float(parameters.coerce_value(chosen[-1], variable))
+    return float(variable.start)
+
+
+class MapPlan(NamedTuple):
+    points: list          # StabilityPoint of the grid, in row-major order of the axes
+    marks: list           # StabilityPoint of each --mark parameter set
+
+
+def plan(archive: Path, axes: list[GridAxis], *, parameter_set, overrides, marks,
+         perturbation: str, observed: str, settings: dict, fit_from_s: float) -> MapPlan:
+    """The points of the map and of the marked sets, every name and value checked first (bad
+    input stops before any run)."""
+    perturbed, delta = parse_perturbation(perturbation)
+    with scratch_folder("ssp") as workdir:
+        system = ssp.load_ssp(archive, Path(workdir))
+        experiment_settings(system, **settings)
+        texts = {}   # an axis value as an override's text: Integer axes take integers
+        for axis in axes:
+            integer = _real_parameter(system, axis.name, "--grid")[1].type == "Integer"
+            if integer and any(v != int(v) for v in axis.values):
+                raise ParameterError("an Integer parameter takes integer values",
+                                     element="--grid", value=axis.name)
+            texts[axis.name] = (lambda v: str(int(v))) if integer else repr
+        base = dict(archive=str(archive), perturbed=perturbed, perturbation=delta,
+                    observed=observed, fit_from_s=fit_from_s, **settings)
+
+        def point(label, set_name, extra, coordinates=None):
+            run_overrides = (*overrides, *extra)
+            values = parameters.resolve_parameters(system, set_name, list(run_overrides))
+            if coordinates is None:
+                coordinates = tuple(resolved_value(system, values, a.name, "--grid")
+                                    for a in axes)
+            return StabilityPoint(label=label, parameter_set=set_name, overrides=run_overrides,
+                                  perturbed_base=resolved_value(system, values, perturbed,
+                                                                "--perturb"),
+                                  coordinates=coordinates, **base)
+
+        grid = [point(" ".join(f"{a.name}={v:g}" for a, v in zip(axes, combo)), parameter_set,
+                      tuple(f"{a.name}={texts[a.name](v)}" for a, v in zip(axes, combo)), combo)
+                for combo in itertools.product(*(a.values for a in axes))]
+        marked = [point(name, name, ()) for name in marks]
+    return MapPlan(grid, marked)
+
+
+def _observed(columns: dict, variable: str) -> np.ndarray:
+    name = results.find_column(columns, variable, ("guidance",))
+    if name is None:
+        raise OrchestratorError("no component has this output", element="--observe",
+                                value=variable)
+    return columns[name]
+
+
+def _run(point: StabilityPoint, overrides: tuple, folder: Path) -> dict:
+    return run_archive(point.archive, point.parameter_set, output_dir=folder,
+                       stop_time=point.stop_time, step_size=point.step_size,
+                       algorithm=point.algorithm, overrides=overrides, log=lambda _m: None,
+                       stop_request=workers.stop_request()).columns
+
+
+def measure_point(point: StabilityPoint) -> dict:
+    """The two runs of one point (in a scratch folder) and the dominant mode of their
+    difference; a dict for stability.json."""
+    outcome = {"label": point.label, "coordinates": list(point.coordinates),
+               "parameter_set": point.parameter_set}
+    moved = f"{point.perturbed}={point.perturbed_base + point.perturbation!r}"
+    try:
+        with scratch_folder("stability") as folder:
+            first = _run(point, point.overrides, Path(folder) / "base")
+            second = _run(point, (*point.overrides, moved), Path(folder) / "perturbed")
+    except OrchestratorError as error:
+        if error.results is None:
+            raise   # bad input: the whole map stops
+        return dict(outcome, verdict="failed", note=str(error))
+    return dict(outcome, **judge(first["time"], _observed(first, point.observed),
+                                 _observed(second, point.observed), point.fit_from_s))
+
+
+def judge(t, base, perturbed, fit_from_s) -> dict:
+    """Verdict, growth rate, period and window of a base run's and a perturbed run's observed
+    output (see the module docstring)."""
+    deviation = perturbed - base
+    start = float(np.max(np.abs(deviation[t <= fit_from_s])))
+    if start == 0.0:
+        return {"verdict": "undecided", "note": "the perturbation does not reach the observed "
+                "output before the fit window"}
+    limit = LINEAR_GROWTH * start
+    fit = fit_dominant_mode(t, deviation, fit_from_s=fit_from_s, linear_limit=limit,
+                            noise_floor=ROUNDING_FLOOR * start)
+    out = {"growth_rate_1_s": fit.growth_rate_1_s, "period_s": fit.period_s,
+           "window_s": fit.window_s, "modes": fit.modes,
+           "relative_residual": fit.relative_residual}
+    if fit.window_s is not None:
+        inside = (t >= fit.window_s[0]) & (t <= fit.window_s[1])
+        spread = float(np.std(base[inside]))
+        if spread > STEADY_SHARE * limit:
+            return dict(out, verdict="undecided", note=f"the base run is not steady over the "
+                        f"window (std {spread:.3g} of the observed output): a limit cycle or "
+                        f"transient from the start")
+    if fit.undecided:
+        return dict(out, verdict="undecided", note=fit.undecided)
+    length = fit.window_s[1] - fit.window_s[0]
+    if abs(fit.growth_rate_1_s) * length < MARGINAL_CHANGE:
+        return dict(out, verdict="undecided", note=f"marginal: the mode changes by less than "
+                    f"{MARGINAL_CHANGE:.0%} over the {length:.0f} s window")
+    return dict(out, verdict="stable" if fit.growth_rate_1_s < 0.0 else "unstable", note="")
+
+
+def _status(outcome: dict) -> str:
+    rate = outcome.get("growth_rate_1_s")
+    return f": {outcome['verdict']}" + ("" if rate is None else f" ({rate:+.4f} 1/s)")
+
+
+def stability(ssp_path, axes: list[GridAxis], *, output_dir, parameter_set=None, overrides=(),
+              marks=(), perturbation=DEFAULT_PERTURBATION, observed=DEFAULT_OBSERVED,
+              stop_time=None, step_size=None, algorithm="gauss-seidel",
+              fit_from_s=DEFAULT_FIT_FROM_S, workers=2, plots=True, log=print,
+              project=None) -> dict:
+    """Compute the map; write stability.json, stability.md and (plots) stability.png into
+    `output_dir`; return the report."""
+    check_worker_count(workers)
+    if not 1 <= len(axes) <= 2:
+        raise ParameterError("the map takes one or two --grid axes", element="--grid",
+                             value=len(axes))
+    archive = ensure_built(Path(ssp_path), project, log=log)
+    settings = {"stop_time": stop_time, "step_size": step_size, "algorithm": algorithm}
+    layout = plan(archive, axes, parameter_set=parameter_set, overrides=tuple(overrides),
+                  marks=tuple(marks), perturbation=perturbation, observed=observed,
+                  settings=settings, fit_from_s=fit_from_s)
+    folder = Path(output_dir)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise OrchestratorError(f"cannot create the output folder: {error}", file=folder) \
+            from None
+    everything = layout.points + layout.marks
+    log(f"stability map of {ssp_path}: {len(layout.points)} points and {len(layout.marks)} "
+        f"marked sets, two runs each ({workers} worker processes)")
+    outcomes, interrupted = run_each(measure_point, everything, workers,
+                                     label=lambda p: p.label, status=_status, log=log)
+    lost = {"verdict": "interrupted" if interrupted else "failed",
+            "note": "did not report (the log says why)"}
+    outcomes = [o if o is not None else {"label": p.label, "coordinates": list(p.coordinates),
+                                         **lost} for p, o in zip(everything, outcomes)]
+    report = {"ssp": str(archive), "parameter_set": parameter_set,
+              "overrides": list(overrides), "perturbation": perturbation,
+              "observed": observed, "fit_from_s": fit_from_s, "algorithm": algorithm,
+              "axes": [{"name": a.name, "values": list(a.values)} for a in axes],
+              "points": outcomes[:len(layout.points)],
+              "marks": outcomes[len(layout.points):], "complete": not interrupted}
+    (folder / "stability.json").write_text(json.dumps(report, indent=2) + "\n")
+    figure = None
+    if plots:
+        from .stability_figure import write_map
+        figure = write_map(report, folder)
+    (folder / "stability.md").write_text(markdown(report, figure))
+    if interrupted:
+        from ..core.errors import RunInterrupted
+        raise RunInterrupted("interrupted: the map is written with the points computed",
+                             file=folder / "stability.json")
+    return report
+
+
+# ----------------------------------------------------------------------------------------------
+# The table
+# ----------------------------------------------------------------------------------------------
+
+def table_rows(report: dict) -> list[list[str]]:
+    rows = []
+    for kind, entries in (("", report["points"]), ("mark ", report["marks"])):
+        for entry in entries:
+            rate, period = entry.get("growth_rate_1_s"), entry.get("period_s")
+            cells = [kind + entry["label"] if kind else "",
+                     *(f"{v:g}" for v in entry["coordinates"]),
+                     "-" if rate is None else f"{rate:+.4f}",
+                     "-" if period is None else f"{period:.2f}", entry["verdict"],
+                     entry.get("note", "")]
+            rows.append(cells)
+    return rows
+
+
+def header(report: dict) -> list[str]:
+    return ["set", *(a["name"] for a in report["axes"]), "growth [1/s]", "period [s]",
+            "verdict", "note"]
+
+
+def format_table(report: dict) -> str:
+    rows = [header(report), *table_rows(report)]
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]) - 1)]
+    return "\n".join("  " + "  ".join(cell.rjust(width) for cell, width in zip(row, widths))
+                     + (f"  {row[-1]}" if row[-1] else "") for row in rows)
+
+
+def markdown(report: dict, figure: str | None) -> str:
+    lines = ["# Stability map", "",
+             f"`{report['ssp']}`, parameter set {report['parameter_set'] or '(first)'}, "
+             f"overrides {', '.join(report['overrides']) or '(none)'}; perturbation "
+             f"{report['perturbation']}, observed `{report['observed']}`, fitted from "
+             f"{report['fit_from_s']:g} s. Growth rate and period of the dominant mode of the "
+             "difference of two runs (orchestrator/studies/stability.py).", ""]
+    head = header(report)
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(row) + " |" for row in table_rows(report)]
+    if figure:
+        lines += ["", f"![stability map]({figure})"]
+    return "\n".join(lines) + "\n"
+

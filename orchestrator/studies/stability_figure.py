@@ -1,0 +1,74 @@
+"""The figure of `orchestrator stability`: the growth rate over the map's axes, the boundary
+(growth rate 0) drawn, the points that could not be decided crossed out, the marked parameter
+sets shown where their values put them (on the edge, with an arrow in the label, when outside)."""
+from pathlib import Path
+
+import numpy as np
+
+from .plots import plt
+
+FIGURE_NAME = "stability.png"
+
+
+def _scale(values) -> str:
+    values = np.asarray(values, dtype=float)
+    return "log" if np.all(values > 0) and values.max() / values.min() > 20 else "linear"
+
+
+def _growth(entries) -> np.ndarray:
+    return np.array([np.nan if e.get("verdict") not in ("stable", "unstable")
+                     else e["growth_rate_1_s"] for e in entries])
+
+
+def _mark(ax, report, xlim, ylim=None) -> None:
+    for entry in report["marks"]:
+        coordinates = list(entry["coordinates"])
+        x = float(np.clip(coordinates[0], *xlim))
+        y = float(np.clip(coordinates[1], *ylim)) if ylim else 0.0
+        outside = x != coordinates[0] or (ylim is not None and y != coordinates[1])
+        rate = entry.get("growth_rate_1_s")
+        text = f"{entry['label']}" + ("" if rate is None else f" {rate:+.3f}") + \
+            (" (off the map)" if outside else "")
+        if ylim is None:
+            ax.axvline(x, color="k", lw=0.6, ls=":")
+            ax.annotate(text, (x, 0), rotation=90, fontsize=7, va="bottom")
+        else:
+            ax.plot(x, y, "k*", ms=9)
+            ax.annotate(text, (x, y), textcoords="offset points", xytext=(5, 4), fontsize=7)
+
+
+def write_map(report: dict, folder: Path) -> str:
+    axes = report["axes"]
+    growth = _growth(report["points"])
+    fig, ax = plt.subplots(figsize=(8, 6))
+    if len(axes) == 1:
+        x = np.array(axes[0]["values"])
+        ax.plot(x, growth, "o-")
+        ax.axhline(0.0, color="k", lw=0.8)
+        ax.set_xscale(_scale(x))
+        ax.set_xlabel(axes[0]["name"])
+        ax.set_ylabel("growth rate of the dominant mode [1/s]")
+        _mark(ax, report, (x.min(), x.max()))
+    else:
+        x, y = np.array(axes[0]["values"]), np.array(axes[1]["values"])
+        grid = growth.reshape(len(x), len(y)).T        # rows: the second axis
+        bound = np.nanmax(np.abs(grid)) if np.isfinite(grid).any() else 1.0
+        mesh = ax.pcolormesh(x, y, np.ma.masked_invalid(grid), cmap="RdBu_r", shading="nearest",
+                             vmin=-bound, vmax=bound)
+        fig.colorbar(mesh, ax=ax, label="growth rate of the dominant mode [1/s]")
+        if np.nanmin(grid) < 0.0 < np.nanmax(grid):
+            contour = ax.contour(x, y, np.ma.masked_invalid(grid), levels=[0.0], colors="k",
+                                 linewidths=2)
+            ax.clabel(contour, fmt={0.0: "boundary"}, fontsize=8)
+        for i, j in zip(*np.nonzero(~np.isfinite(grid))):
+            ax.plot(x[j], y[i], "kx", ms=8)
+        ax.set_xscale(_scale(x))
+        ax.set_yscale(_scale(y))
+        ax.set_xlabel(axes[0]["name"])
+        ax.set_ylabel(axes[1]["name"])
+        _mark(ax, report, (x.min(), x.max()), (y.min(), y.max()))
+    ax.set_title("Stability of path following (x: not decided; *: marked sets)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(Path(folder) / FIGURE_NAME, dpi=110)
+    plt.close(fig)
+    return FIGURE_NAME
