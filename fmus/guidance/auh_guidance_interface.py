@@ -50,8 +50,12 @@ VARIABLES = (
     Variable("sigma_ilos", "Real", "parameter", "tunable", 0.2, "m/s", 0.0, None,
              "ILOS integral gain sigma (Caharija 2016), >= 0; 0.2 gives damping 0.79 at U = 0.5 "
              "m/s"),
-    Variable("k_eso", "Real", "parameter", "tunable", 2.0, "1/s", 0.0, None,
-             "ESO bandwidth k (eq. 8), > 0 and k_eso*dt_internal < 2 (paper cases 4 and 6: 2)"),
+    # 0.1 1/s with the measured heading: the project's recommendation (README "Recommended
+    # gains"; the loop with the vehicle and autopilot is stable up to k = 0.23 and its dominant
+    # mode decays at 0.032 1/s here); the paper's cases use 2 and 10 on psi_d.
+    Variable("k_eso", "Real", "parameter", "tunable", 0.1, "1/s", 0.0, None,
+             "ESO bandwidth k (eq. 8), > 0 and k_eso*dt_internal < 2 (recommended 0.1; paper "
+             "cases 4 and 6: 2, cases 3 and 5: 10)"),
     Variable("r_td", "Real", "parameter", "tunable", 30.0, "rad/s2", 0.0, None,
              "Tracking-differentiator speed factor r (eq. 10), > 0 (paper cases 5-6: 30)"),
     Variable("h_td", "Real", "parameter", "tunable", 0.05, "s", 0.0, None,
@@ -73,9 +77,10 @@ VARIABLES = (
     Variable("dt_internal", "Real", "parameter", "fixed", 0.005, "s", 0.0, None,
              "Fixed internal (explicit Euler) step, > 0; a communication step h uses "
              "ceil(h/dt_internal - 1e-9) equal sub-steps"),
-    Variable("eso_heading", "Integer", "parameter", "fixed", 0, None, 0, 1,
-             "Heading used by the ESO (eq. 8) and its division: 0 desired psi_d (as printed), 1 "
-             "measured psi"),
+    Variable("eso_heading", "Integer", "parameter", "fixed", 1, None, 0, 1,
+             "Heading used by the ESO (eq. 8) and its division: 0 desired psi_d (as printed in "
+             "the paper), 1 measured psi (recommended: then the ESO is an observer of the "
+             "sideslip; on psi_d it is an integrator of the course error)"),
     Variable("eso_min_denominator", "Real", "parameter", "tunable", 0.05, "m/s", 0.0, None,
              "Guard on D = U cos(psi_ref - alpha) in beta_hat = g_hat/D: a smaller magnitude of "
              "D is raised to this, sign kept, > 0"),

@@ -217,6 +217,9 @@ def table_rows(report: dict) -> list[list[str]]:
             cells.append("-" if value is None else f"{value:.{digits}f}")
         r_std = entry.get("r_std_settled_deg_s")
         cells.append("-" if r_std is None else f"{r_std:.2f}")
+        oscillating = summary.get("oscillating")
+        cells.append("-" if oscillating is None else
+                     f"{'YES' if oscillating else 'no'} ({summary['oscillation_deg_s']:.2f})")
         cells.append(f"{summary.get('simulated_time_s', 0.0):g}")
         rows.append(cells)
     return rows
@@ -224,7 +227,7 @@ def table_rows(report: dict) -> list[list[str]]:
 
 def header(report: dict) -> list[str]:
     return ["law", "complete", *(title for title, _k, _d in COLUMNS),
-            "std r settled [deg/s]", "simulated [s]"]
+            "std r settled [deg/s]", "oscillating (std r - alpha' [deg/s])", "simulated [s]"]
 
 
 def format_table(report: dict) -> str:
@@ -242,7 +245,10 @@ def markdown(report: dict, figures: list[str]) -> str:
              f"overrides {', '.join(report['overrides']) or '(none)'}, {report['algorithm']}; "
              f"the guidance component is `{report['guidance']}`. Settled = after "
              f"{report['settling_time_s']:g} s. MAE = mean of the absolute error over all "
-             "samples (the paper's measure).", ""]
+             "samples (the paper's measure). Oscillating: the standard deviation of r - "
+             f"d(alpha)/dt over the last {measures.OSCILLATION_WINDOW_S:g} s is above "
+             f"{measures.OSCILLATION_THRESHOLD_DEG_S:g} deg/s, a sustained oscillation (see "
+             "`orchestrator stability`).", ""]
     head = header(report)
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(row) + " |" for row in table_rows(report)]

@@ -102,6 +102,38 @@ def yaw_rate_std_deg_s(columns: dict, window: Window) -> float | None:
     return None if values is None else float(np.degrees(np.std(values)))
 
 
+# A sustained oscillation in the last part of a run (the warning of `simulate` and `compare`):
+# the yaw rate's deviation from the path's own turn rate, r - d(alpha)/dt, over the last
+# OSCILLATION_WINDOW_S (or the last half of a shorter run). A vehicle that settles on its path
+# turns with the path (a circle: r = U/R; a line: 0), so the deviation is near 0; a limit cycle
+# swings r by tens of deg/s. 1 deg/s is the bar of a settled run (issue 15, item 4).
+OSCILLATION_WINDOW_S = 50.0
+OSCILLATION_THRESHOLD_DEG_S = 1.0
+PATH_ANGLE = Column("alpha", "guidance")   # path-tangential angle [rad]
+
+
+def oscillation_window(columns: dict) -> Window:
+    """The last OSCILLATION_WINDOW_S of the run, or its last half if it is shorter than twice
+    that."""
+    t = columns.get("time")
+    duration = 0.0 if t is None or len(t) == 0 else float(t[-1] - t[0])
+    return last(min(OSCILLATION_WINDOW_S, duration / 2.0))
+
+
+def oscillation_deg_s(columns: dict) -> float | None:
+    """Standard deviation [deg/s] of r - d(alpha)/dt over the oscillation window (alpha
+    unwrapped; without an alpha column, of r alone)."""
+    window = oscillation_window(columns)
+    rate = samples(columns, YAW_RATE, window)
+    if rate is None or len(rate) < 3:
+        return None
+    t = columns["time"][window.mask(columns["time"])]
+    alpha = samples(columns, PATH_ANGLE, window)
+    if alpha is not None:
+        rate = rate - np.gradient(np.unwrap(alpha), t)
+    return float(np.degrees(np.std(rate)))
+
+
 def mean_abs_tau_N_Nm(columns: dict, window: Window = WHOLE_RUN) -> float | None:
     """Mean |tau_N| [N.m], the realized yaw moment: the control effort."""
     return mean_abs(columns, TAU_N, window)
@@ -185,7 +217,22 @@ def summarize(columns: dict, settling_time: float) -> dict:
     tau = mean_abs_tau_N_Nm(columns)
     if tau is not None:
         out["mean_abs_tau_N_Nm"] = tau
+    oscillation = oscillation_deg_s(columns)
+    if oscillation is not None:
+        out["oscillation_deg_s"] = oscillation
+        out["oscillating"] = oscillation > OSCILLATION_THRESHOLD_DEG_S
     return out
+
+
+def oscillation_warning(summary: dict) -> str | None:
+    """The warning line for a run whose last part is a sustained oscillation, else None."""
+    if not summary.get("oscillating"):
+        return None
+    return (f"WARNING: the run does not settle: r - d(alpha)/dt keeps a standard deviation of "
+            f"{summary['oscillation_deg_s']:.1f} deg/s over its last part (threshold "
+            f"{OSCILLATION_THRESHOLD_DEG_S:g} deg/s): a sustained oscillation the MAE hides. The "
+            f"gains may be unstable in this loop: see `orchestrator stability` (README, "
+            f"\"Stability map\")")
 
 
 def format_summary(summary: dict) -> str:
@@ -199,12 +246,15 @@ def format_summary(summary: dict) -> str:
          summary.get("mae_y_e_settled_m"), "m"),
         ("max |y_e| after settling", summary.get("max_abs_y_e_settled_m"), "m"),
         ("mean |tau_N|", summary.get("mean_abs_tau_N_Nm"), "N.m"),
+        ("oscillation (std r - alpha')", summary.get("oscillation_deg_s"), "deg/s"),
         ("simulated time", summary.get("simulated_time_s"), "s"),
         ("wall time", summary.get("wall_time_s"), "s"),
     ]
     lines = [f"  {label:<28} {value:>12.4f} {unit}" for label, value, unit in rows
              if value is not None]
     status = "complete" if summary.get("complete") else "INCOMPLETE"
+    warning = oscillation_warning(summary)
     return "\n".join([f"Run {status}: {summary.get('ssp', '')} "
                       f"[{summary.get('parameter_set') or 'default set'}, "
-                      f"{summary.get('algorithm', '')}]", *lines])
+                      f"{summary.get('algorithm', '')}]", *lines,
+                      *([f"  {warning}"] if warning else [])])

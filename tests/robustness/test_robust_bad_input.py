@@ -24,7 +24,7 @@ from robust_support import (archive_members, changes, corrupt_member,  # noqa: E
 from test_ssp_safety import lie_about_size  # noqa: E402
 
 SSD = "SystemStructure.ssd"
-CASE6 = "resources/guidance_case6.ssv"
+DEFAULT_SET = "resources/guidance_ielos.ssv"   # the guidance's first set: the default
 MIB = 1 << 20
 
 
@@ -74,9 +74,9 @@ def assert_refused(run, *fragments, codes=(2,)):
         assert fragment in run.stderr, (fragment, run.stderr)
 
 
-def case6_text(circle: Path) -> str:
-    """The circle's parameter file of the paper's case 6 (the guidance's default set)."""
-    return archive_members(circle)[CASE6].decode()
+def default_set_text(circle: Path) -> str:
+    """The circle's parameter file of the guidance's default set (the recommended IELOS)."""
+    return archive_members(circle)[DEFAULT_SET].decode()
 
 
 def variant_text(cli, name: str) -> str:
@@ -153,13 +153,13 @@ def test_external_entities_are_refused_and_nothing_is_read(cli, kind):
 
 
 def test_entity_in_a_parameter_file_is_refused(cli, circle):
-    declaration, rest = case6_text(circle).split("\n", 1)
+    declaration, rest = default_set_text(circle).split("\n", 1)
     text = f'{declaration}\n<!DOCTYPE p [<!ENTITY two "2.0">]>\n{rest}'
     text = replace_once(text, '<ssv:Real value="2.0"/></ssv:Parameter>\n    <ssv:Parameter '
                               'name="kappa">', '<ssv:Real value="&two;"/></ssv:Parameter>\n'
                               '    <ssv:Parameter name="kappa">')
-    ssp = cli.archive("ssvxxe.ssp", files={CASE6: text})
-    assert_refused(cli.simulate(ssp), f"{ssp}/{CASE6}", "DOCTYPE declaration refused", "line 2")
+    ssp = cli.archive("ssvxxe.ssp", files={DEFAULT_SET: text})
+    assert_refused(cli.simulate(ssp), f"{ssp}/{DEFAULT_SET}", "DOCTYPE declaration refused", "line 2")
 
 
 def test_entity_expansion_is_refused_in_bounded_memory(cli):
@@ -358,10 +358,10 @@ def test_an_override_that_is_refused_before_the_run(cli, override, fragments):
      ['ssv:Parameter name="Delta"', "schema", "'two'"]),
 ], ids=["unknown parameter", "wrong type", "out of range", "not finite", "not a number"])
 def test_a_hand_edited_parameter_file_that_is_refused(cli, circle, old, new, fragments):
-    text = replace_once(case6_text(circle), old, new)
-    ssp = cli.archive("ssv.ssp", files={CASE6: text})
+    text = replace_once(default_set_text(circle), old, new)
+    ssp = cli.archive("ssv.ssp", files={DEFAULT_SET: text})
     line = line_of(text, new.split(">")[0])
-    assert_refused(cli.simulate(ssp), f"{ssp}/{CASE6}", f"(line {line})", *fragments)
+    assert_refused(cli.simulate(ssp), f"{ssp}/{DEFAULT_SET}", f"(line {line})", *fragments)
 
 
 # Values only the FMU can judge: it refuses to initialise, naming parameter and value. Bad
@@ -384,9 +384,9 @@ def test_a_value_the_fmu_refuses(cli, override, fragments):
 
 
 def test_a_zero_lookahead_in_a_parameter_file(cli, circle):
-    text = replace_once(case6_text(circle), 'name="Delta"><ssv:Real value="2.0"/>',
+    text = replace_once(default_set_text(circle), 'name="Delta"><ssv:Real value="2.0"/>',
                         'name="Delta"><ssv:Real value="0.0"/>')
-    run = cli.simulate(cli.archive("zero.ssp", files={CASE6: text}))
+    run = cli.simulate(cli.archive("zero.ssp", files={DEFAULT_SET: text}))
     assert_refused(run, "resources/guidance.fmu", "parameter Delta = 0.0", "must be > 0",
                    codes=(2,))
 

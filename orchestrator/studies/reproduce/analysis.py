@@ -24,19 +24,35 @@ def fmu_parameter_defaults(fmu_path) -> dict[str, float]:
             if variable.causality == "parameter" and variable.type == "Real"}
 
 
-def plant_parameters(build_dir: Path, vehicle_overrides: dict | None = None) -> dict:
+def placed_heading_gains(autopilot: dict) -> dict:
+    """The heading PID's gains from the autopilot's parameters: its raw Kp_psi, Ki_psi, Kd_psi,
+    or, with heading_bandwidth wn > 0, the placement of fmus/autopilot/README.md ("Heading loop
+    by bandwidth") at the poles (s^2 + 2 zeta wn s + wn^2)(s + wn/10) of
+    Iz s^3 + (N_r + Kd) s^2 + Kp s + Ki (written again here from the README; the autopilot's
+    tests check the FMU's placement against the poles, tests/stability this against both)."""
+    wn = autopilot.get("heading_bandwidth", 0.0)
+    if wn == 0.0:
+        return {"Kp": autopilot["Kp_psi"], "Ki": autopilot["Ki_psi"], "Kd": autopilot["Kd_psi"]}
+    zeta, inertia, pole = autopilot["heading_damping"], autopilot["heading_design_inertia"], wn / 10
+    return {"Kp": inertia * (wn ** 2 + 2 * zeta * wn * pole), "Ki": inertia * wn ** 2 * pole,
+            "Kd": inertia * (2 * zeta * wn + pole) - autopilot["N_r"]}
+
+
+def plant_parameters(build_dir: Path, vehicle_overrides: dict | None = None,
+                     autopilot_overrides: dict | None = None) -> dict:
     """The vehicle's and the autopilot's defaults (from the FMUs as built in `build_dir`),
     with overrides."""
     vehicle = fmu_parameter_defaults(build_dir / "vehicle.fmu")
     vehicle.update(vehicle_overrides or {})
     autopilot = fmu_parameter_defaults(build_dir / "autopilot.fmu")
+    autopilot.update(autopilot_overrides or {})
     return {
         "m11": vehicle["mass"] + vehicle["added_mass_surge_sway"],                 # kg
         "m66": vehicle["Iz"] + vehicle["added_inertia_yaw"],                       # kg.m2
         "d1": vehicle["damping_surge_sway_linear"],                                # N.s/m
         "d2": vehicle["damping_surge_sway_quadratic"],                             # kg/m
         "d1r": vehicle["damping_yaw_linear"],                                      # N.m.s
-        "Kp": autopilot["Kp_psi"], "Ki": autopilot["Ki_psi"], "Kd": autopilot["Kd_psi"],
+        **placed_heading_gains(autopilot),
         "tau_N_max": 2.0 * autopilot["arm_y"] * autopilot["T_max_h"],              # N.m
     }
 

@@ -1,0 +1,72 @@
+"""The main command runs the recommended IELOS, and it settles; the oscillation warning fires
+for the paper's case 6 and stays silent for the recommended IELOS and LOS.
+
+The thresholds are the issue's (item 4): the yaw rate's standard deviation over the last 50 s
+under 1 deg/s, and the settled y_e MAE well below LOS's at its recommended set (taken here as
+below half of it); each is computed by the test itself from the run's results.csv."""
+import numpy as np
+import pytest
+
+from orchestrator import api
+from orchestrator.core.results import read_csv
+from orchestrator.studies import measures
+
+SETTLING_S = 50.0   # simulate's default settling time
+
+
+@pytest.fixture(scope="module")
+def runs(built, tmp_path_factory):
+    """The main command's run (no -p: each component's first set), LOS and case 6."""
+    folder = tmp_path_factory.mktemp("recommended")
+    return {name: api.simulate(built["ssp"]["circle"], name, output_dir=folder / str(name),
+                               make_plots=False, log=lambda _m: None)
+            for name in (None, "los", "case6")}
+
+
+def columns_of(run) -> dict:
+    return read_csv(run.csv_path)
+
+
+def test_the_default_set_is_the_recommended_ielos(built):
+    """Without -p every component gets its first set (libcosim's rule, tested in the core):
+    for the circle's guidance that is `ielos`, and it is the guidance FMU's own default."""
+    import auh_guidance_model as guidance
+    info = api.inspect(built["ssp"]["circle"])
+    first = next(s for s in info["parameter_sets"] if s["component"] == "guidance")
+    assert first["name"] == "ielos"
+    values = {k: float(v) for k, v in first["values"].items()}
+    assert (values["law"], values["k_eso"], values["eso_heading"]) == (4, 0.1, 1)
+    defaults = guidance.DEFAULT_PARAMETERS
+    assert (defaults["law"], defaults["k_eso"], defaults["eso_heading"]) == (4, 0.1, 1)
+
+
+def test_the_default_circle_run_settles(runs):
+    columns = columns_of(runs[None])
+    t = columns["time"]
+    last_50_s = t >= t[-1] - 50.0
+    assert np.degrees(np.std(columns["vehicle.r"][last_50_s])) < 1.0
+    settled = t >= t[0] + SETTLING_S
+    ours = np.mean(np.abs(columns["guidance.y_e"][settled]))
+    los_columns = columns_of(runs["los"])
+    los = np.mean(np.abs(los_columns["guidance.y_e"][los_columns["time"] >= SETTLING_S]))
+    assert ours < 0.5 * los, (ours, los)
+
+
+def test_the_oscillation_warning_fires_for_case_6_only(runs):
+    for name, run in runs.items():
+        summary = run.summary
+        # the measure, recomputed here: std of r - d(alpha)/dt over the last 50 s
+        columns = columns_of(run)
+        t = columns["time"]
+        window = t >= t[-1] - measures.OSCILLATION_WINDOW_S
+        turn = np.gradient(np.unwrap(columns["guidance.alpha"][window]), t[window])
+        deviation = np.degrees(np.std(columns["vehicle.r"][window] - turn))
+        assert summary["oscillation_deg_s"] == pytest.approx(deviation, rel=1e-9)
+        warning = measures.format_summary(summary)
+        if name == "case6":
+            assert summary["oscillating"] and deviation > 10.0
+            assert "WARNING: the run does not settle" in warning
+            assert "orchestrator stability" in warning
+        else:
+            assert not summary["oscillating"] and deviation < 1.0
+            assert "WARNING" not in warning

@@ -1,0 +1,176 @@
+"""`orchestrator stability`: the dominant mode of small deviations, computed through the FMUs.
+
+Truths: for the fit, sums of exponentials written down here; for the map, the analytic
+linearisation of the guidance-autopilot-plant loop on a straight path (`loop_matrix`,
+orchestrator/studies/reproduce/analysis.py), at points on both sides of the stability boundary,
+with the ESO on psi_d and on psi; on the C plant, the same map on the Python plant (the two
+plants agree to 1e-15, tests/vehicle_c)."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from orchestrator.core.errors import ParameterError
+from orchestrator.studies import mode_fit, stability
+from orchestrator.studies.reproduce import analysis
+
+LINE = "guidance.path=line(0, 0, 1000, 0)"   # northwards through the circle's start point
+SPEED, LOOKAHEAD = 0.5, 2.0                   # the recommended sets' U_ref and Delta
+
+
+# ------------------------------------------------------------------ the fit alone
+
+@pytest.mark.parametrize("rate, period", [(0.05, 16.3), (-0.03, 12.0), (0.55, 6.5)])
+def test_the_fit_finds_the_dominant_mode_of_a_sum_of_exponentials(rate, period):
+    t = np.arange(0.0, 60.0, 0.01)
+    deviation = 1e-7 * (np.exp(rate * t) * np.cos(2 * np.pi / period * t + 0.3)
+                        + 3 * np.exp(-0.5 * t) * np.cos(1.3 * t) + 2 * np.exp(-0.2 * t))
+    fit = mode_fit.fit_dominant_mode(t, deviation, fit_from_s=5.0, linear_limit=1e-3,
+                                     noise_floor=1e-20)
+    assert fit.undecided is None
+    assert fit.growth_rate_1_s == pytest.approx(rate, rel=1e-6)
+    assert fit.period_s == pytest.approx(period, rel=1e-6)
+
+
+def test_the_fit_stops_where_the_deviation_leaves_the_linear_range():
+    t = np.arange(0.0, 60.0, 0.01)
+    deviation = 1e-7 * np.exp(0.55 * t) * np.cos(t)
+    fit = mode_fit.fit_dominant_mode(t, deviation, fit_from_s=5.0, linear_limit=1e-3,
+                                     noise_floor=1e-20)
+    beyond = t[np.argmax(np.abs(deviation) > 1e-3)]   # the first sample past the limit
+    assert np.log(1e4) / 0.55 <= beyond                # |cos| <= 1: not before 16.7 s
+    assert beyond - 0.2 < fit.window_s[1] < beyond     # samples every 0.1 s, up to it
+    assert fit.growth_rate_1_s == pytest.approx(0.55, rel=1e-6)
+
+
+def test_a_window_too_short_is_undecided():
+    t = np.arange(0.0, 10.0, 0.01)
+    fit = mode_fit.fit_dominant_mode(t, 1e-7 * np.exp(2.0 * t), fit_from_s=5.0,
+                                     linear_limit=1e-3, noise_floor=1e-20)
+    assert fit.growth_rate_1_s is None and "only" in fit.undecided
+
+
+@pytest.mark.parametrize("text", ["guidance.k_eso", "k_eso=1,2", "guidance.k_eso=1,x",
+                                  "guidance.k_eso=1,1", "guidance.k_eso=nan"])
+def test_a_bad_grid_is_refused(text):
+    with pytest.raises(ParameterError, match="--grid"):
+        stability.parse_grid(text)
+
+
+# ------------------------------------------------------------------ through the FMUs
+
+def predicted(project, k_eso, eso_heading, bandwidth=0.0):
+    plant = analysis.plant_parameters(project.build_dir,
+                                      autopilot_overrides={"heading_bandwidth": bandwidth})
+    return analysis.dominant_mode(analysis.loop_matrix(plant, "IELOS", SPEED, LOOKAHEAD,
+                                                       k_eso=k_eso, eso_heading=eso_heading))
+
+
+@pytest.fixture(scope="module")
+def circle_map(built, tmp_path_factory):
+    """IELOS on a straight path: k = 0.1 (stable) and 0.5 (unstable), ESO on psi_d and on psi."""
+    return stability.stability(
+        built["ssp"]["circle"], [stability.parse_grid("guidance.k_eso=0.1,0.5"),
+                                 stability.parse_grid("guidance.eso_heading=0,1")],
+        output_dir=tmp_path_factory.mktemp("map"), parameter_set="ielos", overrides=[LINE],
+        stop_time=60.0, log=lambda _m: None)
+
+
+def test_the_map_agrees_with_the_linearised_loop_on_both_sides_of_the_boundary(project,
+                                                                               circle_map):
+    verdicts = set()
+    for point in circle_map["points"]:
+        k_eso, eso_heading = point["coordinates"]
+        mode = predicted(project, k_eso, int(eso_heading))
+        assert point["growth_rate_1_s"] == pytest.approx(mode["growth_rate_1_s"], rel=0.05), \
+            point
+        assert point["period_s"] == pytest.approx(mode["period_s"], rel=0.05), point
+        assert point["verdict"] == ("stable" if mode["growth_rate_1_s"] < 0 else "unstable")
+        verdicts.add((point["verdict"], eso_heading))
+    assert verdicts == {("stable", 0), ("unstable", 0), ("stable", 1), ("unstable", 1)}
+
+
+def test_the_map_follows_the_heading_bandwidth(built, project, tmp_path):
+    """The second axis: a faster heading loop makes k = 0.3 on psi_d stable (loop_matrix:
+    +0.052 1/s at wn = 1, -0.045 at wn = 3)."""
+    report = stability.stability(
+        built["ssp"]["circle"], [stability.parse_grid("autopilot.heading_bandwidth=1,3")],
+        output_dir=tmp_path, parameter_set="ielos",
+        overrides=[LINE, "guidance.k_eso=0.3", "guidance.eso_heading=0"], stop_time=60.0,
+        log=lambda _m: None)
+    for point in report["points"]:
+        mode = predicted(project, 0.3, 0, point["coordinates"][0])
+        assert point["growth_rate_1_s"] == pytest.approx(mode["growth_rate_1_s"], rel=0.05)
+        assert point["period_s"] == pytest.approx(mode["period_s"], rel=0.05)
+    assert [p["verdict"] for p in report["points"]] == ["unstable", "stable"]
+
+
+def test_the_outputs_are_written(circle_map, tmp_path):
+    # the fixture's folder is not returned: write one more, small, from the same report
+    from orchestrator.studies.stability_figure import write_map
+    assert write_map(circle_map, tmp_path) == "stability.png"
+    assert (tmp_path / "stability.png").stat().st_size > 1000
+    assert "| growth [1/s] |" in stability.markdown(circle_map, "stability.png")
+
+
+def test_the_c_plant_gives_the_python_plants_map(built, circle_map, tmp_path):
+    """The same map on ssp/circle_c.ssp (the plant compiled from C): nothing in the study
+    knows which plant runs."""
+    report = stability.stability(
+        built["ssp"]["circle_c"], [stability.parse_grid("guidance.k_eso=0.5")],
+        output_dir=tmp_path, parameter_set="ielos", overrides=[LINE, "guidance.eso_heading=0"],
+        stop_time=60.0, log=lambda _m: None)
+    python = next(p for p in circle_map["points"] if p["coordinates"] == [0.5, 0.0])
+    assert report["points"][0]["growth_rate_1_s"] == pytest.approx(python["growth_rate_1_s"],
+                                                                   rel=1e-6)
+
+
+def test_the_kinematic_plant_is_mapped_the_same_way(built, tmp_path):
+    """ssp/circle_kinematic.ssp: no autopilot, the guidance drives a first-order heading lag.
+    The command is the same; each point is decided and written as JSON (there is no analytic
+    linearisation of this loop in the project to compare with)."""
+    run = subprocess.run(
+        [sys.executable, "-m", "orchestrator", "stability", str(built["ssp"]["circle_kinematic"]),
+         "-p", "ielos", "--set", LINE, "--set", "guidance.k_eso=0.1", "--grid",
+         "vehicle.T_psi=0.5,2.5", "--stop-time", "60", "-o", str(tmp_path)],
+        capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    report = json.loads((tmp_path / "stability.json").read_text())
+    assert all(p["verdict"] in ("stable", "unstable") for p in report["points"]), report
+    assert all(np.isfinite(p["growth_rate_1_s"]) for p in report["points"])
+    assert "vehicle.T_psi" in run.stdout
+
+
+def test_a_limit_cycle_from_the_start_is_undecided(built, tmp_path):
+    """Case 6 from the circle's centre: the first run is in its limit cycle over the window, so
+    the difference measures the cycle, not the stability of path following."""
+    report = stability.stability(
+        built["ssp"]["circle"], [stability.parse_grid("guidance.k_eso=2")],
+        output_dir=tmp_path, parameter_set="case6", stop_time=90.0, fit_from_s=50.0,
+        log=lambda _m: None)
+    point = report["points"][0]
+    assert point["verdict"] == "undecided" and "not steady" in point["note"], point
+
+
+def test_an_unknown_axis_or_perturbation_is_bad_input_before_any_run(built, tmp_path):
+    for axes, perturbation, fragment in (
+            (["guidance.k_esso=0.1"], stability.DEFAULT_PERTURBATION, "k_esso"),
+            (["guidance.k_eso=0.1"], "vehicle.nope=1e-7", "vehicle.nope"),
+            (["guidance.law=0.5"], stability.DEFAULT_PERTURBATION, "integer")):
+        with pytest.raises(ParameterError, match=fragment):
+            stability.stability(built["ssp"]["circle"], [stability.parse_grid(a) for a in axes],
+                                output_dir=tmp_path, perturbation=perturbation,
+                                log=lambda _m: None)
+    assert not (tmp_path / "stability.json").exists()
+
+
+def test_the_analysis_places_the_heading_gains_as_the_autopilot_does(project):
+    import auh_autopilot_model as ap
+    for bandwidth, damping in ((0.5, 1.0), (2.0, 0.7)):
+        params = dict(ap.DEFAULT_PARAMETERS, heading_bandwidth=bandwidth,
+                      heading_damping=damping)
+        fmu = ap.heading_gains(params)
+        ours = analysis.placed_heading_gains(params)
+        assert (ours["Kp"], ours["Ki"], ours["Kd"]) == pytest.approx(tuple(fmu), rel=1e-12)
