@@ -219,7 +219,7 @@ def _run_options(p, *, start_time: bool) -> None:
     p.add_argument("ssp", help="the .ssp archive, or a project's SSP source folder (a "
                    "project's own archive is built first if missing or out of date)")
     p.add_argument("-p", "--parameter-set", help="named parameter set (default: each "
-                   "component's first set, e.g. case6 for ssp/circle.ssp)")
+                   "component's first set, e.g. ielos, the recommended IELOS, for ssp/circle.ssp)")
     if start_time:
         p.add_argument("--start-time", type=float, help="start time [s] (default: the SSD's)")
     p.add_argument("--stop-time", type=float, help="stop time [s] (default: the SSD's)")

@@ -132,7 +132,10 @@ def test_dt_internal_can_be_raised_for_large_gains(k_eso, dt_internal):
     refused, naming the gain."""
     estimates = []
     for step in (dt_internal, dt_internal / 4.0):
-        model = GuidanceModel({"law": ELOS, "k_eso": k_eso, "dt_internal": step})
+        # the ESO on psi_d as printed (the default before the recommendation): the Euler
+        # limit does not depend on the heading, but this drive excites psi_d's ESO
+        model = GuidanceModel({"law": ELOS, "k_eso": k_eso, "dt_internal": step,
+                               "eso_heading": 0})
         assert (model.k_eso, model.dt_internal) == (k_eso, step)
         model.start(PAPER_START)
         drive(model, 200, 0.05)
@@ -170,11 +173,15 @@ def test_fixed_parameters_cannot_be_set(name, value):
         model.set_parameter(name, value)
 
 
+def interface_default(name):
+    return next(v.start for v in interface.VARIABLES if v.name == name)
+
+
 def test_set_parameter_checks_the_euler_limit_with_the_current_step():
     model = GuidanceModel({"dt_internal": 0.05})
     with pytest.raises(ValueError, match=r"^parameter k_eso = 40\.0: k_eso \* dt_internal"):
         model.set_parameter("k_eso", 40.0)
-    assert model.k_eso == 2.0
+    assert model.k_eso == interface_default("k_eso")   # the refused value is not kept
 
 
 def test_negative_step_is_refused():
