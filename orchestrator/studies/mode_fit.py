@@ -15,7 +15,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-MODE_SHARE = 0.1              # share of the window-end signal a mode must carry to count
+MODE_SHARE = 0.01             # share of the window-end signal a mode must carry to count (the
+#   rounding left in a noise-free fit is some 1e-10 of it: far below)
 SINGULAR_VALUE_FLOOR = 1e-7   # relative: below it a singular value is rounding, not a mode
 MAX_MODES = 12
 MAX_RELATIVE_RESIDUAL = 1e-3  # rms(fit - d) / rms(d): above it d is no sum of exponentials

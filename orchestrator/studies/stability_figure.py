@@ -4,6 +4,7 @@ sets shown where their values put them (on the edge, with an arrow in the label,
 from pathlib import Path
 
 import numpy as np
+from matplotlib.colors import SymLogNorm
 
 from .plots import plt
 
@@ -21,20 +22,29 @@ def _growth(entries) -> np.ndarray:
 
 
 def _mark(ax, report, xlim, ylim=None) -> None:
+    """Each marked set where its values put it (clipped to the map's edge, and said so); sets
+    at the same place share one label, one line each."""
+    places: dict = {}
     for entry in report["marks"]:
         coordinates = list(entry["coordinates"])
         x = float(np.clip(coordinates[0], *xlim))
         y = float(np.clip(coordinates[1], *ylim)) if ylim else 0.0
         outside = x != coordinates[0] or (ylim is not None and y != coordinates[1])
         rate = entry.get("growth_rate_1_s")
-        text = f"{entry['label']}" + ("" if rate is None else f" {rate:+.3f}") + \
-            (" (off the map)" if outside else "")
+        places.setdefault((x, y), []).append(
+            entry["label"] + ("" if rate is None else f" {rate:+.3f}")
+            + (" (at " + ", ".join(f"{c:g}" for c in coordinates) + ", off the map)"
+               if outside else ""))
+    for (x, y), labels in places.items():
+        text = "\n".join(labels)
         if ylim is None:
             ax.axvline(x, color="k", lw=0.6, ls=":")
             ax.annotate(text, (x, 0), rotation=90, fontsize=7, va="bottom")
         else:
             ax.plot(x, y, "k*", ms=9)
-            ax.annotate(text, (x, y), textcoords="offset points", xytext=(5, 4), fontsize=7)
+            ax.annotate(text, (x, y), textcoords="offset points", xytext=(-5, 5), fontsize=7,
+                        ha="right", va="bottom",
+                        bbox={"boxstyle": "round", "fc": "white", "alpha": 0.8, "lw": 0})
 
 
 def write_map(report: dict, folder: Path) -> str:
@@ -53,8 +63,11 @@ def write_map(report: dict, folder: Path) -> str:
         x, y = np.array(axes[0]["values"]), np.array(axes[1]["values"])
         grid = growth.reshape(len(x), len(y)).T        # rows: the second axis
         bound = np.nanmax(np.abs(grid)) if np.isfinite(grid).any() else 1.0
+        # symmetric-log colours: the rates near the boundary (|rate| < 0.01 1/s) stay visible
+        # beside the fast growth of large gains
+        norm = SymLogNorm(linthresh=min(0.01, bound), vmin=-bound, vmax=bound)
         mesh = ax.pcolormesh(x, y, np.ma.masked_invalid(grid), cmap="RdBu_r", shading="nearest",
-                             vmin=-bound, vmax=bound)
+                             norm=norm)
         fig.colorbar(mesh, ax=ax, label="growth rate of the dominant mode [1/s]")
         if np.nanmin(grid) < 0.0 < np.nanmax(grid):
             contour = ax.contour(x, y, np.ma.masked_invalid(grid), levels=[0.0], colors="k",

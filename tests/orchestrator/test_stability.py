@@ -70,9 +70,11 @@ def predicted(project, k_eso, eso_heading, bandwidth=0.0):
 
 @pytest.fixture(scope="module")
 def circle_map(built, tmp_path_factory):
-    """IELOS on a straight path: k = 0.1 (stable) and 0.5 (unstable), ESO on psi_d and on psi."""
+    """IELOS on a straight path: k = 0.05, 0.1 (stable) and 0.5 (unstable), ESO on psi_d and
+    on psi. At k = 0.05 on psi the loop has a real mode at -0.0484 1/s beside a complex pair at
+    -0.0520 that carries most of y_e: the dominant mode is the real one."""
     return stability.stability(
-        built["ssp"]["circle"], [stability.parse_grid("guidance.k_eso=0.1,0.5"),
+        built["ssp"]["circle"], [stability.parse_grid("guidance.k_eso=0.05,0.1,0.5"),
                                  stability.parse_grid("guidance.eso_heading=0,1")],
         output_dir=tmp_path_factory.mktemp("map"), parameter_set="ielos", overrides=[LINE],
         stop_time=60.0, log=lambda _m: None)
@@ -86,7 +88,10 @@ def test_the_map_agrees_with_the_linearised_loop_on_both_sides_of_the_boundary(p
         mode = predicted(project, k_eso, int(eso_heading))
         assert point["growth_rate_1_s"] == pytest.approx(mode["growth_rate_1_s"], rel=0.05), \
             point
-        assert point["period_s"] == pytest.approx(mode["period_s"], rel=0.05), point
+        if mode["period_s"] is None:
+            assert point["period_s"] is None, point
+        else:
+            assert point["period_s"] == pytest.approx(mode["period_s"], rel=0.05), point
         assert point["verdict"] == ("stable" if mode["growth_rate_1_s"] < 0 else "unstable")
         verdicts.add((point["verdict"], eso_heading))
     assert verdicts == {("stable", 0), ("unstable", 0), ("stable", 1), ("unstable", 1)}
