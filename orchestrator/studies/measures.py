@@ -104,9 +104,13 @@ def yaw_rate_std_deg_s(columns: dict, window: Window) -> float | None:
 
 # A sustained oscillation in the last part of a run (the warning of `simulate` and `compare`):
 # the yaw rate's deviation from the path's own turn rate, r - d(alpha)/dt, over the last
-# OSCILLATION_WINDOW_S (or the last half of a shorter run). A vehicle that settles on its path
-# turns with the path (a circle: r = U/R; a line: 0), so the deviation is near 0; a limit cycle
-# swings r by tens of deg/s. 1 deg/s is the bar of a settled run (issue 15, item 4).
+# OSCILLATION_WINDOW_S (or the last half of a shorter run), less its least-squares quadratic in
+# time. A vehicle that settles on its path turns with the path (a circle: r = U/R; a line: 0);
+# what is slow over the window is forced, not an oscillation, and the quadratic takes it out (a
+# 0.2 m/s current on the 10 m circle swings the crab angle by +-24 deg over the 126 s lap: r -
+# alpha' keeps a std of 0.9-1.1 deg/s, 0.15-0.45 after the quadratic); a limit cycle (periods of
+# 6-30 s) swings r by tens of deg/s (case 6: 29 deg/s). 1 deg/s is the bar of a settled run
+# (issue 15, item 4).
 OSCILLATION_WINDOW_S = 50.0
 OSCILLATION_THRESHOLD_DEG_S = 1.0
 PATH_ANGLE = Column("alpha", "guidance")   # path-tangential angle [rad]
@@ -121,8 +125,8 @@ def oscillation_window(columns: dict) -> Window:
 
 
 def oscillation_deg_s(columns: dict) -> float | None:
-    """Standard deviation [deg/s] of r - d(alpha)/dt over the oscillation window (alpha
-    unwrapped; without an alpha column, of r alone)."""
+    """Standard deviation [deg/s] of r - d(alpha)/dt over the oscillation window, less its
+    least-squares quadratic in time (alpha unwrapped; without an alpha column, r alone)."""
     window = oscillation_window(columns)
     rate = samples(columns, YAW_RATE, window)
     if rate is None or len(rate) < 3:
@@ -131,7 +135,9 @@ def oscillation_deg_s(columns: dict) -> float | None:
     alpha = samples(columns, PATH_ANGLE, window)
     if alpha is not None:
         rate = rate - np.gradient(np.unwrap(alpha), t)
-    return float(np.degrees(np.std(rate)))
+    centred = t - np.mean(t)
+    slow = np.polyval(np.polyfit(centred, rate, 2), centred)
+    return float(np.degrees(np.std(rate - slow)))
 
 
 def mean_abs_tau_N_Nm(columns: dict, window: Window = WHOLE_RUN) -> float | None:
@@ -228,8 +234,9 @@ def oscillation_warning(summary: dict) -> str | None:
     """The warning line for a run whose last part is a sustained oscillation, else None."""
     if not summary.get("oscillating"):
         return None
-    return (f"WARNING: the run does not settle: r - d(alpha)/dt keeps a standard deviation of "
-            f"{summary['oscillation_deg_s']:.1f} deg/s over its last part (threshold "
+    return (f"WARNING: the run does not settle: r - d(alpha)/dt, less its slow trend, keeps a "
+            f"standard deviation of {summary['oscillation_deg_s']:.1f} deg/s over its last "
+            f"part (threshold "
             f"{OSCILLATION_THRESHOLD_DEG_S:g} deg/s): a sustained oscillation the MAE hides. The "
             f"gains may be unstable in this loop: see `orchestrator stability` (README, "
             f"\"Stability map\")")

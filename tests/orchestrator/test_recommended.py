@@ -55,13 +55,16 @@ def test_the_default_circle_run_settles(runs):
 def test_the_oscillation_warning_fires_for_case_6_only(runs):
     for name, run in runs.items():
         summary = run.summary
-        # the measure, recomputed here: std of r - d(alpha)/dt over the last 50 s
+        # the measure, recomputed here: std of r - d(alpha)/dt over the last 50 s, less the
+        # least-squares parabola through it (numpy's Polynomial.fit, another route)
         columns = columns_of(run)
         t = columns["time"]
         window = t >= t[-1] - measures.OSCILLATION_WINDOW_S
         turn = np.gradient(np.unwrap(columns["guidance.alpha"][window]), t[window])
-        deviation = np.degrees(np.std(columns["vehicle.r"][window] - turn))
-        assert summary["oscillation_deg_s"] == pytest.approx(deviation, rel=1e-9)
+        rate = columns["vehicle.r"][window] - turn
+        trend = np.polynomial.Polynomial.fit(t[window], rate, 2)(t[window])
+        deviation = np.degrees(np.std(rate - trend))
+        assert summary["oscillation_deg_s"] == pytest.approx(deviation, rel=1e-6, abs=1e-9)
         warning = measures.format_summary(summary)
         if name == "case6":
             assert summary["oscillating"] and deviation > 10.0
@@ -70,3 +73,19 @@ def test_the_oscillation_warning_fires_for_case_6_only(runs):
         else:
             assert not summary["oscillating"] and deviation < 1.0
             assert "WARNING" not in warning
+
+
+@pytest.mark.parametrize("swing_deg_s, period_s, oscillating", [
+    (2.0, 126.0, False),   # a lap-periodic swing as a current forces it (std 1.4 deg/s)
+    (2.0, 16.0, True),     # the same amplitude at a limit cycle's period
+    (0.5, 16.0, False)])
+def test_the_measure_takes_out_what_is_slow_over_its_window(swing_deg_s, period_s, oscillating):
+    """Synthetic columns on a 10 m circle at 0.5 m/s: alpha turns at U/R, r at U/R plus a
+    sinusoid; the std of a sinusoid of amplitude a is a/sqrt(2)."""
+    t = np.arange(0.0, 150.0, 0.01)
+    swing = np.radians(swing_deg_s) * np.sin(2 * np.pi * t / period_s)
+    columns = {"time": t, "guidance.alpha": 0.05 * t, "vehicle.r": 0.05 + swing}
+    summary = measures.summarize(columns, SETTLING_S)
+    assert summary["oscillating"] is oscillating
+    if period_s < 50.0:   # several periods in the window: the whole swing is measured
+        assert summary["oscillation_deg_s"] == pytest.approx(swing_deg_s / np.sqrt(2), rel=0.05)
