@@ -44,18 +44,6 @@ VARIABLES = (
     Variable("Kd_psi", "Real", "parameter", "tunable", 671.7, "N.m.s/rad", 0.0, None,
              "Heading derivative gain on the measured yaw rate: Iz (2 zeta wn + p) - N_r = 334.1 "
              "x 2.1 - 30"),
-    # --- the same heading loop set by a bandwidth and a damping (README "Tuning", "Heading loop
-    #     by bandwidth"): 0 keeps the raw gains above, today's behaviour bit for bit
-    Variable("heading_bandwidth", "Real", "parameter", "tunable", 0.0, "rad/s", 0.0, None,
-             "Heading-loop natural frequency wn; > 0: Kp_psi, Ki_psi, Kd_psi follow from wn, "
-             "heading_damping and heading_design_inertia (poles (s^2 + 2 zeta wn s + wn^2)(s + "
-             "wn/10)) and the raw gains must stay at their defaults; 0: the raw gains are used "
-             "(their defaults are the wn = 1, zeta = 1 design)"),
-    Variable("heading_damping", "Real", "parameter", "tunable", 1.0, None, 0.0, None,
-             "Heading-loop damping ratio zeta (used when heading_bandwidth > 0)"),
-    Variable("heading_design_inertia", "Real", "parameter", "tunable", 334.125, "kg.m2", 0.0,
-             None, "Yaw inertia the heading gains are placed on, Iz + added inertia = 303.75 + "
-             "30.375 (used when heading_bandwidth > 0, with N_r as the plant's damping)"),
     Variable("N_r", "Real", "parameter", "tunable", 30.0, "N.m.s", 0.0, None,
              "Linear yaw damping of the plant, for the yaw-rate feed-forward and the heading "
              "design by bandwidth (SPEC section 4)"),
@@ -147,6 +135,19 @@ VARIABLES = (
              "Surge-speed integral action: integral of Ki_u (U_d - u) dt"),
     Variable("depth_integral", "Real", "local", "continuous", 0.0, "N", None, None,
              "Depth integral action: integral of Ki_z (z_d - z) dt"),
+    # --- parameters added later, placed last so that no earlier variable's value reference
+    #     moves. The heading loop set by a bandwidth and a damping (README "Tuning", "Heading
+    #     loop by bandwidth"): 0 keeps the raw gains Kp_psi, Ki_psi, Kd_psi, bit for bit
+    Variable("heading_bandwidth", "Real", "parameter", "tunable", 0.0, "rad/s", 0.0, None,
+             "Heading-loop natural frequency wn; > 0: Kp_psi, Ki_psi, Kd_psi follow from wn, "
+             "heading_damping and heading_design_inertia (poles (s^2 + 2 zeta wn s + wn^2)(s + "
+             "wn/10)) and the raw gains must stay at their defaults; 0: the raw gains are used "
+             "(their defaults are the wn = 1, zeta = 1 design)"),
+    Variable("heading_damping", "Real", "parameter", "tunable", 1.0, None, 0.0, None,
+             "Heading-loop damping ratio zeta (used when heading_bandwidth > 0)"),
+    Variable("heading_design_inertia", "Real", "parameter", "tunable", 334.125, "kg.m2", 0.0,
+             None, "Yaw inertia the heading gains are placed on, Iz + added inertia = 303.75 + "
+             "30.375 (used when heading_bandwidth > 0, with N_r as the plant's damping)"),
 )
 
 _HEADING_INPUTS = ("psi_d", "psi", "r", "r_d")
