@@ -30,7 +30,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..core import parameters, results, ssp
-from ..core.errors import OrchestratorError, ParameterError
+from ..core.errors import OrchestratorError, ParameterError, RunInterrupted
 from ..core.modeldescription import model_description
 from ..core.run import experiment_settings, run_archive
 from ..core.scratch import scratch_folder
@@ -198,7 +198,8 @@ def measure_point(point: StabilityPoint) -> dict:
     except OrchestratorError as error:
         if error.results is None:
             raise   # bad input: the whole map stops
-        return dict(outcome, verdict="failed", note=str(error))
+        stopped = isinstance(error, RunInterrupted)
+        return dict(outcome, verdict="interrupted" if stopped else "failed", note=str(error))
     return dict(outcome, **judge(first["time"], _observed(first, point.observed),
                                  _observed(second, point.observed), point.fit_from_s))
 
@@ -282,7 +283,6 @@ def stability(ssp_path, axes: list[GridAxis], *, output_dir, parameter_set=None,
         figure = write_map(report, folder)
     (folder / "stability.md").write_text(markdown(report, figure))
     if interrupted:
-        from ..core.errors import RunInterrupted
         raise RunInterrupted("interrupted: the map is written with the points computed",
                              file=folder / "stability.json")
     return report
