@@ -199,7 +199,9 @@ STABLE_K_ESO = {GuidanceLaw.ELOS: 0.1, GuidanceLaw.IELOS: 0.1}
 def test_compensating_laws_bring_the_vehicle_onto_the_circle(built, law):
     name = law.name
     stop = alos_settling_time(built)[1] if law == GuidanceLaw.ALOS else 150.0
-    extra = {"k_eso": STABLE_K_ESO[law]} if law in STABLE_K_ESO else {}
+    # the ESO on psi_d as printed (eso_heading = 0), as the comment above reasons; the FMU's
+    # default is now the measured heading (the project's recommendation)
+    extra = {"k_eso": STABLE_K_ESO[law], "eso_heading": 0} if law in STABLE_K_ESO else {}
     times, result = run_circle(built, law=law, stop=stop, **extra)
     y_e = _final(times, result["guidance.y_e"])
     distance = _final(times, np.hypot(result["plant.x"], result["plant.y"]))
@@ -308,8 +310,8 @@ def test_at_the_papers_k_eso_of_2_elos_and_ielos_keep_oscillating(built, law):
     the linearised loop) the cross-track error does not settle but keeps swinging, while the
     same law at k_eso = 0.1 settles."""
     name = law.name
-    times, oscillating = run_circle(built, law=law, stop=150.0, k_eso=2.0)
-    _, settled = run_circle(built, law=law, stop=150.0, k_eso=0.1)
+    times, oscillating = run_circle(built, law=law, stop=150.0, k_eso=2.0, eso_heading=0)
+    _, settled = run_circle(built, law=law, stop=150.0, k_eso=0.1, eso_heading=0)
     swing = np.ptp(_final(times, oscillating["guidance.y_e"]))
     assert swing > 0.5, f"{name}: y_e swings only {swing:.3f} m over the last {WINDOW_S:g} s"
     mean_oscillating = np.mean(np.abs(_final(times, oscillating["guidance.y_e"])))
