@@ -102,7 +102,7 @@ def parse_perturbation(text: str) -> tuple[str, float]:
     return name.strip(), delta
 
 
-def _real_parameter(system, name: str, what: str):
+def _numeric_parameter(system, name: str, what: str):
     """The FMU variable (fmpy ModelVariable) of a Real or Integer parameter
     `component.variable`."""
     component = parameters.component_for(name, system.components)
@@ -122,7 +122,7 @@ def _real_parameter(system, name: str, what: str):
 def resolved_value(system, values, name: str, what: str) -> float:
     """The value `component.variable` gets in a run: the last of the resolved values that sets
     it, else the FMU's start value."""
-    component, variable = _real_parameter(system, name, what)
+    component, variable = _numeric_parameter(system, name, what)
     chosen = [v for v in values if v.component == component and v.variable == variable.name]
     if chosen:
         return float(parameters.coerce_value(chosen[-1], variable))
@@ -144,7 +144,7 @@ def plan(archive: Path, axes: list[GridAxis], *, parameter_set, overrides, marks
         experiment_settings(system, **settings)
         texts = {}   # an axis value as an override's text: Integer axes take integers
         for axis in axes:
-            integer = _real_parameter(system, axis.name, "--grid")[1].type == "Integer"
+            integer = _numeric_parameter(system, axis.name, "--grid")[1].type == "Integer"
             if integer and any(v != int(v) for v in axis.values):
                 raise ParameterError("an Integer parameter takes integer values",
                                      element="--grid", value=axis.name)
@@ -158,6 +158,9 @@ def plan(archive: Path, axes: list[GridAxis], *, parameter_set, overrides, marks
             if coordinates is None:
                 coordinates = tuple(resolved_value(system, values, a.name, "--grid")
                                     for a in axes)
+            if _numeric_parameter(system, perturbed, "--perturb")[1].type != "Real":
+                raise ParameterError("must be a Real parameter (it is moved by a small amount)",
+                                     element="--perturb", value=perturbed)
             return StabilityPoint(label=label, parameter_set=set_name, overrides=run_overrides,
                                   perturbed_base=resolved_value(system, values, perturbed,
                                                                 "--perturb"),

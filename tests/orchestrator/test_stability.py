@@ -163,7 +163,8 @@ def test_an_unknown_axis_or_perturbation_is_bad_input_before_any_run(built, tmp_
     for axes, perturbation, fragment in (
             (["guidance.k_esso=0.1"], stability.DEFAULT_PERTURBATION, "k_esso"),
             (["guidance.k_eso=0.1"], "vehicle.nope=1e-7", "vehicle.nope"),
-            (["guidance.law=0.5"], stability.DEFAULT_PERTURBATION, "integer")):
+            (["guidance.law=0.5"], stability.DEFAULT_PERTURBATION, "integer"),
+            (["guidance.k_eso=0.1"], "guidance.law=1", "must be a Real")):
         with pytest.raises(ParameterError, match=fragment):
             stability.stability(built["ssp"]["circle"], [stability.parse_grid(a) for a in axes],
                                 output_dir=tmp_path, perturbation=perturbation,
