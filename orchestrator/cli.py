@@ -214,8 +214,9 @@ def _project_option(p, default_help: str) -> None:
                    f"ssp/ (default: {default_help}; never the installed package's)")
 
 
-def _run_options(p, *, start_time: bool) -> None:
-    """The SSP and the options of one run, for `simulate` and `compare`."""
+def _run_options(p, *, start_time: bool, settling_time: bool = True) -> None:
+    """The SSP and the options of one run, for `simulate`, `compare` and `stability` (which
+    measures no settled error: no --settling-time)."""
     p.add_argument("ssp", help="the .ssp archive, or a project's SSP source folder (a "
                    "project's own archive is built first if missing or out of date)")
     p.add_argument("-p", "--parameter-set", help="named parameter set (default: each "
@@ -230,8 +231,9 @@ def _run_options(p, *, start_time: bool) -> None:
     p.add_argument("--set", action="append", metavar="COMPONENT.VARIABLE=VALUE",
                    help="override one parameter, applied last (repeatable), e.g. "
                    "--set guidance.Delta=3")
-    p.add_argument("--settling-time", type=float, default=DEFAULT_SETTLING_TIME,
-                   help="time [s] after which the settled measures are taken (default: 50)")
+    if settling_time:
+        p.add_argument("--settling-time", type=float, default=DEFAULT_SETTLING_TIME,
+                       help="time [s] after which the settled measures are taken (default: 50)")
     _project_option(p, "the project the archive is in, if any")
 
 
@@ -259,7 +261,7 @@ def _compare_options(p) -> None:
 
 def _stability_options(p) -> None:
     from .studies import stability
-    _run_options(p, start_time=False)
+    _run_options(p, start_time=False, settling_time=False)
     p.add_argument("--grid", action="append", required=True,
                    metavar="COMPONENT.VARIABLE=V1,V2,...", help="an axis of the map (one or "
                    "two), e.g. --grid guidance.k_eso=0.05,0.1,0.2")
