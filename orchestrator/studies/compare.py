@@ -227,7 +227,8 @@ def table_rows(report: dict) -> list[list[str]]:
 
 def header(report: dict) -> list[str]:
     return ["law", "complete", *(title for title, _k, _d in COLUMNS),
-            "std r settled [deg/s]", "oscillating (std r - alpha' [deg/s])", "simulated [s]"]
+            "std r settled [deg/s]", "oscillating (std r - alpha', detrended [deg/s])",
+            "simulated [s]"]
 
 
 def format_table(report: dict) -> str:
@@ -246,7 +247,8 @@ def markdown(report: dict, figures: list[str]) -> str:
              f"the guidance component is `{report['guidance']}`. Settled = after "
              f"{report['settling_time_s']:g} s. MAE = mean of the absolute error over all "
              "samples (the paper's measure). Oscillating: the standard deviation of r - "
-             f"d(alpha)/dt over the last {measures.OSCILLATION_WINDOW_S:g} s is above "
+             f"d(alpha)/dt over the last {measures.OSCILLATION_WINDOW_S:g} s, less its "
+             f"quadratic trend, is above "
              f"{measures.OSCILLATION_THRESHOLD_DEG_S:g} deg/s, a sustained oscillation (see "
              "`orchestrator stability`).", ""]
     head = header(report)
