@@ -17,6 +17,7 @@ import json
 import shutil
 import sys
 import tempfile
+import time
 import zipfile
 from pathlib import Path
 
@@ -32,6 +33,11 @@ def preload_tbb():
             return
 
 
+def report_stepping(seconds: float, steps: int) -> None:
+    """The wall time of the steps alone, on stderr, for tests/benchmarks/bench.py."""
+    print(json.dumps({"stepping_s": seconds, "steps": steps}), file=sys.stderr)
+
+
 def trajectory(archive, set_name, stop_time, step_size, names):
     preload_tbb()
     from ecospy import EcosSimulation
@@ -39,9 +45,11 @@ def trajectory(archive, set_name, stop_time, step_size, names):
     simulation = EcosSimulation(ssp_path=str(archive), step_size=step_size)
     simulation.init(parameter_set=set_name or None)
     rows = []
+    started = time.perf_counter()
     for _ in range(round(stop_time / step_size)):
         simulation.step(1)
         rows.append([simulation.get_real(name.replace(".", "::", 1)) for name in names])
+    report_stepping(time.perf_counter() - started, len(rows))
     simulation.terminate()
     simulation.free()
     return rows

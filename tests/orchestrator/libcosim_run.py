@@ -13,6 +13,7 @@ usage: python libcosim_run.py [--case NAME] ARCHIVE STOP STEP component.variable
 import json
 import sys
 import tempfile
+import time
 import zipfile
 from pathlib import Path
 
@@ -37,9 +38,13 @@ def trajectory(archive, stop_time, step_size, variables):
         table = {v.name.decode(): v.reference for v in execution.slave_variables(index[component])}
         refs.append((index[component], table[variable]))
     rows = []
+    started = time.perf_counter()
     for k in range(1, round(stop_time / step_size) + 1):
         execution.simulate_until(round(k * step_size * 1e9))  # libcosim counts nanoseconds
         rows.append([observer.last_real_values(i, [r])[0] for i, r in refs])
+    # the wall time of the steps alone, on stderr, for tests/benchmarks/bench.py
+    print(json.dumps({"stepping_s": time.perf_counter() - started, "steps": len(rows)}),
+          file=sys.stderr)
     return rows
 
 

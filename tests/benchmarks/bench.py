@@ -1,0 +1,362 @@
+"""The benchmark: how fast the circle runs, by whom, what the master costs, and fleets.
+
+    python tests/benchmarks/bench.py [--stop-time 150] [--repeats 3] [--json FILE] [--quick]
+
+Every contender runs the same system (the circle, the recommended `ielos` set and the paper's
+`case6`; h = 0.01 s) in a process of its own, started afresh each time; the contenders take
+turns, round after round, and each figure is the median over the rounds. For each: the wall
+time of the whole process (start-up included: Python, imports, unpacking, loading); the time
+per step of the stepping alone (start-up excluded: from the first step's end to the last's,
+told by the contender itself); the real-time factor of the stepping; the peak resident memory
+of its largest process (wait4's ru_maxrss, which includes the few MB this small parent had
+when it started the child); and both times as ratios to the plain models of the same round. The contenders:
+  plain        the three plain-Python models stepped directly (no FMI): the cost of the
+               physics and the guidance themselves, the baseline;
+  gs, gs-here  the orchestrator, Gauss-Seidel, supervised (the default) and --in-process;
+  jacobi       the orchestrator, Jacobi;
+  isolated     the orchestrator with every FMU in a process of its own (--isolate all);
+  native       the orchestrator on circle_native (the C guidance and C plant);
+  libcosim, ecos, omsimulator   the same archive in libcosimpy, ecospy and OMSimulator's
+               command line (libpython preloaded, its result file on), where installed.
+Then a breakdown of one in-process run's time (inside each FMU's calls, in result writing, in
+the master's own code) and the fleets: N AUHs in one system (tests/benchmarks/fleet.py), cost
+per vehicle and step for N = 1, 2, 4, 8, 16.
+
+Not a test: the figures depend on the machine and on what else it runs (the load average is
+printed with them). --quick is the short form CI runs so that the benchmark keeps working.
+"""
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import sysconfig
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+RUNNERS = ROOT / "tests" / "orchestrator"
+STEP_S = 0.01
+SETS = ("ielos", "case6")
+FLEET_SIZES = (1, 2, 4, 8, 16)
+OMSIMULATOR = Path(os.environ.get("OMSIMULATOR", ROOT.parent / "shared" / "tools" / "omsimulator"))
+
+
+# -- inside a contender's own process ------------------------------------------------------
+
+def plain_models(archive: str, case: str, stop_time: float) -> float:
+    """Step the three plain-Python models of the archive's blocks, with the case's values."""
+    for block in ("guidance", "vehicle", "autopilot"):
+        sys.path.insert(0, str(ROOT / "fmus" / block))
+    import auh_autopilot_model
+    import auh_guidance_model
+    import auh_vehicle_model
+    params = case_parameters(archive, case)
+    vehicle = auh_vehicle_model.VehicleModel(params["vehicle"])
+    guidance = auh_guidance_model.GuidanceModel(params["guidance"])
+    autopilot = auh_autopilot_model.AutopilotModel(params["autopilot"])
+    vehicle.start({"tau_X": 0.0, "tau_Z": 0.0, "tau_N": 0.0})
+    v, g = vehicle.outputs, guidance.outputs
+    guidance.start({k: v[k] for k in ("x", "y", "psi", "u", "v")})
+
+    def autopilot_inputs():
+        return {"psi_d": g["psi_d"], "U_d": g["U_d"], "z_d": g["z_d"], "psi": v["psi"],
+                "r": v["r"], "u": v["u"], "z": v["z"], "w": v["w"], "r_d": 0.0}
+    autopilot.start(autopilot_inputs())
+    a = autopilot.outputs
+    started = time.perf_counter()
+    for _ in range(round(stop_time / STEP_S)):   # Gauss-Seidel: vehicle, guidance, autopilot
+        vehicle.step({"tau_X": a["tau_X"], "tau_Z": a["tau_Z"], "tau_N": a["tau_N"]}, STEP_S)
+        guidance.step({k: v[k] for k in ("x", "y", "psi", "u", "v")}, STEP_S)
+        autopilot.step(autopilot_inputs(), STEP_S)
+    return time.perf_counter() - started
+
+
+def case_parameters(archive: str, case: str) -> dict:
+    """{component: {parameter: value}} of a case's parameters, as the orchestrator sets them."""
+    from orchestrator.core import parameters, ssp
+    from orchestrator.core.modeldescription import model_description
+    with tempfile.TemporaryDirectory() as workdir:
+        system = ssp.load_ssp(Path(archive), Path(workdir), case=case)
+        values = parameters.resolve_parameters(system, case, [])
+        found = {name: {} for name in system.components}
+        for value in values:
+            md = model_description(system.components[value.component].fmu_path)
+            variable = next(v for v in md.modelVariables if v.name == value.variable)
+            if variable.causality == "parameter":   # a set's input value (r_d) is the default
+                found[value.component][value.variable] = parameters.coerce_value(value,
+                                                                                 variable)
+    return found
+
+
+class StepClock:
+    """A progress callback that keeps the first and the last (wall time, steps done) it is
+    told: the stepping's own time per step, whatever came before (start-up, loading)."""
+
+    def __init__(self):
+        self.first = self.last = None
+
+    def __call__(self, done: int, _total: int, _time_s: float) -> None:
+        mark = (time.perf_counter(), done)
+        self.first = self.first or mark
+        self.last = mark
+
+    def seconds_per_step(self) -> float | None:
+        if self.first is None or self.last[1] == self.first[1]:
+            return None
+        return (self.last[0] - self.first[0]) / (self.last[1] - self.first[1])
+
+
+def orchestrator_run(archive: str, case: str, stop_time: float, algorithm="gauss-seidel",
+                     isolate="auto", supervise=True) -> dict:
+    from orchestrator import api
+    clock = StepClock()
+    with tempfile.TemporaryDirectory() as out:
+        started = time.perf_counter()
+        api.simulate(archive, case, stop_time=stop_time, algorithm=algorithm, output_dir=out,
+                     make_plots=False, log=lambda _m: None, isolate=isolate,
+                     supervise=supervise, progress=clock)
+        return {"run_s": time.perf_counter() - started, "step_s": clock.seconds_per_step()}
+
+
+def breakdown(archive: str, case: str, stop_time: float) -> dict:
+    """Where the stepping of one in-process run goes: inside each FMU's FMI calls (the FMU's
+    own work and fmpy's ctypes call), in result writing, and in the master's own code (the
+    rest), from the first step's end to the last's. The timers themselves cost about a
+    microsecond a call, counted in the FMUs' share."""
+    from orchestrator import api
+    from orchestrator.core import fmu, results
+    spent: dict[str, float] = {}
+    marks = []   # (wall time, steps done, the timers then)
+    call, row = fmu.FmuInstance.call, results.Recorder.row
+
+    def timed(part: str, function, *arguments):
+        started = time.perf_counter()
+        try:
+            return function(*arguments)
+        finally:
+            spent[part] = spent.get(part, 0.0) + time.perf_counter() - started
+
+    fmu.FmuInstance.call = lambda self, what, function, time_s=None: timed(
+        f"inside {self.name}'s FMI calls", call, self, what, function, time_s)
+    results.Recorder.row = lambda self, time_s, values: timed(
+        "(result writing)", row, self, time_s, values)
+
+    def progress(done, _total, _time_s):
+        marks[1:] = [(time.perf_counter(), done, dict(spent))]
+        if len(marks) == 1:
+            marks.append(marks[0])
+    with tempfile.TemporaryDirectory() as out:
+        api.simulate(archive, case, stop_time=stop_time, output_dir=out, make_plots=False,
+                     log=lambda _m: None, supervise=False, progress=progress)
+    (t0, k0, before), (t1, k1, after) = marks
+    parts = {part: after[part] - before.get(part, 0.0) for part in after}
+    parts["(the master's own code)"] = (t1 - t0) - sum(parts.values())
+    return {"stepping_s": t1 - t0, "steps": k1 - k0, "parts_s": parts}
+
+
+def contender_main(name: str, archive: str, case: str, stop_time: float) -> None:
+    """Run one contender in this process and print {"run_s": ...} (or the breakdown)."""
+    if name == "plain":
+        run_s = plain_models(archive, case, stop_time)
+        print(json.dumps({"run_s": run_s, "step_s": run_s / round(stop_time / STEP_S)}))
+    elif name == "breakdown":
+        print(json.dumps(breakdown(archive, case, stop_time)))
+    else:
+        options = {"gs": {}, "gs-here": {"supervise": False}, "jacobi": {"algorithm": "jacobi"},
+                   "isolated": {"isolate": "all"}, "native": {}, "fleet": {}}[name]
+        print(json.dumps(orchestrator_run(archive, case, stop_time, **options)))
+
+
+# -- the parent: contenders in fresh processes, in turns --------------------------------------
+
+def host_command(name: str, archive: Path, case: str, stop_time: float, tmp: Path):
+    """The command and environment of a third-party host, or None if it is not here."""
+    variables = ["vehicle.x", "vehicle.y"]
+    if name == "libcosim":   # a case other than the default is its own SSD in the archive
+        chosen = [] if case == SETS[0] else ["--case", case]
+        return [sys.executable, str(RUNNERS / "libcosim_run.py"), *chosen, str(archive),
+                str(stop_time), str(STEP_S), *variables], None
+    if name == "ecos":
+        return [sys.executable, str(RUNNERS / "ecospy_run.py"), str(archive), case,
+                str(stop_time), str(STEP_S), *variables], None
+    if name == "omsimulator" and case == SETS[0] and \
+            (OMSIMULATOR / "bin" / "OMSimulator").is_file():   # its command line: the default
+        libpython = Path(sysconfig.get_config_var("LIBDIR")) / \
+            sysconfig.get_config_var("LDLIBRARY")
+        return [str(OMSIMULATOR / "bin" / "OMSimulator"), str(archive),
+                f"--stopTime={stop_time}", f"--stepSize={STEP_S}",
+                f"--resultFile={tmp / 'oms.csv'}", f"--tempDir={tmp / 'oms'}"], \
+            {**os.environ, "LD_PRELOAD": str(libpython)}
+    return None
+
+
+def measured(command: list[str], env=None, cwd=None) -> dict:
+    """Run a command; its wall time, peak memory and (if it printed one) its own JSON."""
+    started = time.perf_counter()
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               env=env, cwd=cwd, text=True)
+    _pid, status, usage = os.wait4(process.pid, 0)
+    wall = time.perf_counter() - started
+    process.returncode = os.waitstatus_to_exitcode(status)
+    out, err = process.stdout.read(), process.stderr.read()
+    result = {"wall_s": wall, "peak_mib": usage.ru_maxrss / 1024, "ok": process.returncode == 0}
+    for line in (out + "\n" + err).splitlines():   # its own timing, if it printed one
+        if line.startswith("{"):
+            told = json.loads(line)
+            if "stepping_s" in told:   # a host runner's: the steps' time and their count
+                told = {"step_s": told["stepping_s"] / told["steps"]}
+            result.update(told)
+    if not result["ok"]:
+        result["error"] = (err or out).strip().splitlines()[-1:] or ["no output"]
+    return result
+
+
+def one_round(archives: dict, case: str, stop_time: float, tmp: Path, contenders) -> dict:
+    found = {}
+    for name in contenders:
+        archive = archives["circle_native" if name == "native" else "circle"]
+        if name in ("libcosim", "ecos", "omsimulator"):
+            host = host_command(name, archive, case, stop_time, tmp)
+            if host is None:
+                continue
+            found[name] = measured(host[0], env=host[1], cwd=tmp)
+        else:
+            found[name] = measured([sys.executable, __file__, "--contender", name,
+                                    str(archive), case, str(stop_time)])
+    return found
+
+
+def _median_ratio(rounds: list[dict], name: str, key: str) -> float | None:
+    ratios = [r[name][key] / r["plain"][key] for r in rounds
+              if r.get(name, {}).get(key) and r.get("plain", {}).get(key)]
+    return statistics.median(ratios) if ratios else None
+
+
+def summarize(rounds: list[dict], stop_time: float) -> dict:
+    """Medians over rounds, with ratios to the plain models of the same round."""
+    table = {}
+    for name in rounds[0]:
+        runs = [r[name] for r in rounds if name in r and r[name]["ok"]]
+        if not runs:
+            table[name] = {"error": rounds[0][name].get("error")}
+            continue
+        steps = [r["step_s"] for r in runs if r.get("step_s")]
+        step_s = statistics.median(steps) if steps else None
+        table[name] = {"wall_s": statistics.median(r["wall_s"] for r in runs),
+                       "us_per_step": None if step_s is None else 1e6 * step_s,
+                       "real_time_factor": None if step_s is None else STEP_S / step_s,
+                       "peak_mib": max(r["peak_mib"] for r in runs),
+                       "x_plain_per_step": _median_ratio(rounds, name, "step_s"),
+                       "x_plain_wall": _median_ratio(rounds, name, "wall_s")}
+    return table
+
+
+def print_table(title: str, table: dict) -> None:
+    print(f"\n{title}")
+    print(f"{'contender':<12} {'wall [s]':>9} {'us/step':>9} {'RTF':>8} {'peak MiB':>9} "
+          f"{'x plain':>9} {'x plain':>9}")
+    print(f"{'':<12} {'(all)':>9} {'(steps)':>9} {'(steps)':>8} {'':>9} {'(steps)':>9} "
+          f"{'(wall)':>9}")
+
+    def cell(value, width, form):
+        return f"{value:{width}{form}}" if value is not None else f"{'-':>{width}}"
+    for name, row in table.items():
+        if "error" in row:
+            print(f"{name:<12} failed: {row['error']}")
+            continue
+        print(f"{name:<12} {row['wall_s']:9.3f} {cell(row['us_per_step'], 9, '.1f')} "
+              f"{cell(row['real_time_factor'], 8, '.1f')} {row['peak_mib']:9.1f} "
+              f"{cell(row['x_plain_per_step'], 9, '.2f')} {cell(row['x_plain_wall'], 9, '.2f')}")
+
+
+def fleets(circle: Path, sizes, stop_time: float, tmp: Path) -> dict:
+    sys.path.insert(0, str(Path(__file__).parent))
+    from fleet import make_fleet
+    found = {}
+    for size in sizes:
+        archive = make_fleet(circle, size, tmp / f"fleet{size}.ssp")
+        run = measured([sys.executable, __file__, "--contender", "fleet", str(archive), "-",
+                        str(stop_time)])
+        if run["ok"] and run.get("step_s"):
+            found[size] = {"wall_s": run["wall_s"], "us_per_step": 1e6 * run["step_s"],
+                           "us_per_vehicle_step": 1e6 * run["step_s"] / size,
+                           "peak_mib": run["peak_mib"]}
+    if 1 in found:
+        for size, row in found.items():
+            row["x_one_vehicle"] = row["us_per_step"] / found[1]["us_per_step"]
+    return found
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--stop-time", type=float, default=150.0)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--json", type=Path, default=ROOT / "build" / "benchmark.json")
+    parser.add_argument("--quick", action="store_true",
+                        help="the short form: 3 s, one round, fleets of 1 and 2, no hosts")
+    parser.add_argument("--contender", nargs=4, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.contender:
+        name, archive, case, stop = args.contender
+        contender_main(name, archive, None if case == "-" else case, float(stop))
+        return
+    sys.path.insert(0, str(ROOT))
+    from orchestrator import api
+    stop = 3.0 if args.quick else args.stop_time
+    repeats = 1 if args.quick else args.repeats
+    contenders = ["plain", "gs", "gs-here", "jacobi", "isolated", "native"] + \
+        ([] if args.quick else ["libcosim", "ecos", "omsimulator"])
+    archives = {n: api.ensure_built(ROOT / "ssp" / f"{n}.ssp", log=lambda _m: None)
+                for n in ("circle", "circle_native")}
+    report = {"date": time.strftime("%Y-%m-%d %H:%M"), "machine": machine(),
+              "stop_time_s": stop, "step_s": STEP_S, "repeats": repeats, "sets": {}}
+    with tempfile.TemporaryDirectory() as tmp:
+        for case in SETS[:1] if args.quick else SETS:
+            rounds = [one_round(archives, case, stop, Path(tmp), contenders)
+                      for _ in range(repeats)]
+            report["sets"][case] = summarize(rounds, stop)
+            print_table(f"circle, set {case}, {stop:g} s, {round(stop / STEP_S)} steps, "
+                        f"median of {repeats}", report["sets"][case])
+        report["breakdown"] = measured([sys.executable, __file__, "--contender", "breakdown",
+                                        str(archives["circle"]), SETS[0], str(stop)])
+        print_breakdown(report["breakdown"])
+        report["fleets"] = fleets(archives["circle"], FLEET_SIZES[:2] if args.quick else
+                                  FLEET_SIZES, min(stop, 20.0), Path(tmp))
+        print_fleets(report["fleets"])
+    report["load_average_after"] = os.getloadavg()
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps(report, indent=2))
+    print(f"\nload average {os.getloadavg()[0]:.2f}; written {args.json}")
+
+
+def machine() -> dict:
+    return {"platform": platform.platform(), "python": platform.python_version(),
+            "cpus": os.cpu_count(), "load_average_before": os.getloadavg()}
+
+
+def print_breakdown(result: dict) -> None:
+    if not result.get("ok"):
+        print(f"\nbreakdown failed: {result.get('error')}")
+        return
+    total, steps = result["stepping_s"], result["steps"]
+    print(f"\nwhere the {steps} steps of an in-process run go ({total:.2f} s, "
+          f"{1e6 * total / steps:.1f} us/step):")
+    for part, seconds in sorted(result["parts_s"].items(), key=lambda item: -item[1]):
+        print(f"  {part:<40} {1e6 * seconds / steps:8.1f} us/step {100 * seconds / total:5.1f} %")
+
+
+def print_fleets(found: dict) -> None:
+    print("\nfleets (Gauss-Seidel, supervised; the stepping's cost):")
+    print(f"  {'AUHs':>5} {'us/step':>9} {'us/(vehicle step)':>18} {'x one AUH':>10} "
+          f"{'peak MiB':>9}")
+    for size, row in found.items():
+        print(f"  {size:>5} {row['us_per_step']:9.1f} {row['us_per_vehicle_step']:18.1f} "
+              f"{row.get('x_one_vehicle', float('nan')):10.2f} {row['peak_mib']:9.1f}")
+
+
+if __name__ == "__main__":
+    main()
