@@ -18,7 +18,7 @@ from .core import master
 from .core.errors import OrchestratorError
 from .core.run import default_output_dir
 from .core.watchdog import DEFAULT_STEP_TIMEOUT_S
-from .studies import crosscheck, measures
+from .studies import crosscheck, measures, sweep
 from .studies.run import DEFAULT_SETTLING_TIME
 
 
@@ -165,7 +165,7 @@ def cmd_compare(args) -> int:
             args.ssp, laws, parameter_set=args.parameter_set, overrides=args.set or [],
             output_dir=folder, stop_time=args.stop_time, step_size=args.step_size,
             algorithm=args.algorithm, settling_time=args.settling_time, workers=args.workers,
-            plots=args.plots, log=_log, project=_project(args))
+            plots=args.plots, log=_log, project=_project(args), scheduler=args.scheduler)
     except OrchestratorError as error:
         if getattr(error, "comparison", None) is not None:   # what the runs computed
             print(compare.format_table(error.comparison))
@@ -175,10 +175,40 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def _cluster(args):
+    from .core.campaign import Cluster
+    return Cluster(workers=args.workers, scheduler=args.scheduler)
+
+
+def cmd_sweep(args) -> int:
+    request = sweep.SweepRequest(
+        args.ssp, tuple(args.grid or ()), tuple(args.random or ()), args.samples, args.seed,
+        args.parameter_set, tuple(args.set or ()), args.stop_time, args.step_size,
+        args.algorithm, args.settling_time, args.keep_results, args.yes)
+    # the same command, the same folder: running it again resumes the campaign
+    folder = Path(args.output) if args.output else Path(str(default_output_dir(
+        Path(args.ssp), args.parameter_set,
+        [*request.overrides, *request.grids, *request.randoms, f"samples={args.samples}",
+         f"seed={args.seed}"], stop_time=args.stop_time, step_size=args.step_size,
+        algorithm=args.algorithm)) + "-sweep")
+    result = sweep.sweep(request, folder, cluster=_cluster(args), log=_log,
+                         project=_project(args), plots=not args.no_plots)
+    counts = {status: sum(row["status"] == status for row in result.rows)
+              for status in ("completed", "failed", "interrupted")}
+    print(f"{len(result.rows)} runs: " + ", ".join(f"{n} {s}" for s, n in counts.items())
+          + (f" ({result.resumed} from an earlier run)" if result.resumed else ""))
+    for path in [*result.tables, *result.figures]:
+        print(f"  {path}")
+    failure = sweep.failure(result, folder)
+    if failure is not None:
+        raise failure
+    return 0
+
+
 def cmd_reproduce(args) -> int:
     from .studies import reproduce
     report = reproduce.reproduce(args.output, quick=args.quick, workers=args.workers,
-                                 log=_log, project=_project(args))
+                                 log=_log, project=_project(args), scheduler=args.scheduler)
     met = sum(c["met"] for c in report["criteria"])
     print(f"report: {Path(args.output) / 'report.md'} ({report['wall_time_s']:.0f} s)")
     print(f"criteria met: {met} of {len(report['criteria'])}")
@@ -235,9 +265,35 @@ def _compare_options(p) -> None:
                    "the guidance FMU's `law` parameter lists)")
     p.add_argument("-o", "--output", help="output folder (default: "
                    "results/<ssp>[-<set>]-compare)")
-    p.add_argument("--workers", type=int, default=2, help="parallel worker processes "
-                   "(default 2)")
+    _cluster_options(p)
     p.add_argument("--plots", action="store_true", help="also write each run's own plots")
+
+
+def _cluster_options(p) -> None:
+    p.add_argument("--workers", type=int, default=2, help="worker processes of the local "
+                   "Dask cluster, one thread each (default 2)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask cluster of this "
+                   "scheduler (e.g. tcp://10.0.0.5:8786) instead of a local one; its workers "
+                   "need the project installed, the archive is sent to them")
+
+
+def _sweep_options(p) -> None:
+    _run_options(p, start_time=False)
+    p.add_argument("--grid", action="append", metavar="COMPONENT.VARIABLE=VALUES",
+                   help="values V1,V2,... or a range a:b:n (n values, ends included) or "
+                   "a:b:n:log (geometric); repeatable: the Cartesian product")
+    p.add_argument("--random", action="append", metavar="COMPONENT.VARIABLE=DISTRIBUTION",
+                   help="uniform(a,b) or normal(mu,sigma), drawn --samples times; repeatable")
+    p.add_argument("--samples", type=int, help="random draws (with --random)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random draws (default 0)")
+    p.add_argument("-o", "--output", help="output folder (default: "
+                   "results/<ssp>[-<set>]-sweep-<digest of the options>)")
+    p.add_argument("--keep-results", action="store_true", help="keep each run's results.csv "
+                   "and summary.json in runs/<n>/")
+    p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
+    p.add_argument("--yes", action="store_true", help=f"allow more than "
+                   f"{sweep.MAX_RUNS_WITHOUT_YES} runs")
+    _cluster_options(p)
 
 
 def _reproduce_options(p) -> None:
@@ -245,8 +301,7 @@ def _reproduce_options(p) -> None:
                    help="output folder (default: results/reproduction)")
     p.add_argument("--quick", action="store_true", help="the CI version: the six cases and "
                    "their step halving in full, fewer sweep points, currents and pool starts")
-    p.add_argument("--workers", type=int, default=2, help="parallel worker processes "
-                   "(default 2)")
+    _cluster_options(p)
     _project_option(p, "the one the current folder is in")
 
 
@@ -278,6 +333,9 @@ COMMANDS = (
     ("validate", "static checks of FMUs or SSP archives", _validate_options, cmd_validate),
     ("compare", "run one system under several guidance laws and compare them (table, "
      "figures)", _compare_options, cmd_compare),
+    ("sweep", "run a campaign of one system over grids, ranges and random draws of its "
+     "parameters (table, plots), on local worker processes or a Dask cluster",
+     _sweep_options, cmd_sweep),
     ("reproduce", "run the paper's six cases and pool scenario and write a report "
      "(Markdown, PNG figures, JSON)", _reproduce_options, cmd_reproduce),
     ("crosscheck", "write guidance.fmu in the FMI cross-check layout", _crosscheck_options,

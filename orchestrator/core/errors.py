@@ -56,3 +56,8 @@ class RunInterrupted(SimulationError):
     incomplete, and every FMU is freed."""
 
     exit_code = 130
+
+
+class ClusterError(OrchestratorError):
+    """The Dask cluster a campaign is given cannot be reached (`--scheduler ADDRESS`): exit
+    code 2, nothing has run."""

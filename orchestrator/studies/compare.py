@@ -12,37 +12,20 @@ the figures compare_trajectories.png, compare_errors.png, compare_control.png. A
 fails is reported as such with what it computed, and the others still run.
 """
 import json
-from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
-from ..core import parameters, ssp
+from ..core import campaign, checks, parameters, ssp
 from ..core.modeldescription import model_description
 from ..core.run import experiment_settings
 from ..core.scratch import scratch_folder
-from . import measures, workers
+from . import measures
 from .guidance_laws import law_codes, law_parameter
 from .run import DEFAULT_SETTLING_TIME, ensure_built, simulate
 from ..core.errors import (InitializationRefused, OrchestratorError, ParameterError, RunInterrupted,
                      SimulationError)
-from .workers import check_worker_count, run_each
 
 MAX_SERIES_POINTS = 3000   # per law, for the figures
-
-
-@dataclass(frozen=True)
-class LawRun:
-    """One law's run: everything a worker process needs (picklable)."""
-    law: str
-    archive: str
-    parameter_set: str | None
-    overrides: tuple
-    folder: str
-    stop_time: float | None
-    step_size: float | None
-    algorithm: str
-    settling_time: float
-    plots: bool
 
 
 class Guidance(NamedTuple):
@@ -77,7 +60,8 @@ def guidance_component(archive: Path, parameter_set, overrides, settings: dict) 
     before any run."""
     with scratch_folder("ssp") as workdir:
         system = ssp.load_ssp(archive, Path(workdir))
-        parameters.resolve_parameters(system, parameter_set, list(overrides))
+        checks.check_system(system, parameters.resolve_parameters(system, parameter_set,
+                                                                   list(overrides)))
         experiment_settings(system, **settings)
         found = [name for name, component in system.components.items()
                  if law_parameter(model_description(component.fmu_path)) is not None]
@@ -100,59 +84,69 @@ SERIES = {key: measures.Column(key, component) for key, component in (
     ("x_e", "guidance"), ("y_e", "guidance"), ("tau_N", "autopilot"))}
 
 
-def execute(run: LawRun) -> dict:
-    """Run one law (in a worker process of its own); its summary, measures and series."""
-    outcome = {"law": run.law, "folder": run.folder}
-    # Ctrl-C reaches the workers too: as in `simulate`, it asks the master to stop between
-    # steps, never inside an FMU's code (in a pythonfmu FMU that would be a Fatal error)
-    stop_request = workers.stop_request()
+def execute(context: campaign.TaskContext) -> dict:
+    """Run one law (a task of the campaign, in a worker process): its summary, measures and
+    series; its results.csv and summary.json in the law's folder."""
+    run = context.settings
+    outcome = {"law": run["law"], "folder": context.outputs["folder"]}
     try:
-        done = simulate(run.archive, run.parameter_set, stop_time=run.stop_time,
-                        step_size=run.step_size, algorithm=run.algorithm,
-                        overrides=list(run.overrides), output_dir=Path(run.folder),
-                        make_plots=run.plots, settling_time=run.settling_time,
-                        log=lambda _message: None, stop_request=stop_request)
+        with context.output_folder(context.outputs["folder"]) as folder:
+            done = simulate(context.archive, run["parameter_set"], stop_time=run["stop_time"],
+                            step_size=run["step_size"], algorithm=run["algorithm"],
+                            overrides=run["overrides"], output_dir=folder,
+                            make_plots=run["plots"], settling_time=run["settling_time"],
+                            log=lambda _message: None, stop_request=context.stop_request)
     except (SimulationError, InitializationRefused) as error:   # RunInterrupted included
         outcome["error"] = str(error)
         outcome["exit_code"] = error.exit_code
+        outcome["status"] = campaign.INTERRUPTED if error.exit_code == 130 else campaign.FAILED
         done = error.results   # what the run computed up to the failure (None: no run)
     columns = {} if done is None else done.columns
     if done is not None:
         outcome["summary"] = done.summary
     outcome["r_std_settled_deg_s"] = measures.yaw_rate_std_deg_s(
-        columns, measures.after_settling(run.settling_time))
+        columns, measures.after_settling(run["settling_time"]))
     outcome["series"] = measures.downsampled(
         columns, SERIES, measures.stride_for_points(columns, MAX_SERIES_POINTS))
     return outcome
 
 
-def run_in_workers(runs: list[LawRun], workers: int, log) -> tuple[dict[str, dict], bool]:
-    """Each law's outcome (run_each), and whether Ctrl-C interrupted the runs; a law that did
-    not report is marked interrupted (exit code 130) or, without an interruption, failed: its
-    worker process died (exit code 3; run_each logged how)."""
-    def status(outcome):
-        state = "FAILED" if "error" in outcome else "done"
-        return f": {state} ({outcome.get('summary', {}).get('wall_time_s', float('nan')):.1f} s)"
+def outcomes_of(rows: list[dict], plan: list[campaign.PlannedRun]) -> dict[str, dict]:
+    """Each law's outcome from its campaign row; a law that did not report is marked
+    interrupted (exit code 130: cancelled, or stopped before it reported) or failed (exit code
+    3: its worker process died)."""
+    outcomes = {}
+    for row, run in zip(rows, plan):
+        outcome = {key: value for key, value in row.items() if key not in ("key", "status")}
+        if "law" not in outcome:   # never reported: the engine's row only
+            outcome.update(law=run.settings["law"], folder=run.outputs["folder"], series={},
+                           exit_code=130 if row["status"] == campaign.INTERRUPTED else
+                           SimulationError.exit_code)
+        outcomes[run.settings["law"]] = outcome
+    return outcomes
 
-    outcomes, interrupted = run_each(execute, runs, workers, label=lambda run: run.law,
-                                     status=status, log=log)
-    lost = ({"exit_code": 130, "error": "interrupted before it reported"} if interrupted else
-            {"exit_code": SimulationError.exit_code,
-             "error": "its worker process died before it reported (the log says how)"})
-    return {run.law: outcome if outcome is not None else
-            {"law": run.law, "folder": run.folder, **lost, "series": {}}
-            for run, outcome in zip(runs, outcomes)}, interrupted
+
+def law_plan(archive: Path, laws, guidance: Guidance, folder: Path, *, parameter_set, overrides,
+             stop_time, step_size, algorithm, settling_time, plots) -> list:
+    """One campaign run per law: only the law differs."""
+    return [campaign.PlannedRun(law, archive, {
+        "law": law, "parameter_set": parameter_set,
+        "overrides": [*overrides, f"{guidance.component}.law={guidance.law_codes[law]}"],
+        "stop_time": stop_time, "step_size": step_size, "algorithm": algorithm,
+        "settling_time": settling_time, "plots": plots}, outputs={"folder": str(folder / law)})
+        for law in laws]
 
 
 def compare(ssp_path, laws=None, *, parameter_set=None, overrides=(), output_dir,
             stop_time=None, step_size=None, algorithm="gauss-seidel",
             settling_time=DEFAULT_SETTLING_TIME, workers=2, plots=False, log=print,
-            project=None) -> dict:
+            project=None, scheduler=None) -> dict:
     """Run `laws` (names; None: every law the guidance FMU declares) on the archive; write the
     comparison into `output_dir`; return its numbers.
     If a law's run failed, raises after writing everything: SimulationError (exit 3),
     InitializationRefused (exit 2: the FMU refused the values) or RunInterrupted (exit 130)."""
-    check_worker_count(workers)
+    cluster = campaign.Cluster(workers, scheduler)
+    cluster.check()
     archive = ensure_built(Path(ssp_path), project, log=log)   # once, before the workers
     guidance = guidance_component(archive, parameter_set, overrides, {
         "stop_time": stop_time, "step_size": step_size, "algorithm": algorithm})
@@ -164,12 +158,14 @@ def compare(ssp_path, laws=None, *, parameter_set=None, overrides=(), output_dir
     except OSError as error:
         raise OrchestratorError(f"cannot create the output folder: {error}", file=folder) \
             from None
-    log(f"comparing {', '.join(laws)} on {ssp_path} ({workers} worker processes)")
-    runs = [LawRun(law, str(archive), parameter_set,
-                   (*overrides, f"{guidance.component}.law={guidance.law_codes[law]}"),
-                   str(folder / law),
-                   stop_time, step_size, algorithm, settling_time, plots) for law in laws]
-    outcomes, interrupted = run_in_workers(runs, workers, log)
+    log(f"comparing {', '.join(laws)} on {ssp_path} "
+        f"({scheduler or f'{workers} local worker processes'})")
+    runs = law_plan(archive, laws, guidance, folder, parameter_set=parameter_set,
+                    overrides=overrides, stop_time=stop_time, step_size=step_size,
+                    algorithm=algorithm, settling_time=settling_time, plots=plots)
+    result = campaign.run_campaign(runs, execute, cluster=cluster, log=log,
+                                   store=campaign.Store(folder / campaign.STORE_FOLDER))
+    outcomes, interrupted = outcomes_of(result.rows, runs), result.interrupted
     report = {"ssp": str(archive), "guidance": guidance.component, "parameter_set": parameter_set,
               "overrides": list(overrides), "algorithm": algorithm,
               "settling_time_s": settling_time,

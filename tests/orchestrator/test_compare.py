@@ -177,16 +177,22 @@ def test_a_law_description_without_codes_is_refused_naming_file_element_and_valu
     assert "(value: 'Guidance law')" in message
 
 
-@pytest.mark.parametrize("interrupted, exit_code, fragment", [
-    (False, 3, "worker process died"), (True, 130, "interrupted before it reported")])
-def test_a_law_that_never_reported_is_failed_or_interrupted(monkeypatch, interrupted, exit_code,
-                                                            fragment):
-    """run_each leaves None for a run whose worker died (a crashing FMU) and for one that
-    Ctrl-C stopped before it reported: only the second is an interruption."""
+@pytest.mark.parametrize("status, error, exit_code", [
+    ("failed", "its worker process died while running it", 3),
+    ("interrupted", "cancelled before it started", 130)])
+def test_a_law_that_never_reported_is_failed_or_interrupted(status, error, exit_code):
+    """The campaign's own row for a law whose task returned nothing (its worker process died,
+    or Ctrl-C cancelled it): only the second is an interruption."""
+    from orchestrator.core import campaign
     from orchestrator.studies import compare as compare_module
-    run = compare_module.LawRun("los", "circle.ssp", None, (), "out/los", None, None,
-                                "gauss-seidel", 50.0, False)
-    monkeypatch.setattr(compare_module, "run_each", lambda *_a, **_k: ([None], interrupted))
-    outcomes, was_interrupted = compare_module.run_in_workers([run], 1, log=lambda _m: None)
-    assert was_interrupted is interrupted
-    assert outcomes["los"]["exit_code"] == exit_code and fragment in outcomes["los"]["error"]
+    guidance = compare_module.Guidance("guidance", {"los": 0})
+    plan = compare_module.law_plan(Path("circle.ssp"), ["los"], guidance, Path("out"),
+                                   parameter_set=None, overrides=(), stop_time=None,
+                                   step_size=None, algorithm="gauss-seidel",
+                                   settling_time=50.0, plots=False)
+    outcomes = compare_module.outcomes_of([{"key": "k", "status": status, "error": error}],
+                                          plan)
+    assert outcomes["los"]["exit_code"] == exit_code and outcomes["los"]["error"] == error
+    assert outcomes["los"]["folder"] == str(Path("out") / "los")
+    assert plan[0].settings["overrides"] == ["guidance.law=0"]
+    assert isinstance(plan[0], campaign.PlannedRun)

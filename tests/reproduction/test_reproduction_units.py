@@ -277,11 +277,18 @@ def test_workers_below_one_is_the_same_bad_input_for_compare_and_reproduce(tmp_p
 
 
 def test_the_report_is_not_assembled_without_every_run(monkeypatch):
-    """A run whose worker process died (run_each leaves it None) stops the report with a
-    SimulationError naming the run, not a traceback while the report is assembled."""
+    """A run that did not report (its worker process died: the campaign's row says so) stops
+    the report with a SimulationError naming the run, not a traceback while the report is
+    assembled."""
+    from orchestrator.core import campaign
     from orchestrator.core.errors import SimulationError
     from orchestrator.studies.reproduce import running
-    monkeypatch.setattr(running.workers, "run_each", lambda *_a, **_k: ([None], False))
-    with pytest.raises(SimulationError, match="died before reporting: circle:case1"):
-        running.run_all([reproduce.RunSpec("circle", "case1")], 1,
+
+    def died(plan, _task, **_options):
+        return campaign.CampaignResult([{**run.values, "key": "k", "status": "failed",
+                                         "error": "its worker process died while running it"}
+                                        for run in plan], False, 0)
+    monkeypatch.setattr(running.campaign, "run_campaign", died)
+    with pytest.raises(SimulationError, match="did not report: circle:case1 .its worker"):
+        running.run_all([reproduce.RunSpec("circle", "case1")], campaign.Cluster(1),
                         {"circle": "ssp/circle.ssp"}, log=lambda _m: None)

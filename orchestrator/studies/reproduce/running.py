@@ -1,12 +1,11 @@
-"""Running the plan: one worker process per simulation (workers.run_each), each returning the
-run's metrics, and its downsampled series when the figures need them."""
+"""Running the plan: a campaign (core/campaign.py) of one task per simulation, each returning
+the run's metrics, and its downsampled series when the figures need them."""
 import time as clock
 from pathlib import Path
-from typing import NamedTuple
-
-from ...core.errors import SimulationError
+from ...core import campaign
+from ...core.errors import RunInterrupted, SimulationError
 from ...core.scratch import scratch_folder
-from .. import measures, workers
+from .. import measures
 from ..run import simulate
 from .metrics import run_metrics
 from .plan import RunSpec
@@ -18,54 +17,56 @@ SERIES = {variable: measures.Column(variable, component) for variable, component
     ("r", "vehicle"))}
 
 
-class Job(NamedTuple):
-    """What a worker runs: a RunSpec and the path of its archive."""
-    spec: RunSpec
-    archive: str
-
-    def label(self) -> str:
-        return self.spec.label()
+def spec_settings(spec: RunSpec) -> dict:
+    """A RunSpec as a campaign run's settings (JSON: the overrides as a list)."""
+    return {"parameter_set": spec.parameter_set, "overrides": list(spec.overrides),
+            "step_size": spec.step_size, "series": spec.series}
 
 
-def execute(job: Job) -> dict:
-    """Run one simulation in a scratch folder; return its metrics (and series if asked).
-
-    Runs in a worker process of its own (workers.run_each): loading and unloading pythonfmu
-    FMUs many times in one process is fragile."""
-    spec = job.spec
+def execute(context: campaign.TaskContext) -> dict:
+    """Run one simulation in a scratch folder (a task of the campaign, in a worker process);
+    return its metrics (and series if asked)."""
+    spec = context.settings
     started = clock.monotonic()
-    outcome = {"label": spec.label(), "complete": True}
+    outcome = {"complete": True}
     with scratch_folder("reproduce") as folder:   # a killed run's is removed by the next run
         try:
-            run = simulate(job.archive, spec.parameter_set, step_size=spec.step_size,
-                           overrides=list(spec.overrides), output_dir=Path(folder),
+            run = simulate(context.archive, spec["parameter_set"], step_size=spec["step_size"],
+                           overrides=spec["overrides"], output_dir=Path(folder),
                            make_plots=False, log=lambda _message: None,
-                           stop_request=workers.stop_request())
+                           stop_request=context.stop_request)
+        except RunInterrupted as error:   # Ctrl-C: not a result
+            return {"status": campaign.INTERRUPTED, "error": str(error)}
         except SimulationError as error:   # a run that fails is a result (the paper's "crash")
             outcome.update(complete=False, error=str(error))
             run = error.results            # what it computed up to the failure (None: no run)
     columns = {} if run is None else run.columns
     outcome.update(run_metrics(columns))
-    if spec.series and columns:
+    if spec["series"] and columns:
         outcome["series"] = measures.downsampled(
             columns, SERIES, measures.stride_for_period(columns, FIGURE_SAMPLE_S))
     outcome["wall_time_s"] = clock.monotonic() - started
     return outcome
 
 
-def run_all(specs: list[RunSpec], workers_count: int, archives: dict[str, Path],
-            log=print) -> dict[tuple, dict]:
-    """Run the specs in `workers_count` processes (workers.run_each), longest first, each on
-    its archive of `archives` (by name); their outcomes by RunSpec.identity()."""
+def run_all(specs: list[RunSpec], cluster: campaign.Cluster, archives: dict[str, Path],
+            log=print, store: campaign.Store | None = None) -> dict[tuple, dict]:
+    """Run the specs on the cluster (core/campaign.py), longest first, each on its archive of
+    `archives` (by name); their outcomes by RunSpec.identity()."""
     ordered = sorted(specs, key=lambda s: (s.ssp != "pool", s.step_size or 1.0))
-    jobs = [Job(spec, str(archives[spec.ssp])) for spec in ordered]
-    results, interrupted = workers.run_each(
-        execute, jobs, workers_count, label=Job.label,
-        status=lambda o: f" ({o['wall_time_s']:.1f} s)", log=log)
-    if interrupted:
+    plan = [campaign.PlannedRun(spec.label(), Path(archives[spec.ssp]), spec_settings(spec),
+                                {"label": spec.label()}) for spec in ordered]
+    result = campaign.run_campaign(plan, execute, store=store, cluster=cluster, log=log)
+    if result.interrupted:
         raise KeyboardInterrupt   # the report needs every run: the CLI says "interrupted"
-    lost = [spec.label() for spec, outcome in zip(ordered, results) if outcome is None]
-    if lost:   # run_each logged how each worker died
-        raise SimulationError(f"the report needs every run, and {len(lost)} worker process(es) "
-                              f"died before reporting: {'; '.join(lost)}")
-    return {spec.identity(): outcome for spec, outcome in zip(ordered, results)}
+    lost = [f"{row['label']} ({row.get('error')})" for row in result.rows
+            if row["status"] != campaign.COMPLETED]
+    if lost:
+        raise SimulationError(f"the report needs every run, and {len(lost)} did not report: "
+                              f"{'; '.join(lost)}")
+    return {spec.identity(): _outcome(row) for spec, row in zip(ordered, result.rows)}
+
+
+def _outcome(row: dict) -> dict:
+    """A run's outcome as the report reads it: without the campaign's bookkeeping."""
+    return {key: value for key, value in row.items() if key not in ("key", "status")}

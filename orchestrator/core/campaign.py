@@ -1,0 +1,477 @@
+"""Campaigns: many runs of SSP archives on a Dask cluster, stored as they finish, resumable.
+
+A campaign is a plan of runs (`PlannedRun`: an archive, the settings a task needs, the
+campaign's own columns). Each run is keyed by a hash of its archive's content and its settings
+(`run_key`), so the same run asked again is the same key. Finished runs are kept in a `Store`
+(one JSON file per run, written when it arrives); running the campaign again runs only the keys
+the store does not hold.
+
+Execution (`run_campaign`) is on a Dask client: a `LocalCluster` of `workers` processes with
+one thread each, or an existing cluster at `scheduler`. The archives are sent to the workers as
+bytes (scattered once each), never read from a shared disk. Each task runs one simulation
+(the caller's `task(context)`, a module-level function the workers can import) in the worker
+process and returns its row; every FMU instance lives and dies inside that task.
+
+Signals: SIGINT and SIGTERM (and SIGHUP) are counted by the master while the campaign runs.
+The first cancels the runs not started and asks the running ones to stop between two steps
+(a Dask Variable that each task's stop request polls); what finished is kept and stored, the
+interrupted runs are not stored (a resumed campaign runs them again). A second ends the
+workers at once. The local workers are started with those signals blocked (a spawned process
+inherits the mask), so that Ctrl-C in a terminal, which reaches the whole process group, is
+handled by the master alone.
+"""
+import hashlib
+import json
+import logging
+import math
+import os
+import signal
+import sys
+import time as clock
+import uuid
+from multiprocessing import resource_tracker
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, NamedTuple
+
+from . import pythonfmu_exit
+from .errors import ClusterError, OrchestratorError, OutputError, ParameterError
+from .scratch import scratch_folder
+
+COMPLETED, FAILED, INTERRUPTED = "completed", "failed", "interrupted"
+_STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+_POLL_S = 0.1            # how often the master looks at finished runs and signals
+_STOP_POLL_S = 0.25      # how often a running task asks whether the campaign was stopped
+STORE_FOLDER = ".campaign"
+
+
+@dataclass(frozen=True)
+class PlannedRun:
+    """One run of a campaign. `settings` (JSON-able) is what the task receives and, with the
+    archive's content, what makes the run's key; `values` are the campaign's own columns of
+    its row (e.g. the swept parameter values); `outputs` (JSON-able) is what the task gets
+    besides, not part of the key (where to write the run's files); `label` names it in the
+    log."""
+    label: str
+    archive: Path
+    settings: dict
+    values: dict = field(default_factory=dict)
+    outputs: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Cluster:
+    """Where the runs go: a local cluster of `workers` processes, or `scheduler`'s cluster."""
+    workers: int = 1
+    scheduler: str | None = None
+
+    def check(self) -> None:
+        if self.scheduler is None and self.workers < 1:
+            raise ParameterError("must be >= 1", element="--workers", value=self.workers)
+
+
+class CampaignResult(NamedTuple):
+    """The rows in the plan's order (each with its `key`, `status`, `error` when not
+    completed, `wall_time_s`), whether a signal interrupted the campaign, and how many rows
+    came from the store rather than from this execution."""
+    rows: list[dict]
+    interrupted: bool
+    resumed: int
+
+
+def archive_digest(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def run_key(digest: str, settings: dict) -> str:
+    """The key of a run: a hash of its archive's content (digest) and its settings."""
+    text = json.dumps([digest, settings], sort_keys=True, default=str)
+    return hashlib.sha256(text.encode("utf-8", "surrogateescape")).hexdigest()[:24]
+
+
+def json_ready(value):
+    """`value` as JSON stores it (numpy numbers and arrays as Python numbers and lists), so
+    that a row just computed and a row read back from the store are the same."""
+    return json.loads(json.dumps(value, default=_to_json))
+
+
+def _to_json(value):
+    if hasattr(value, "tolist"):   # numpy arrays and scalars
+        return value.tolist()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"{type(value).__name__} is not JSON serializable")
+
+
+class Store:
+    """The finished runs of a campaign: `<folder>/<key>.json`, each written whole (to a
+    temporary name, then renamed) so that a campaign killed while writing leaves no half row."""
+
+    def __init__(self, folder: Path):
+        self.folder = Path(folder)
+
+    def rows(self) -> dict[str, dict]:
+        found = {}
+        for path in sorted(self.folder.glob("*.json")) if self.folder.is_dir() else ():
+            try:
+                found[path.stem] = json.loads(path.read_text())
+            except (OSError, ValueError):
+                continue   # unreadable: the run is simply run again
+        return found
+
+    def put(self, key: str, row: dict) -> None:
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            partial = self.folder / f"{key}.json.partial"
+            partial.write_text(json.dumps(row, default=_to_json) + "\n")
+            os.replace(partial, self.folder / f"{key}.json")
+        except OSError as error:
+            raise OutputError(f"cannot store a finished run: {error}", file=self.folder) \
+                from None
+
+
+# ----------------------------------------------------------------------------------------------
+# In the worker process
+# ----------------------------------------------------------------------------------------------
+
+class ClusterStopRequest:
+    """A stop request (as master.StopRequest: `signal_name`) set by the campaign's master: it
+    reads the campaign's Dask Variable at most every 0.25 s, so a run stops within a fraction
+    of a second of a Ctrl-C, between two steps."""
+
+    def __init__(self, variable_name: str):
+        self._name = variable_name
+        self._checked = -math.inf
+        self._value = None
+
+    @property
+    def signal_name(self):
+        now = clock.monotonic()
+        if self._value is None and now - self._checked >= _STOP_POLL_S:
+            self._checked = now
+            from distributed import Variable
+            try:
+                self._value = Variable(self._name).get(timeout=10) or None
+            except Exception:   # noqa: BLE001 - the scheduler is gone: nobody wants the result
+                self._value = "the loss of the Dask scheduler"
+        return self._value
+
+
+@dataclass
+class TaskContext:
+    """What a task gets: the archive (a file of this worker's), the run's settings and
+    outputs (PlannedRun), its stop request, and whether this worker shares the master's disk
+    (a local cluster)."""
+    archive: str
+    settings: dict
+    outputs: dict
+    stop_request: ClusterStopRequest
+    shared_disk: bool
+    files: dict = field(default_factory=dict)   # path at the master -> bytes, sent back
+
+    @contextmanager
+    def output_folder(self, folder: str):
+        """Where the task writes a run's files meant for `folder`: `folder` itself when the
+        worker shares the master's disk; else a scratch folder whose files are sent back and
+        written at `folder` by the master."""
+        if self.shared_disk:
+            yield Path(folder)
+            return
+        with scratch_folder("campaign-run") as scratch:
+            try:
+                yield Path(scratch)
+            finally:
+                for path in sorted(Path(scratch).rglob("*")):
+                    if path.is_file():
+                        self.files[str(Path(folder) / path.relative_to(scratch))] = \
+                            path.read_bytes()
+
+
+_archives: dict[str, str] = {}   # this worker's copies of the archives, by digest
+_archive_folder = None
+
+
+def _worker_archive(content: bytes, digest: str, name: str) -> str:
+    """This worker's copy of an archive, written once per process."""
+    global _archive_folder
+    if digest not in _archives:
+        if _archive_folder is None:
+            _archive_folder = scratch_folder("campaign")   # removed at exit or by the next run
+        path = Path(_archive_folder.name) / digest[:16] / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(content)
+        _archives[digest] = str(path)
+    return _archives[digest]
+
+
+class TaskResult(NamedTuple):
+    row: dict
+    files: dict
+
+
+def _execute(task, content: bytes, digest: str, name: str, settings: dict, outputs: dict,
+             stop_variable: str, shared_disk: bool) -> TaskResult:
+    """The body of every task, in the worker process: the run's row, never an exception."""
+    pythonfmu_exit.install()   # this process loads FMUs: guard its exit (pythonfmu_exit.py)
+    stop = ClusterStopRequest(stop_variable)
+    if stop.signal_name:
+        return TaskResult({"status": INTERRUPTED, "error": "cancelled before it started"}, {})
+    started = clock.monotonic()
+    context = TaskContext(_worker_archive(content, digest, name), settings, outputs, stop,
+                          shared_disk)
+    try:
+        row = dict(task(context))
+    except OrchestratorError as error:   # e.g. bad input only this run's values show
+        row = {"status": FAILED, "error": str(error)}
+    except Exception as error:   # noqa: BLE001 - the task's defect: this run's error
+        row = {"status": FAILED, "error": f"internal error: {type(error).__name__}: {error}"}
+    row.setdefault("status", COMPLETED)
+    row.setdefault("wall_time_s", clock.monotonic() - started)
+    return TaskResult(json_ready(row), context.files)
+
+
+# ----------------------------------------------------------------------------------------------
+# In the master
+# ----------------------------------------------------------------------------------------------
+
+class _SignalCount:
+    """SIGINT, SIGTERM and SIGHUP counted while the campaign runs, instead of raising
+    KeyboardInterrupt wherever the master happens to be."""
+
+    def __init__(self):
+        self.count = 0
+        self.name = None
+        self._previous = {s: signal.signal(s, self._count) for s in _STOP_SIGNALS}
+
+    def _count(self, signum, _frame) -> None:
+        self.count += 1
+        self.name = self.name or signal.Signals(signum).name
+
+    def restore(self) -> None:
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
+
+
+@contextmanager
+def _client(cluster: Cluster):
+    """A Dask client on the cluster; a local one is started with the stop signals blocked, so
+    that its worker processes inherit the mask (see the module docstring)."""
+    import dask
+    from distributed import Client, LocalCluster
+    # started now, not from the cluster's thread: starting it unblocks the signals there
+    resource_tracker.ensure_running()
+    # a worker process that dies (a crashing FMU) fails its run at once, not after 3 retries
+    # and a worker is given no more runs than it has threads, so that a run not started is
+    # neither lost with a dying worker nor out of reach of a cancellation
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0,
+                          "distributed.scheduler.worker-saturation": 1.0,
+                          "distributed.worker.daemon": False}):
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+        try:
+            if cluster.scheduler is None:
+                local = LocalCluster(n_workers=cluster.workers, threads_per_worker=1,
+                                     processes=True, host="127.0.0.1", dashboard_address=None,
+                                     silence_logs=logging.CRITICAL)
+                client = Client(local)
+            else:
+                local = None
+                client = _connect(cluster.scheduler)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        try:
+            yield client
+        finally:
+            client.close()
+            if local is not None:
+                local.close()
+
+
+def _connect(address: str):
+    from distributed import Client
+    try:
+        return Client(address, timeout=10)
+    except (OSError, TimeoutError, ValueError) as error:
+        raise ClusterError(f"cannot reach the Dask scheduler: {error}", element="--scheduler",
+                           value=address) from None
+
+
+class _Pending(NamedTuple):
+    key: str
+    run: PlannedRun
+
+
+def _keyed(plan: list[PlannedRun]) -> list[str]:
+    """Each run's key (each archive read and hashed once)."""
+    digests: dict[Path, str] = {}
+    keys = []
+    for run in plan:
+        if run.archive not in digests:
+            digests[run.archive] = archive_digest(run.archive)
+        keys.append(run_key(digests[run.archive], run.settings))
+    return keys
+
+
+def run_campaign(plan: list[PlannedRun], task: Callable, *, store: Store | None,
+                 cluster: Cluster, log=print, progress=None) -> CampaignResult:
+    """Run every run of `plan` whose key `store` does not hold, `task(TaskContext) -> row` on
+    the cluster; store each finished run as it arrives; return every row in the plan's order.
+    `progress(total)` makes the progress display (default: `Progress`)."""
+    cluster.check()
+    keys = _keyed(plan)
+    known = store.rows() if store is not None else {}
+    todo: dict[str, PlannedRun] = {}
+    for key, run in zip(keys, plan):
+        if key not in known:
+            todo.setdefault(key, run)
+    finished = {key: known[key] for key in keys if key in known}
+    resumed = len(finished)
+    if resumed:
+        log(f"  {resumed} run(s) already done (stored in {store.folder}), {len(todo)} to run")
+    signals = _SignalCount()
+    try:
+        if todo and not signals.count:
+            with _client(cluster) as client:
+                _execute_all(client, task, todo, cluster, store, finished, signals, log,
+                             (progress or Progress)(len(todo)))
+    finally:
+        signals.restore()
+    rows = []
+    for key, run in zip(keys, plan):
+        row = finished.get(key) or {"status": INTERRUPTED, "error": "not started"}
+        rows.append({**run.values, "key": key, **row})
+    return CampaignResult(rows, signals.count > 0, resumed)
+
+
+def _submit(client, task, todo: dict, cluster: Cluster, stop_variable: str) -> dict:
+    """Every run of `todo` as a future (the archives scattered once each)."""
+    scattered = {}
+    futures = {}
+    for key, run in todo.items():
+        if run.archive not in scattered:
+            content = Path(run.archive).read_bytes()
+            scattered[run.archive] = (client.scatter(content, broadcast=True),
+                                      hashlib.sha256(content).hexdigest())
+        content_future, digest = scattered[run.archive]
+        future = client.submit(_execute, task, content_future, digest,
+                               Path(run.archive).name, run.settings, run.outputs,
+                               stop_variable,
+                               cluster.scheduler is None, key=f"run-{key}", pure=False)
+        futures[future] = _Pending(key, run)
+    return futures
+
+
+def _execute_all(client, task, todo, cluster, store, finished, signals, log,
+                 progress) -> None:
+    """Submit the runs, collect them as they finish, act on signals (see the module
+    docstring)."""
+    from distributed import Variable, as_completed
+    stop_variable = f"campaign-stop-{uuid.uuid4().hex}"
+    stop = Variable(stop_variable, client=client)
+    stop.set("")
+    futures = _submit(client, task, todo, cluster, stop_variable)
+    pending = as_completed(futures)
+    cancelled = False
+    try:
+        while not pending.is_empty():
+            if signals.count and not cancelled:
+                log(f"  interrupted ({signals.name}): cancelling the runs not started, "
+                    "stopping the running ones")
+                stop.set(signals.name)
+                _cancel_unstarted(client, futures)
+                cancelled = True
+            if signals.count > 1:
+                log("  interrupted again: ending the workers")
+                break
+            batch = pending.next_batch(block=False)
+            if not batch:
+                progress.running(_running_count(client, futures))
+                clock.sleep(_POLL_S)
+            for future in batch:
+                _collect(future, futures[future], store, finished, progress, log)
+    finally:
+        progress.close()
+
+
+def _cancel_unstarted(client, futures) -> None:
+    """Cancel the futures no worker has been given yet (a worker's own queue sees the stop
+    request at its start and returns at once)."""
+    processing = set()
+    for keys in client.processing().values():
+        processing.update(keys)
+    client.cancel([f for f in futures if not f.done() and f.key not in processing])
+
+
+def _running_count(client, futures) -> int:
+    try:
+        threads = client.nthreads()
+        return sum(min(len(keys), threads.get(worker, 1))
+                   for worker, keys in client.processing().items())
+    except Exception:   # noqa: BLE001 - only for the display
+        return 0
+
+
+def _collect(future, pending: _Pending, store, finished, progress, log) -> None:
+    """One finished future: its files written, its row stored (unless interrupted)."""
+    if future.status == "cancelled":
+        row = {"status": INTERRUPTED, "error": "cancelled before it started"}
+    elif future.status == "error":
+        error = future.exception()
+        lost = type(error).__name__ == "KilledWorker"
+        row = {"status": FAILED, "error": "its worker process died while running it" if lost
+               else f"the task failed: {type(error).__name__}: {error}"}
+    else:
+        result = future.result()
+        row = result.row
+        for path, content in result.files.items():
+            target = Path(path)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(content)
+    if store is not None and row["status"] != INTERRUPTED and future.status == "finished":
+        store.put(pending.key, row)
+    finished[pending.key] = row
+    progress.finished(pending.run.label, row, log)
+
+
+class Progress:
+    """A progress bar (tqdm) on a terminal with finished, failed, running and remaining runs
+    and the time left; one plain line per finished run when stderr is not a terminal."""
+
+    def __init__(self, total: int, stream=sys.stderr):
+        self.total = total
+        self.done = self.failed = 0
+        self._running = 0
+        self.bar = None
+        if stream.isatty() and not os.environ.get("CI"):
+            from tqdm import tqdm
+            self.bar = tqdm(total=total, file=stream, unit="run", dynamic_ncols=True)
+
+    def _postfix(self) -> None:
+        if self.bar is not None:
+            remaining = self.total - self.done
+            self.bar.set_postfix_str(f"{self.failed} failed, {min(self._running, remaining)} "
+                                     f"running, {remaining} remaining", refresh=False)
+
+    def running(self, count: int) -> None:
+        self._running = count
+        self._postfix()
+        if self.bar is not None:
+            self.bar.refresh()
+
+    def finished(self, label: str, row: dict, log) -> None:
+        self.done += 1
+        self.failed += row["status"] == FAILED
+        line = f"  [{self.done:{len(str(self.total))}d}/{self.total}] {label}: {row['status']}" \
+               f"{' (' + row['error'] + ')' if row.get('error') else ''}" \
+               f" ({row.get('wall_time_s', 0.0):.1f} s)"
+        if self.bar is None:
+            log(line)
+            return
+        if row["status"] != COMPLETED:
+            self.bar.write(line, file=self.bar.fp)
+        self._postfix()
+        self.bar.update(1)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()

@@ -1,0 +1,199 @@
+"""`orchestrator sweep`: a user's campaign of AUH runs (grids, ranges, Monte Carlo) on the
+campaign engine (core/campaign.py), with one table of one row per run and its plots.
+
+Each run is `simulate` with the sweep's options and the point's values as the last `--set`
+overrides; its row holds the swept values, every measure of the run's summary
+(measures.summarize, and the settled std of the yaw rate as `compare` reports it), its status
+(completed, failed with its one-line error, interrupted) and its wall time. Output folder:
+`sweep.csv` (and `sweep.parquet` when pyarrow is installed), the plots (sweep_plots.py),
+`.campaign/` (the finished runs, for resumption) and, with `keep_results`, `runs/<n>/` with
+each run's results.csv and summary.json.
+"""
+import csv
+from pathlib import Path
+from typing import NamedTuple
+
+from ..core import campaign, campaign_spec, checks, parameters, ssp
+from ..core.errors import (InitializationRefused, OrchestratorError, OutputError,
+                           ParameterError, RunInterrupted, SimulationError)
+from ..core.run import experiment_settings
+from ..core.scratch import scratch_folder
+from . import measures
+from .run import DEFAULT_SETTLING_TIME, ensure_built, simulate
+
+MAX_RUNS_WITHOUT_YES = 1000   # a bigger campaign must be confirmed with --yes
+MEASURES = ("mae_x_e_m", "mae_y_e_m", "mae_x_e_settled_m", "mae_y_e_settled_m",
+            "max_abs_y_e_settled_m", "mean_abs_tau_N_Nm", "r_std_settled_deg_s",
+            "simulated_time_s")
+TABLE_NAME = "sweep"
+
+
+class SweepRequest(NamedTuple):
+    """A sweep as the command line gives it (see `sweep`)."""
+    ssp: str
+    grids: tuple = ()
+    randoms: tuple = ()
+    samples: int | None = None
+    seed: int = 0
+    parameter_set: str | None = None
+    overrides: tuple = ()
+    stop_time: float | None = None
+    step_size: float | None = None
+    algorithm: str = "gauss-seidel"
+    settling_time: float = DEFAULT_SETTLING_TIME
+    keep_results: bool = False
+    yes: bool = False
+
+
+def run_one(context: campaign.TaskContext) -> dict:
+    """One run of the sweep, in a worker process: its row (status, error, measures)."""
+    folder = context.outputs.get("results_folder")
+    if folder is None:
+        with scratch_folder("sweep") as scratch:
+            return _measured_run(context, Path(scratch))
+    with context.output_folder(folder) as target:
+        return _measured_run(context, target)
+
+
+def _measured_run(context: campaign.TaskContext, folder: Path) -> dict:
+    settings = context.settings
+    row = {"status": campaign.COMPLETED}
+    try:
+        done = simulate(context.archive, settings["parameter_set"],
+                        stop_time=settings["stop_time"], step_size=settings["step_size"],
+                        algorithm=settings["algorithm"], overrides=settings["overrides"],
+                        output_dir=folder, make_plots=False,
+                        settling_time=settings["settling_time"], log=lambda _m: None,
+                        stop_request=context.stop_request)
+    except (SimulationError, InitializationRefused) as error:   # RunInterrupted included
+        row["status"] = campaign.INTERRUPTED if isinstance(error, RunInterrupted) else \
+            campaign.FAILED
+        row["error"] = str(error)
+        done = error.results
+    summary = {} if done is None else done.summary
+    columns = {} if done is None else done.columns
+    summary["r_std_settled_deg_s"] = measures.yaw_rate_std_deg_s(
+        columns, measures.after_settling(settings["settling_time"]))
+    row.update({name: summary.get(name) for name in MEASURES})
+    return row
+
+
+def check_points(archive: Path, request: SweepRequest, points: list[dict]) -> None:
+    """Every swept value against the FMUs (unknown variable, type, range) and the experiment,
+    once, before any run: a ParameterError naming the value."""
+    swept = sorted({f"{name}={text}" for point in points for name, text in point.items()})
+    with scratch_folder("ssp") as workdir:
+        system = ssp.load_ssp(archive, Path(workdir))
+        values = parameters.resolve_parameters(system, request.parameter_set,
+                                               [*request.overrides, *swept])
+        checks.check_system(system, values)
+        experiment_settings(system, stop_time=request.stop_time, step_size=request.step_size,
+                            algorithm=request.algorithm)
+
+
+def plan(archive: Path, request: SweepRequest, points: list[dict],
+         folder: Path) -> list[campaign.PlannedRun]:
+    runs = []
+    width = len(str(len(points)))
+    for number, point in enumerate(points, start=1):
+        overrides = [*request.overrides, *(f"{name}={text}" for name, text in point.items())]
+        settings = {"parameter_set": request.parameter_set, "overrides": overrides,
+                    "stop_time": request.stop_time, "step_size": request.step_size,
+                    "algorithm": request.algorithm, "settling_time": request.settling_time}
+        outputs = {"results_folder": str(folder / "runs" / f"{number:0{width}d}")} \
+            if request.keep_results else {}
+        label = " ".join(f"{name}={text}" for name, text in point.items())
+        runs.append(campaign.PlannedRun(label, archive, settings,
+                                        {name: campaign_spec.table_value(text)
+                                         for name, text in point.items()}, outputs))
+    return runs
+
+
+def sweep(request: SweepRequest, output_dir, *, cluster: campaign.Cluster, log=print,
+          project=None, plots=True) -> "SweepResult":
+    """Run the sweep; write its table and plots into output_dir; return them. Bad input is
+    refused before any run (ParameterError, exit 2)."""
+    cluster.check()
+    points = campaign_spec.points(list(request.grids), list(request.randoms),
+                                  request.samples, request.seed)
+    if len(points) > MAX_RUNS_WITHOUT_YES and not request.yes:
+        raise ParameterError(f"{len(points)} runs is more than {MAX_RUNS_WITHOUT_YES}: "
+                             "confirm with --yes", element="--grid/--random",
+                             value=len(points))
+    archive = ensure_built(Path(request.ssp), project, log=log)
+    check_points(archive, request, points)
+    folder = Path(output_dir)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise OutputError(f"cannot create the output folder: {error}", file=folder) from None
+    where = cluster.scheduler or f"{cluster.workers} local worker processes"
+    log(f"sweep of {len(points)} runs of {request.ssp} on {where}")
+    outcome = campaign.run_campaign(plan(archive, request, points, folder), run_one,
+                                    store=campaign.Store(folder / campaign.STORE_FOLDER),
+                                    cluster=cluster, log=log)
+    swept = list(points[0])
+    tables = write_table(outcome.rows, folder, swept)
+    figures = []
+    if plots:
+        from . import sweep_plots   # matplotlib only when plotting
+        figures = sweep_plots.write_plots(outcome.rows, folder, swept, request)
+    return SweepResult(outcome.rows, outcome.interrupted, outcome.resumed, tables, figures)
+
+
+class SweepResult(NamedTuple):
+    rows: list[dict]
+    interrupted: bool
+    resumed: int
+    tables: list[Path]
+    figures: list[Path]
+
+
+def table_columns(rows: list[dict], swept: list[str]) -> list[str]:
+    return [*swept, "status", "error", "wall_time_s", *MEASURES, "key"]
+
+
+def write_table(rows: list[dict], folder: Path, swept: list[str]) -> list[Path]:
+    """sweep.csv (always) and sweep.parquet (when pyarrow is installed): one row per run."""
+    columns = table_columns(rows, swept)
+    path = folder / f"{TABLE_NAME}.csv"
+    try:
+        with path.open("w", newline="") as file:
+            writer = csv.writer(file)
+            writer.writerow(columns)
+            for row in rows:
+                writer.writerow(["" if row.get(c) is None else row.get(c) for c in columns])
+    except OSError as error:
+        raise OutputError(f"cannot write the table: {error}", file=path) from None
+    written = [path]
+    try:
+        import pyarrow
+        import pyarrow.parquet
+    except ImportError:
+        return written
+    table = pyarrow.Table.from_pylist([{c: row.get(c) for c in columns} for row in rows])
+    pyarrow.parquet.write_table(table, folder / f"{TABLE_NAME}.parquet")
+    return [*written, folder / f"{TABLE_NAME}.parquet"]
+
+
+def read_table(path: Path) -> list[dict]:
+    """sweep.csv back as rows of text (for tests and scripts)."""
+    with Path(path).open(newline="") as file:
+        return list(csv.DictReader(file))
+
+
+def failure(result: SweepResult, folder: Path) -> OrchestratorError | None:
+    """The error the command ends with, if any: interrupted (130), some runs failed (3, or 2
+    when every failure is a value an FMU refused at initialization)."""
+    failed = [row for row in result.rows if row["status"] == campaign.FAILED]
+    done = sum(row["status"] == campaign.COMPLETED for row in result.rows)
+    table = folder / f"{TABLE_NAME}.csv"
+    if result.interrupted:
+        return RunInterrupted(f"interrupted: {done} of {len(result.rows)} runs complete; the "
+                              "table is written with what finished (run the same command "
+                              "again to run the rest)", file=table)
+    if failed:
+        return SimulationError(f"{len(failed)} of {len(result.rows)} runs failed (the table "
+                               f"has their errors); the first: {failed[0]['error']}",
+                               file=table)
+    return None
