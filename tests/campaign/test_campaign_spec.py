@@ -1,0 +1,121 @@
+"""core/campaign_spec.py: grids, ranges and random draws, as properties over many inputs."""
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from orchestrator.core import campaign_spec as spec
+from orchestrator.core.errors import ParameterError
+
+finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infinity=False)
+positive = st.floats(min_value=1e-6, max_value=1e6, allow_nan=False, allow_infinity=False)
+counts = st.integers(min_value=2, max_value=200)
+
+
+@given(finite, finite, counts)
+def test_a_linear_range_has_n_evenly_spaced_values_with_exact_ends(low, high, count):
+    values = [float(v) for v in spec.parse_grid(f"a.b={low!r}:{high!r}:{count}").values]
+    assert len(values) == count and values[0] == low and values[-1] == high
+    step = (high - low) / (count - 1)
+    for i, value in enumerate(values):
+        assert value == pytest.approx(low + i * step, rel=1e-12, abs=1e-9 * max(1, abs(high),
+                                                                              abs(low)))
+    assert values == sorted(values) or values == sorted(values, reverse=True)
+
+
+@given(positive, positive, counts)
+def test_a_log_range_has_a_constant_ratio_and_exact_ends(low, high, count):
+    values = [float(v) for v in spec.parse_grid(f"a.b={low!r}:{high!r}:{count}:log").values]
+    assert len(values) == count and values[0] == low and values[-1] == high
+    ratio = (high / low) ** (1.0 / (count - 1))
+    for previous, value in zip(values, values[1:]):
+        assert value / previous == pytest.approx(ratio, rel=1e-9)
+
+
+@given(st.lists(st.text(alphabet="abcxyz0123456789.-", min_size=1, max_size=8).filter(
+    lambda t: ":" not in t), min_size=1, max_size=6, unique=True))
+def test_a_value_list_comes_back_as_given(texts):
+    assert spec.parse_grid("c.v=" + ",".join(texts)).values == tuple(texts)
+
+
+@given(st.text(max_size=40))
+@settings(max_examples=300)
+def test_any_text_is_a_grid_or_a_parameter_error(text):
+    for parse in (spec.parse_grid, spec.parse_random):
+        try:
+            parse("c.v=" + text)
+        except ParameterError:
+            pass
+
+
+@pytest.mark.parametrize("option, text, fragment", [
+    ("grid", "c.v=", "empty grid value"),
+    ("grid", "c.v=1,,2", "empty grid value"),
+    ("grid", "c.v=1,1", "given twice"),
+    ("grid", "c.v=0:1", "a:b:n or a:b:n:log"),
+    ("grid", "c.v=0:1:x", "a:b:n or a:b:n:log"),
+    ("grid", "c.v=0:1:0", "count of a range"),
+    ("grid", "c.v=0:1:5:log", "log range needs ends > 0"),
+    ("grid", "cv=1,2", "COMPONENT.VARIABLE"),
+    ("grid", "c.v", "no '='"),
+    ("random", "c.v=uniform(2,1)", "a < b"),
+    ("random", "c.v=normal(0,0)", "sigma > 0"),
+    ("random", "c.v=gauss(0,1)", "uniform(a,b) or normal(mu,sigma)"),
+    ("random", "c.v=uniform(0,1", "uniform(a,b) or normal(mu,sigma)"),
+])
+def test_a_malformed_spec_names_the_option_and_the_text(option, text, fragment):
+    parse = spec.parse_grid if option == "grid" else spec.parse_random
+    with pytest.raises(ParameterError) as error:
+        parse(text)
+    assert f"--{option}" in str(error.value) and fragment in str(error.value)
+    assert repr(text) in str(error.value)
+
+
+@given(st.integers(0, 2 ** 32 - 1), st.integers(1, 50))
+@settings(deadline=None)   # the first call imports numpy
+def test_the_same_seed_gives_the_same_draws_and_uniform_stays_inside(seed, samples):
+    randoms = ["c.u=uniform(-1,3)", "c.n=normal(5,0.5)"]
+    first = spec.points([], randoms, samples, seed)
+    assert first == spec.points([], randoms, samples, seed) and len(first) == samples
+    assert all(-1 <= float(point["c.u"]) < 3 for point in first)
+
+
+def test_the_draws_have_the_distributions_moments():
+    """Against the analytic moments: uniform(a,b) has mean (a+b)/2 and variance (b-a)^2/12,
+    normal(mu,sigma) mean mu and variance sigma^2; with n = 20000 draws the sample mean is
+    within 5 standard errors (sigma/sqrt(n)) of the truth."""
+    n = 20000
+    draws = spec.draws([spec.parse_random("c.u=uniform(2,6)"),
+                        spec.parse_random("c.n=normal(-1,0.3)")], n, seed=7)
+    u = [d["c.u"] for d in draws]
+    g = [d["c.n"] for d in draws]
+    for values, mean, std in ((u, 4.0, 4 / math.sqrt(12)), (g, -1.0, 0.3)):
+        sample_mean = sum(values) / n
+        sample_std = math.sqrt(sum((v - sample_mean) ** 2 for v in values) / (n - 1))
+        assert abs(sample_mean - mean) < 5 * std / math.sqrt(n)
+        assert sample_std == pytest.approx(std, rel=0.03)
+
+
+@given(st.lists(st.integers(1, 4), min_size=0, max_size=3), st.integers(1, 4))
+@settings(deadline=None)
+def test_grids_and_draws_make_their_product_with_common_draws(sizes, samples):
+    grids = [f"c.g{i}=" + ",".join(str(v) for v in range(size)) for i, size in enumerate(sizes)]
+    found = spec.points(grids, ["c.r=uniform(0,1)"], samples, seed=1)
+    assert len(found) == math.prod(sizes) * samples
+    draws = [point["c.r"] for point in found[:samples]]
+    for start in range(0, len(found), samples):   # every grid point has the same draws
+        assert [point["c.r"] for point in found[start:start + samples]] == draws
+    assert len({tuple(sorted(point.items())) for point in found}) == len(found)
+
+
+@pytest.mark.parametrize("grids, randoms, samples, fragment", [
+    ([], [], None, "nothing to sweep"),
+    (["c.v=1,2"], ["c.v=uniform(0,1)"], 3, "swept twice"),
+    ([], ["c.v=uniform(0,1)"], None, "needs --samples"),
+    (["c.v=1,2"], [], 3, "needs a --random"),
+    ([], ["c.v=uniform(0,1)"], 0, "must be >= 1"),
+])
+def test_an_inconsistent_campaign_is_refused(grids, randoms, samples, fragment):
+    with pytest.raises(ParameterError, match=fragment):
+        spec.points(grids, randoms, samples)
