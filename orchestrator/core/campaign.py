@@ -210,22 +210,25 @@ class TaskResult(NamedTuple):
     files: dict
 
 
-def _execute(task, content: bytes, digest: str, name: str, settings: dict, outputs: dict,
+def _execute(task, content: bytes, digest: str, archive: str, settings: dict, outputs: dict,
              stop_variable: str, shared_disk: bool) -> TaskResult:
-    """The body of every task, in the worker process: the run's row, never an exception."""
+    """The body of every task, in the worker process: the run's row, never an exception.
+    `archive` is the archive's path at the master: errors name it, not this worker's copy."""
     pythonfmu_exit.install()   # this process loads FMUs: guard its exit (pythonfmu_exit.py)
     stop = ClusterStopRequest(stop_variable)
     if stop.signal_name:
         return TaskResult({"status": INTERRUPTED, "error": "cancelled before it started"}, {})
     started = clock.monotonic()
-    context = TaskContext(_worker_archive(content, digest, name), settings, outputs, stop,
-                          shared_disk)
+    context = TaskContext(_worker_archive(content, digest, Path(archive).name), settings,
+                          outputs, stop, shared_disk)
     try:
         row = dict(task(context))
     except OrchestratorError as error:   # e.g. bad input only this run's values show
         row = {"status": FAILED, "error": str(error)}
     except Exception as error:   # noqa: BLE001 - the task's defect: this run's error
         row = {"status": FAILED, "error": f"internal error: {type(error).__name__}: {error}"}
+    if isinstance(row.get("error"), str):
+        row["error"] = row["error"].replace(context.archive, archive)
     row.setdefault("status", COMPLETED)
     row.setdefault("wall_time_s", clock.monotonic() - started)
     return TaskResult(json_ready(row), context.files)
@@ -354,7 +357,7 @@ def _submit(client, task, todo: dict, cluster: Cluster, stop_variable: str) -> d
                                       hashlib.sha256(content).hexdigest())
         content_future, digest = scattered[run.archive]
         future = client.submit(_execute, task, content_future, digest,
-                               Path(run.archive).name, run.settings, run.outputs,
+                               str(run.archive), run.settings, run.outputs,
                                stop_variable,
                                cluster.scheduler is None, key=f"run-{key}", pure=False)
         futures[future] = _Pending(key, run)
@@ -448,9 +451,10 @@ class Progress:
 
     def _postfix(self) -> None:
         if self.bar is not None:
-            remaining = self.total - self.done
-            self.bar.set_postfix_str(f"{self.failed} failed, {min(self._running, remaining)} "
-                                     f"running, {remaining} remaining", refresh=False)
+            running = min(self._running, self.total - self.done)
+            self.bar.set_postfix_str(f"{self.failed} failed, {running} running, "
+                                     f"{self.total - self.done - running} not started",
+                                     refresh=False)
 
     def running(self, count: int) -> None:
         self._running = count
