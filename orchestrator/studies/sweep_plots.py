@@ -46,8 +46,10 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def plot_lines(rows, folder: Path, first: str, second: str | None) -> list[Path]:
-    """Each measure against `first`, one line per value of `second`."""
+def plot_lines(rows, folder: Path, first: str, second: str | None,
+               log_x: bool = False) -> list[Path]:
+    """Each measure against `first` (on a log axis for a log range), one line per value of
+    `second`."""
     xs = _distinct(rows, first)
     lines = _distinct(rows, second)[:MAX_LINES] if second else [None]
     written = []
@@ -61,6 +63,8 @@ def plot_lines(rows, folder: Path, first: str, second: str | None) -> list[Path]
                     if isinstance(line, float) else f"{second} = {line}")
         if not _numeric(xs):
             ax.set_xticks(range(len(xs)), [str(x) for x in xs], rotation=30)
+        elif log_x:
+            ax.set_xscale("log")
         ax.set_xlabel(first)
         ax.set_ylabel(title)
         ax.grid(True, alpha=0.3)
@@ -75,19 +79,24 @@ def plot_heatmap(rows, folder: Path, first: str, second: str, measure: str) -> P
     xs, ys = _distinct(rows, first), _distinct(rows, second)
     grid = np.array([[_cell_mean(rows, {first: x, second: y}, measure) for x in xs]
                      for y in ys])
-    fig, ax = plt.subplots(figsize=(1.2 + 0.55 * len(xs), 1.4 + 0.45 * len(ys)))
+    fig, ax = plt.subplots(figsize=(min(14.0, 2.2 + 0.8 * len(xs)), min(10.0, 1.8 + 0.5 * len(ys))))
     image = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
     ax.set_xticks(range(len(xs)), [f"{x:.3g}" if isinstance(x, float) else str(x)
                                    for x in xs], rotation=45)
     ax.set_yticks(range(len(ys)), [f"{y:.3g}" if isinstance(y, float) else str(y) for y in ys])
     ax.set_xlabel(first)
     ax.set_ylabel(second)
+    if grid.size <= 150:   # small enough to read: the value in each cell
+        middle = np.nanmean(grid)
+        for (j, i), value in np.ndenumerate(grid):
+            ax.text(i, j, f"{value:.3g}", ha="center", va="center", fontsize=7,
+                    color="white" if value < middle else "black")
     fig.colorbar(image, ax=ax, label=PLOTTED[measure])
     ax.set_title(PLOTTED[measure])
     return _save(fig, folder / f"sweep_heatmap_{measure}.png")
 
 
-def plot_histograms(rows, folder: Path, samples: int) -> Path:
+def plot_histograms(rows, folder: Path) -> Path:
     """A histogram of each measure over the runs."""
     fig, axes = plt.subplots(1, len(PLOTTED), figsize=(3.2 * len(PLOTTED), 3.2))
     for ax, (measure, title) in zip(axes, PLOTTED.items()):
@@ -96,7 +105,7 @@ def plot_histograms(rows, folder: Path, samples: int) -> Path:
                 color="tab:blue", alpha=0.8)
         ax.set_xlabel(title)
         ax.grid(True, alpha=0.3)
-    axes[0].set_ylabel(f"runs (of {len(rows)}, {samples} draws each point)")
+    axes[0].set_ylabel(f"runs (of {len(rows)})")
     return _save(fig, folder / "sweep_histogram.png")
 
 
@@ -108,9 +117,10 @@ def write_plots(rows, folder: Path, swept: list[str], request) -> list[Path]:
     grid = [text.split("=", 1)[0].strip() for text in request.grids]
     written = []
     if grid:
-        written += plot_lines(rows, folder, grid[0], grid[1] if len(grid) > 1 else None)
+        written += plot_lines(rows, folder, grid[0], grid[1] if len(grid) > 1 else None,
+                              log_x=request.grids[0].replace(" ", "").lower().endswith(":log"))
     if len(grid) > 1:
         written += [plot_heatmap(rows, folder, grid[0], grid[1], m) for m in HEATMAPS]
     if request.randoms:
-        written.append(plot_histograms(rows, folder, request.samples))
+        written.append(plot_histograms(rows, folder))
     return written

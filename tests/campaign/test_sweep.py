@@ -71,6 +71,17 @@ def test_each_row_is_the_run_simulate_makes(one_worker, built, tmp_path):
     assert not (folder / "runs").exists()   # no results.csv kept unless asked
 
 
+def test_the_parquet_table_holds_the_rows_of_the_csv(one_worker):
+    parquet = pytest.importorskip("pyarrow.parquet")   # Parquet only when pyarrow is there
+    folder, result = one_worker
+    rows = parquet.read_table(folder / "sweep.parquet").to_pylist()
+    assert [row["key"] for row in rows] == [row["key"] for row in result.rows]
+    for row, expected in zip(rows, result.rows):
+        assert row["mae_y_e_m"] == expected["mae_y_e_m"]
+        assert row["guidance.k_eso"] == expected["guidance.k_eso"]
+        assert row["status"] == "completed" and row["error"] is None
+
+
 def test_a_failing_run_is_recorded_with_its_error_and_the_others_finish(built, tmp_path):
     """Delta = 0 is inside the FMU's declared range (min 0) but guidance.fmu refuses it at
     initialization: that run fails, the other completes, the exit code says a run failed."""
