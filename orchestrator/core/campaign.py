@@ -142,6 +142,7 @@ class ClusterStopRequest:
 
     def __init__(self, variable_name: str):
         self._name = variable_name
+        self._variable = None
         self._checked = -math.inf
         self._value = None
 
@@ -150,9 +151,11 @@ class ClusterStopRequest:
         now = clock.monotonic()
         if self._value is None and now - self._checked >= _STOP_POLL_S:
             self._checked = now
-            from distributed import Variable
             try:
-                self._value = Variable(self._name).get(timeout=10) or None
+                if self._variable is None:
+                    from distributed import Variable
+                    self._variable = Variable(self._name)
+                self._value = self._variable.get(timeout=10) or None
             except Exception:   # noqa: BLE001 - the scheduler is gone: nobody wants the result
                 self._value = "the loss of the Dask scheduler"
         return self._value
@@ -268,8 +271,7 @@ def _client(cluster: Cluster):
     # and a worker is given no more runs than it has threads, so that a run not started is
     # neither lost with a dying worker nor out of reach of a cancellation
     with dask.config.set({"distributed.scheduler.allowed-failures": 0,
-                          "distributed.scheduler.worker-saturation": 1.0,
-                          "distributed.worker.daemon": False}):
+                          "distributed.scheduler.worker-saturation": 1.0}):
         previous = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
         try:
             if cluster.scheduler is None:

@@ -93,6 +93,7 @@ def check_points(archive: Path, request: SweepRequest, points: list[dict]) -> No
 
 def plan(archive: Path, request: SweepRequest, points: list[dict],
          folder: Path) -> list[campaign.PlannedRun]:
+    """One campaign run per point: the sweep's overrides, then the point's values."""
     runs = []
     width = len(str(len(points)))
     for number, point in enumerate(points, start=1):
@@ -149,13 +150,15 @@ class SweepResult(NamedTuple):
     figures: list[Path]
 
 
-def table_columns(rows: list[dict], swept: list[str]) -> list[str]:
+def table_columns(swept: list[str]) -> list[str]:
+    """The table's columns: the swept values, the run's status and wall time, its measures,
+    and its key in the campaign's store (`.campaign/<key>.json`)."""
     return [*swept, "status", "error", "wall_time_s", *MEASURES, "key"]
 
 
 def write_table(rows: list[dict], folder: Path, swept: list[str]) -> list[Path]:
     """sweep.csv (always) and sweep.parquet (when pyarrow is installed): one row per run."""
-    columns = table_columns(rows, swept)
+    columns = table_columns(swept)
     path = folder / f"{TABLE_NAME}.csv"
     try:
         with path.open("w", newline="") as file:
@@ -183,8 +186,7 @@ def read_table(path: Path) -> list[dict]:
 
 
 def failure(result: SweepResult, folder: Path) -> OrchestratorError | None:
-    """The error the command ends with, if any: interrupted (130), some runs failed (3, or 2
-    when every failure is a value an FMU refused at initialization)."""
+    """The error the command ends with, if any: interrupted (130), some runs failed (3)."""
     failed = [row for row in result.rows if row["status"] == campaign.FAILED]
     done = sum(row["status"] == campaign.COMPLETED for row in result.rows)
     table = folder / f"{TABLE_NAME}.csv"

@@ -15,10 +15,13 @@ process and of 2, each in a fresh output folder (nothing resumed). Prints for ea
     time not spent in a run, as a fraction of a run: in total, and without the cluster's
     start and stop (what is left: scheduling, shipping the archive, collecting and storing
     the rows, the table, and the last round where a worker may wait for the other);
-and the throughput ratio of 2 workers to 1. Not a test: the figures depend on the machine and
+and the throughput ratio of 2 workers to 1, with the machine's load average (1 min) before
+and after each campaign: other processes on the same cores slow the runs of one campaign and
+not the other's. Not a test: the figures depend on the machine and
 on what else runs on it.
 """
 import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -39,6 +42,7 @@ def cluster_start_stop_s(workers: int) -> float:
 def one_campaign(archive: Path, runs: int, stop_time: float, workers: int) -> dict:
     request = sweep.SweepRequest(str(archive), grids=(f"guidance.k_eso=0.1:2:{runs}",),
                                  stop_time=stop_time)
+    load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as folder:
         started = time.perf_counter()
         result = sweep.sweep(request, folder, cluster=campaign.Cluster(workers=workers),
@@ -51,7 +55,7 @@ def one_campaign(archive: Path, runs: int, stop_time: float, workers: int) -> di
     mean_run = own / runs
     overhead = (wall * workers - own) / runs
     per_run = ((wall - start_stop) * workers - own) / runs
-    return {"workers": workers, "wall_s": wall, "runs_per_min": 60 * runs / wall,
+    return {"workers": workers, "wall_s": wall, "load": (load_before, os.getloadavg()[0]), "runs_per_min": 60 * runs / wall,
             "mean_run_s": mean_run, "start_stop_s": start_stop,
             "overhead_fraction": overhead / mean_run, "per_run_fraction": per_run / mean_run}
 
@@ -65,11 +69,14 @@ def main() -> None:
     figures = [one_campaign(archive, args.runs, args.stop_time, workers) for workers in (1, 2)]
     print(f"{args.runs} runs of the circle, {args.stop_time:g} s simulated each")
     print(f"{'workers':>8} {'wall [s]':>9} {'runs/min':>9} {'mean run [s]':>13} "
-          f"{'cluster start+stop [s]':>23} {'overhead':>9} {'without start+stop':>19}")
+          f"{'cluster start+stop [s]':>23} {'overhead':>9} {'without start+stop':>19} "
+          f"{'load before, after':>19}")
     for f in figures:
+        load = f"{f['load'][0]:.1f}, {f['load'][1]:.1f}"
         print(f"{f['workers']:>8} {f['wall_s']:>9.1f} {f['runs_per_min']:>9.2f} "
               f"{f['mean_run_s']:>13.2f} {f['start_stop_s']:>23.2f} "
-              f"{100 * f['overhead_fraction']:>8.1f}% {100 * f['per_run_fraction']:>18.1f}%")
+              f"{100 * f['overhead_fraction']:>8.1f}% {100 * f['per_run_fraction']:>18.1f}% "
+              f"{load:>19}")
     print(f"throughput, 2 workers / 1 worker: "
           f"{figures[1]['runs_per_min'] / figures[0]['runs_per_min']:.2f}")
 
