@@ -74,11 +74,14 @@ def plot_lines(rows, folder: Path, first: str, second: str | None,
     return written
 
 
-def plot_heatmap(rows, folder: Path, first: str, second: str, measure: str) -> Path:
-    """`measure` over the grid of `first` (columns) and `second` (rows)."""
+def plot_heatmap(rows, folder: Path, first: str, second: str, measure: str) -> Path | None:
+    """`measure` over the grid of `first` (columns) and `second` (rows); None if no run has
+    the measure (e.g. no settled measure in runs shorter than the settling time)."""
     xs, ys = _distinct(rows, first), _distinct(rows, second)
     grid = np.array([[_cell_mean(rows, {first: x, second: y}, measure) for x in xs]
                      for y in ys])
+    if np.isnan(grid).all():
+        return None
     fig, ax = plt.subplots(figsize=(min(14.0, 2.2 + 0.8 * len(xs)), min(10.0, 1.8 + 0.5 * len(ys))))
     image = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
     ax.set_xticks(range(len(xs)), [f"{x:.3g}" if isinstance(x, float) else str(x)
@@ -120,7 +123,8 @@ def write_plots(rows, folder: Path, swept: list[str], request) -> list[Path]:
         written += plot_lines(rows, folder, grid[0], grid[1] if len(grid) > 1 else None,
                               log_x=request.grids[0].replace(" ", "").lower().endswith(":log"))
     if len(grid) > 1:
-        written += [plot_heatmap(rows, folder, grid[0], grid[1], m) for m in HEATMAPS]
+        maps = (plot_heatmap(rows, folder, grid[0], grid[1], m) for m in HEATMAPS)
+        written += [path for path in maps if path is not None]
     if request.randoms:
         written.append(plot_histograms(rows, folder))
     return written

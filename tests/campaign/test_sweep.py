@@ -66,7 +66,8 @@ def test_each_row_is_the_run_simulate_makes(one_worker, built, tmp_path):
     row = result.rows[2]
     for name in ("mae_x_e_m", "mae_y_e_m", "mean_abs_tau_N_Nm", "simulated_time_s"):
         assert row[name] == direct.summary[name]
-    assert (folder / "sweep_heatmap_mae_y_e_settled_m.png").stat().st_size > 5_000
+    assert (folder / "sweep_heatmap_mean_abs_tau_N_Nm.png").stat().st_size > 5_000
+    assert not (folder / "sweep_heatmap_mae_y_e_settled_m.png").exists()   # 3 s < settling
     assert (folder / "sweep_mean_abs_tau_N_Nm.png").stat().st_size > 5_000
     assert not (folder / "runs").exists()   # no results.csv kept unless asked
 
