@@ -44,6 +44,9 @@ _STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 _POLL_S = 0.1            # how often the master looks at finished runs and signals
 _STOP_POLL_S = 0.25      # how often a running task asks whether the campaign was stopped
 STORE_FOLDER = ".campaign"
+# A local worker process is replaced after this many runs: each run maps its FMUs' libraries
+# anew (about 0.5 MB per run for three pythonfmu FMUs, measured), never unmapped.
+RECYCLE_AFTER_RUNS = 200
 
 
 @dataclass(frozen=True)
@@ -208,6 +211,10 @@ def _worker_archive(content: bytes, digest: str, name: str) -> str:
     return _archives[digest]
 
 
+def _archive_content(content: bytes) -> bytes:
+    return content
+
+
 class TaskResult(NamedTuple):
     row: dict
     files: dict
@@ -349,13 +356,15 @@ def run_campaign(plan: list[PlannedRun], task: Callable, *, store: Store | None,
 
 
 def _submit(client, task, todo: dict, cluster: Cluster, stop_variable: str) -> dict:
-    """Every run of `todo` as a future (the archives scattered once each)."""
+    """Every run of `todo` as a future (each archive sent once, see below)."""
     scattered = {}
     futures = {}
     for key, run in todo.items():
         if run.archive not in scattered:
+            # a task that holds the bytes, not scattered data: if the workers holding its
+            # result die, the scheduler computes it again from the bytes it keeps
             content = Path(run.archive).read_bytes()
-            scattered[run.archive] = (client.scatter(content, broadcast=True),
+            scattered[run.archive] = (client.submit(_archive_content, content, pure=False),
                                       hashlib.sha256(content).hexdigest())
         content_future, digest = scattered[run.archive]
         future = client.submit(_execute, task, content_future, digest,
@@ -369,33 +378,53 @@ def _submit(client, task, todo: dict, cluster: Cluster, stop_variable: str) -> d
 def _execute_all(client, task, todo, cluster, store, finished, signals, log,
                  progress) -> None:
     """Submit the runs, collect them as they finish, act on signals (see the module
-    docstring)."""
-    from distributed import Variable, as_completed
+    docstring). A local cluster's worker processes are started afresh after every
+    RECYCLE_AFTER_RUNS runs each: a process's memory grows with every FMU library it loads,
+    and a library cannot be unloaded."""
+    from distributed import Variable
     stop_variable = f"campaign-stop-{uuid.uuid4().hex}"
     stop = Variable(stop_variable, client=client)
     stop.set("")
-    futures = _submit(client, task, todo, cluster, stop_variable)
-    pending = as_completed(futures)
-    cancelled = False
+    runs = list(todo.items())
+    chunk = RECYCLE_AFTER_RUNS * cluster.workers if cluster.scheduler is None else len(runs)
     try:
-        while not pending.is_empty():
-            if signals.count and not cancelled:
-                log(f"  interrupted ({signals.name}): cancelling the runs not started, "
-                    "stopping the running ones")
-                stop.set(signals.name)
-                _cancel_unstarted(client, futures)
-                cancelled = True
-            if signals.count > 1:
-                log("  interrupted again: ending the workers")
+        for start in range(0, len(runs), chunk):
+            if signals.count:
+                break   # the runs not submitted stay "not started"
+            if start:
+                client.restart()   # nothing runs between two chunks
+            futures = _submit(client, task, dict(runs[start:start + chunk]), cluster,
+                              stop_variable)
+            if not _collect_all(client, futures, stop, store, finished, signals, log,
+                                progress):
                 break
-            batch = pending.next_batch(block=False)
-            if not batch:
-                progress.running(_running_count(client, futures))
-                clock.sleep(_POLL_S)
-            for future in batch:
-                _collect(future, futures[future], store, finished, progress, log)
     finally:
         progress.close()
+
+
+def _collect_all(client, futures, stop, store, finished, signals, log, progress) -> bool:
+    """Collect the futures as they finish; on a first signal cancel what has not started and
+    set the stop Variable; False if a second signal came (the workers are to be ended)."""
+    from distributed import as_completed
+    pending = as_completed(futures)
+    cancelled = False
+    while not pending.is_empty():
+        if signals.count and not cancelled:
+            log(f"  interrupted ({signals.name}): cancelling the runs not started, "
+                "stopping the running ones")
+            _cancel_unstarted(client, futures)   # first: a run freed by the stop takes none
+            stop.set(signals.name)
+            cancelled = True
+        if signals.count > 1:
+            log("  interrupted again: ending the workers")
+            return False
+        batch = pending.next_batch(block=False)
+        if not batch:
+            progress.running(_running_count(client, futures))
+            clock.sleep(_POLL_S)
+        for future in batch:
+            _collect(future, futures[future], store, finished, progress, log)
+    return True
 
 
 def _cancel_unstarted(client, futures) -> None:
@@ -426,7 +455,11 @@ def _collect(future, pending: _Pending, store, finished, progress, log) -> None:
         row = {"status": FAILED, "error": "its worker process died while running it" if lost
                else f"the task failed: {type(error).__name__}: {error}"}
     else:
-        result = future.result()
+        try:
+            result = future.result()
+        except Exception as error:   # noqa: BLE001 - Dask lost the task (its data is gone)
+            result = TaskResult({"status": FAILED, "error": f"Dask lost the run: "
+                                 f"{type(error).__name__}: {error}"}, {})
         row = result.row
         for path, content in result.files.items():
             target = Path(path)

@@ -135,10 +135,13 @@ def test_ctrl_c_at_any_moment_of_the_workers_life_shows_no_traceback(built, tmp_
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     started = time.monotonic()
     while process.poll() is None and time.monotonic() - started < 60:   # workers spawned
-        children = Path(f"/proc/{process.pid}/task/{process.pid}/children").read_text()
+        # by any thread of the master (the Dask cluster's own thread starts the workers)
+        children = " ".join(path.read_text() for path in
+                            Path(f"/proc/{process.pid}/task").glob("*/children"))
         if len(children.split()) >= 2:
             break
         time.sleep(0.01)
+    assert process.poll() is None, "the comparison ended before its workers were seen"
     time.sleep(delay_s)
     os.killpg(process.pid, signal.SIGINT)
     _stdout, stderr = process.communicate(timeout=120)
