@@ -313,14 +313,18 @@ class _Pending(NamedTuple):
     run: PlannedRun
 
 
-def _keyed(plan: list[PlannedRun]) -> list[str]:
-    """Each run's key (each archive read and hashed once)."""
+def _keyed(plan: list[PlannedRun], task: Callable) -> list[str]:
+    """Each run's key (each archive read and hashed once). The task's name and this
+    package's version are part of it: another study, or another release whose measures may
+    differ, never takes a stored row for its own."""
+    from .. import __version__
+    maker = {"task": f"{task.__module__}.{task.__qualname__}", "version": __version__}
     digests: dict[Path, str] = {}
     keys = []
     for run in plan:
         if run.archive not in digests:
             digests[run.archive] = archive_digest(run.archive)
-        keys.append(run_key(digests[run.archive], run.settings))
+        keys.append(run_key(digests[run.archive], {**run.settings, "_made_by": maker}))
     return keys
 
 
@@ -330,7 +334,7 @@ def run_campaign(plan: list[PlannedRun], task: Callable, *, store: Store | None,
     the cluster; store each finished run as it arrives; return every row in the plan's order.
     `progress(total)` makes the progress display (default: `Progress`)."""
     cluster.check()
-    keys = _keyed(plan)
+    keys = _keyed(plan, task)
     known = store.rows() if store is not None else {}
     todo: dict[str, PlannedRun] = {}
     for key, run in zip(keys, plan):
