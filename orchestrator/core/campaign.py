@@ -277,8 +277,10 @@ def _client(cluster: Cluster):
     # a worker process that dies (a crashing FMU) fails its run at once, not after 3 retries
     # and a worker is given no more runs than it has threads, so that a run not started is
     # neither lost with a dying worker nor out of reach of a cancellation
+    # and no statistical profiler sampling the run's stack every 10 ms (it slowed the runs)
     with dask.config.set({"distributed.scheduler.allowed-failures": 0,
-                          "distributed.scheduler.worker-saturation": 1.0}):
+                          "distributed.scheduler.worker-saturation": 1.0,
+                          "distributed.worker.profile.enabled": False}):
         previous = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
         try:
             if cluster.scheduler is None:

@@ -15,13 +15,17 @@ process and of 2, each in a fresh output folder (nothing resumed). Prints for ea
     time not spent in a run, as a fraction of a run: in total, and without the cluster's
     start and stop (what is left: scheduling, shipping the archive, collecting and storing
     the rows, the table, and the last round where a worker may wait for the other);
-and the throughput ratio of 2 workers to 1, with the machine's load average (1 min) before
+and the throughput ratio of 2 workers to 1, beside the machine's own: the same 150 s run as
+two `orchestrator simulate` processes side by side against one alone (what two cores give
+when other jobs share them), with the machine's load average (1 min) before
 and after each campaign: other processes on the same cores slow the runs of one campaign and
 not the other's. Not a test: the figures depend on the machine and
 on what else runs on it.
 """
 import argparse
 import os
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -60,6 +64,21 @@ def one_campaign(archive: Path, runs: int, stop_time: float, workers: int) -> di
             "overhead_fraction": overhead / mean_run, "per_run_fraction": per_run / mean_run}
 
 
+def parallel_ceiling(archive: Path, stop_time: float) -> float:
+    """2 x (one simulate alone) / (two side by side): the speed-up two processes get here."""
+    def simulate_processes(count: int) -> float:
+        with tempfile.TemporaryDirectory() as folder:
+            started = time.perf_counter()
+            processes = [subprocess.Popen(
+                [sys.executable, "-m", "orchestrator", "simulate", str(archive), "--no-plots",
+                 "--stop-time", str(stop_time), "-o", f"{folder}/{i}"],
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) for i in range(count)]
+            for process in processes:
+                process.wait()
+            return time.perf_counter() - started
+    return 2 * simulate_processes(1) / simulate_processes(2)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=16)
@@ -78,7 +97,8 @@ def main() -> None:
               f"{100 * f['overhead_fraction']:>8.1f}% {100 * f['per_run_fraction']:>18.1f}% "
               f"{load:>19}")
     print(f"throughput, 2 workers / 1 worker: "
-          f"{figures[1]['runs_per_min'] / figures[0]['runs_per_min']:.2f}")
+          f"{figures[1]['runs_per_min'] / figures[0]['runs_per_min']:.2f}; two simulate "
+          f"processes side by side / one: {parallel_ceiling(archive, args.stop_time):.2f}")
 
 
 if __name__ == "__main__":
