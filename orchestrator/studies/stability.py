@@ -18,8 +18,11 @@ difference by less than 10 % over the window.
 Output folder: stability.json (every point), stability.md (the table) and stability.png (the
 heat map of the growth rate, the boundary growth = 0 drawn, the `--mark` parameter sets shown
 where their values put them). The per-point computation is the plain function
-`measure_point(StabilityPoint) -> dict`, run in worker processes (workers.run_each).
+`measure_point(StabilityPoint) -> dict`, each point a run of a campaign (core/campaign.py, the
+engine of `sweep`: local worker processes or a Dask cluster, resumable from the output
+folder's `.campaign/`).
 """
+import dataclasses
 import itertools
 import json
 import math
@@ -29,15 +32,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..core import parameters, results, ssp
+from ..core import campaign, parameters, results, ssp
 from ..core.errors import OrchestratorError, ParameterError, RunInterrupted
 from ..core.modeldescription import model_description
 from ..core.run import experiment_settings, run_archive
 from ..core.scratch import scratch_folder
-from . import workers
 from .mode_fit import fit_dominant_mode
 from .run import ensure_built
-from .workers import check_worker_count, run_each
 
 DEFAULT_PERTURBATION = "vehicle.y0=1e-7"   # m: far below any nonlinearity of the loop
 DEFAULT_OBSERVED = "y_e"                   # the guidance's cross-track error [m]
@@ -181,14 +182,22 @@ def _observed(columns: dict, variable: str) -> np.ndarray:
     return columns[name]
 
 
-def _run(point: StabilityPoint, overrides: tuple, folder: Path) -> dict:
+def _run(point: StabilityPoint, overrides: tuple, folder: Path, stop_request) -> dict:
     return run_archive(point.archive, point.parameter_set, output_dir=folder,
                        stop_time=point.stop_time, step_size=point.step_size,
                        algorithm=point.algorithm, overrides=overrides, log=lambda _m: None,
-                       stop_request=workers.stop_request()).columns
+                       stop_request=stop_request).columns
 
 
-def measure_point(point: StabilityPoint) -> dict:
+def execute(context: campaign.TaskContext) -> dict:
+    """One point of the map (a task of the campaign, in a worker process)."""
+    fields = dict(context.settings, archive=context.archive)
+    fields["overrides"] = tuple(fields["overrides"])
+    fields["coordinates"] = tuple(fields["coordinates"])
+    return measure_point(StabilityPoint(**fields), context.stop_request)
+
+
+def measure_point(point: StabilityPoint, stop_request=None) -> dict:
     """The two runs of one point (in a scratch folder) and the dominant mode of their
     difference; a dict for stability.json."""
     outcome = {"label": point.label, "coordinates": list(point.coordinates),
@@ -196,8 +205,9 @@ def measure_point(point: StabilityPoint) -> dict:
     moved = f"{point.perturbed}={point.perturbed_base + point.perturbation!r}"
     try:
         with scratch_folder("stability") as folder:
-            first = _run(point, point.overrides, Path(folder) / "base")
-            second = _run(point, (*point.overrides, moved), Path(folder) / "perturbed")
+            first = _run(point, point.overrides, Path(folder) / "base", stop_request)
+            second = _run(point, (*point.overrides, moved), Path(folder) / "perturbed",
+                          stop_request)
     except OrchestratorError as error:
         if error.results is None:
             raise   # bad input: the whole map stops
@@ -237,6 +247,23 @@ def judge(t, base, perturbed, fit_from_s) -> dict:
     return dict(out, verdict="stable" if fit.growth_rate_1_s < 0.0 else "unstable", note="")
 
 
+def _settings_of(point: StabilityPoint) -> dict:
+    """The point as a campaign run's settings (JSON-able; the archive travels apart)."""
+    fields = dataclasses.asdict(point)
+    del fields["archive"]
+    fields["overrides"], fields["coordinates"] = list(point.overrides), list(point.coordinates)
+    return fields
+
+
+def _outcome_of(row: dict, point: StabilityPoint) -> dict:
+    """A campaign row as a point of stability.json: its own outcome, or why there is none."""
+    if row.get("status") == campaign.COMPLETED and "verdict" in row:
+        return {k: v for k, v in row.items() if k not in ("key", "status", "wall_time_s")}
+    verdict = "interrupted" if row.get("status") == campaign.INTERRUPTED else "failed"
+    return {"label": point.label, "coordinates": list(point.coordinates), "verdict": verdict,
+            "note": row.get("error") or row.get("note") or "did not report"}
+
+
 def _status(outcome: dict) -> str:
     rate = outcome.get("growth_rate_1_s")
     return f": {outcome['verdict']}" + ("" if rate is None else f" ({rate:+.4f} 1/s)")
@@ -246,10 +273,12 @@ def stability(ssp_path, axes: list[GridAxis], *, output_dir, parameter_set=None,
               marks=(), perturbation=DEFAULT_PERTURBATION, observed=DEFAULT_OBSERVED,
               stop_time=None, step_size=None, algorithm="gauss-seidel",
               fit_from_s=DEFAULT_FIT_FROM_S, workers=2, plots=True, log=print,
-              project=None) -> dict:
+              project=None, scheduler=None) -> dict:
     """Compute the map; write stability.json, stability.md and (plots) stability.png into
-    `output_dir`; return the report."""
-    check_worker_count(workers)
+    `output_dir`; return the report. The points run as a campaign on `workers` local
+    processes or the Dask cluster at `scheduler`."""
+    cluster = campaign.Cluster(workers, scheduler)
+    cluster.check()
     if not 1 <= len(axes) <= 2:
         raise ParameterError("the map takes one or two --grid axes", element="--grid",
                              value=len(axes))
@@ -266,13 +295,15 @@ def stability(ssp_path, axes: list[GridAxis], *, output_dir, parameter_set=None,
             from None
     everything = layout.points + layout.marks
     log(f"stability map of {ssp_path}: {len(layout.points)} points and {len(layout.marks)} "
-        f"marked sets, two runs each ({workers} worker processes)")
-    outcomes, interrupted = run_each(measure_point, everything, workers,
-                                     label=lambda p: p.label, status=_status, log=log)
-    lost = {"verdict": "interrupted" if interrupted else "failed",
-            "note": "did not report (the log says why)"}
-    outcomes = [o if o is not None else {"label": p.label, "coordinates": list(p.coordinates),
-                                         **lost} for p, o in zip(everything, outcomes)]
+        f"marked sets, two runs each ({scheduler or f'{workers} local worker processes'})")
+    plan_runs = [campaign.PlannedRun(point.label, archive, _settings_of(point))
+                 for point in everything]
+    result = campaign.run_campaign(plan_runs, execute, cluster=cluster, log=log,
+                                   store=campaign.Store(folder / campaign.STORE_FOLDER))
+    interrupted = result.interrupted
+    outcomes = [_outcome_of(row, point) for row, point in zip(result.rows, everything)]
+    for outcome in outcomes:
+        log(f"  {outcome['label']}{_status(outcome)}")
     report = {"ssp": str(archive), "parameter_set": parameter_set,
               "overrides": list(overrides), "perturbation": perturbation,
               "observed": observed, "fit_from_s": fit_from_s, "algorithm": algorithm,
