@@ -54,15 +54,16 @@ class CallRecord:
     a table after the header, and referred to by number. A sequence number, odd while the
     child writes, lets the reader tell a record being written from a whole one."""
 
-    _SEQUENCE = struct.Struct("<Q")
+    _SEQUENCE_BYTES = 8   # a native 8-byte integer, read and written whole (see RowRing)
     _BODY = struct.Struct("<BxxxiiIdd")   # active, what, component, table bytes, time, start
-    _TABLE = _SEQUENCE.size + _BODY.size
+    _TABLE = _SEQUENCE_BYTES + _BODY.size
 
     def __init__(self, path: Path, create: bool = False):
         with open(path, "w+b" if create else "r+b") as file:
             if create:
                 file.truncate(RECORD_BYTES)
             self._map = mmap.mmap(file.fileno(), RECORD_BYTES)
+        self._sequence_view = memoryview(self._map)[:self._SEQUENCE_BYTES].cast("Q")
         self._ids: dict[str, int] = {}
         self._used = 0
         self._sequence = 0
@@ -83,9 +84,9 @@ class CallRecord:
         """The call under way, or None; with `whole_only`, also None when no whole record
         could be read (the child is writing it)."""
         for _attempt in range(64):
-            before = self._SEQUENCE.unpack_from(self._map)[0]
-            body = self._BODY.unpack_from(self._map, self._SEQUENCE.size)
-            if before % 2 == 0 and self._SEQUENCE.unpack_from(self._map)[0] == before:
+            before = self._sequence_view[0]
+            body = self._BODY.unpack_from(self._map, self._SEQUENCE_BYTES)
+            if before % 2 == 0 and self._sequence_view[0] == before:
                 break
         else:
             if whole_only:
@@ -113,12 +114,13 @@ class CallRecord:
             body = (1, self._id(what), self._id(component), self._used,
                     math.nan if time_s is None else time_s, started)
         self._sequence += 1
-        self._SEQUENCE.pack_into(self._map, 0, self._sequence)   # odd: being written
-        self._BODY.pack_into(self._map, self._SEQUENCE.size, *body)
+        self._sequence_view[0] = self._sequence   # odd: being written
+        self._BODY.pack_into(self._map, self._SEQUENCE_BYTES, *body)
         self._sequence += 1
-        self._SEQUENCE.pack_into(self._map, 0, self._sequence)
+        self._sequence_view[0] = self._sequence
 
     def close(self) -> None:
+        self._sequence_view.release()
         self._map.close()
 
 
@@ -129,14 +131,17 @@ class RowRing:
     publishes a row by advancing the count of rows written after writing it, and waits while
     the ring is full; the reader frees room by advancing the count of rows read."""
 
-    _COUNTS = struct.Struct("<QQ")   # rows written, rows read
-    _WRITTEN = struct.Struct("<Q")
+    _COUNTS_BYTES = 16   # rows written, rows read: two native 8-byte integers
 
     def __init__(self, path: Path, create: bool = False):
         with open(path, "w+b" if create else "r+b") as file:
             if create:
                 file.truncate(RING_BYTES)
             self._map = mmap.mmap(file.fileno(), RING_BYTES)
+        # Each count is read and written whole (one 8-byte load or store through a native
+        # view; struct's little-endian packing writes byte by byte, and the other process
+        # could read half a count).
+        self._counts = memoryview(self._map)[:self._COUNTS_BYTES].cast("Q")
         self._row = None
         self._capacity = 0
         self._written = 0    # the writer's own count
@@ -144,31 +149,32 @@ class RowRing:
 
     def set_layout(self, layout: str) -> None:
         self._row = struct.Struct(layout)
-        self._capacity = (RING_BYTES - self._COUNTS.size) // self._row.size
+        self._capacity = (RING_BYTES - self._COUNTS_BYTES) // self._row.size
 
     def _offset(self, index: int) -> int:
-        return self._COUNTS.size + (index % self._capacity) * self._row.size
+        return self._COUNTS_BYTES + (index % self._capacity) * self._row.size
 
     def put(self, values) -> None:
         """Write one row (the writer's side)."""
         while self._written - self._room_seen >= self._capacity:
-            self._room_seen = self._COUNTS.unpack_from(self._map)[1]
+            self._room_seen = self._counts[1]
             if self._written - self._room_seen >= self._capacity:
                 time.sleep(0.001)   # the reader is behind: wait for room
         self._row.pack_into(self._map, self._offset(self._written), *values)
         self._written += 1
-        self._WRITTEN.pack_into(self._map, 0, self._written)
+        self._counts[0] = self._written   # published once the row is whole
 
     def take(self) -> list[tuple]:
         """Every row written since the last take (the reader's side)."""
         if self._row is None:
             return []
-        written, read = self._COUNTS.unpack_from(self._map)
+        written, read = self._counts[0], self._counts[1]
         rows = [self._row.unpack_from(self._map, self._offset(i)) for i in range(read, written)]
-        self._COUNTS.pack_into(self._map, 0, written, written)
+        self._counts[1] = written   # the reader writes only its own count
         return rows
 
     def close(self) -> None:
+        self._counts.release()
         self._map.close()
 
 

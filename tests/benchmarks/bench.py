@@ -155,7 +155,7 @@ def breakdown(archive: str, case: str, stop_time: float) -> dict:
     (t0, k0, before), (t1, k1, after) = marks
     parts = {part: after[part] - before.get(part, 0.0) for part in after}
     parts["(the master's own code)"] = (t1 - t0) - sum(parts.values())
-    return {"stepping_s": t1 - t0, "steps": k1 - k0, "parts_s": parts}
+    return {"breakdown_wall_s": t1 - t0, "breakdown_steps": k1 - k0, "parts_s": parts}
 
 
 def contender_main(name: str, archive: str, case: str, stop_time: float) -> None:
@@ -342,7 +342,7 @@ def print_breakdown(result: dict) -> None:
     if not result.get("ok"):
         print(f"\nbreakdown failed: {result.get('error')}")
         return
-    total, steps = result["stepping_s"], result["steps"]
+    total, steps = result["breakdown_wall_s"], result["breakdown_steps"]
     print(f"\nwhere the {steps} steps of an in-process run go ({total:.2f} s, "
           f"{1e6 * total / steps:.1f} us/step):")
     for part, seconds in sorted(result["parts_s"].items(), key=lambda item: -item[1]):

@@ -3,7 +3,6 @@ running them beside FMI 2.0 FMUs: the FMI 3.0 build computes what the FMI 2.0 bu
 sources computes, bit for bit, in one system with a pythonfmu FMI 2.0 autopilot; the native
 circle (C guidance, C plant) equals the circle with the same C plant and the Python guidance;
 validate, inspect, parameter sets and overrides work on FMI 3.0 FMUs."""
-import csv
 import sys
 import zipfile
 from pathlib import Path
@@ -14,6 +13,7 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
 import orchestrator
+from orchestrator.core.results import read_csv
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: fmi_driver
 from fmi_driver import fmutool_check  # noqa: E402
@@ -25,9 +25,8 @@ SHORT = {"stop_time": 40.0}  # s: long enough for every block to leave its start
 
 
 def results(run_dir: Path) -> dict[str, list[float]]:
-    with open(run_dir / "results.csv") as stream:
-        rows = list(csv.reader(stream))
-    return {name: [float(row[i]) for row in rows[1:]] for i, name in enumerate(rows[0])}
+    """The columns by their bare names (the header also gives units)."""
+    return {name: values.tolist() for name, values in read_csv(run_dir / "results.csv").items()}
 
 
 def run(archive, output, parameter_set=None, **options):

@@ -14,6 +14,7 @@ import pytest
 from fmpy import simulate_fmu
 
 import orchestrator
+from orchestrator.core.results import read_csv
 
 ROOT = Path(__file__).resolve().parents[2]
 OMSIMULATOR = ROOT.parent / "shared" / "tools" / "omsimulator" / "bin" / "OMSimulator"
@@ -94,10 +95,7 @@ def test_the_native_circle_runs_with_python_only_for_the_autopilot(built, omsimu
     oms = columns(result)
     orchestrator.simulate(str(built["ssp"]["circle_native"]), output_dir=str(tmp_path / "o"),
                           stop_time=CIRCLE_STOP_S, make_plots=False, log=lambda _m: None)
-    with open(tmp_path / "o" / "results.csv") as stream:
-        rows = list(csv.reader(stream))
-    ours = {name: np.array([float(row[i]) for row in rows[1:]])
-            for i, name in enumerate(rows[0])}
+    ours = read_csv(tmp_path / "o" / "results.csv")   # columns by their bare names
     theirs = np.interp(ours["time"], oms["time"], oms["y_e"])
     assert np.ptp(ours["guidance.y_e"]) > 1.0  # the vehicle did converge from the centre
     assert np.max(np.abs(theirs - ours["guidance.y_e"])) < CIRCLE_AGREEMENT_M

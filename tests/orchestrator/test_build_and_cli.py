@@ -43,8 +43,11 @@ def test_ssp_archive_layout(built):
     assert {"resources/vehicle.fmu", "resources/guidance.fmu",
             "resources/autopilot.fmu"} <= set(names)
     # the default case's SSD and one SSD per other case at the root (docs/ssp-reading.md)
+    # (the default is the recommended ielos; the other recommended sets and the paper's six
+    # cases are the other cases)
+    others = ["alos", *(f"case{k}" for k in range(1, 7)), "elos", "ilos", "los"]
     assert sorted(n for n in names if "/" not in n) == \
-        ["SystemStructure.ssd"] + [f"case{k}.ssd" for k in range(1, 6)]
+        ["SystemStructure.ssd"] + [f"{case}.ssd" for case in others]
     assert all("/" not in n or n.startswith("resources/") for n in names)
     assert sum(n.startswith("resources/guidance_case") for n in names) == 6
 

@@ -116,10 +116,11 @@ def test_the_summary_says_what_was_run_and_its_command_reruns_it(built, tmp_path
     summary = json.loads((tmp_path / "first" / "summary.json").read_text())
     assert summary["parameter_set"] is None       # none asked for; what was applied:
     applied = {(s["component"], s["name"]) for s in summary["parameter_sets_applied"]}
-    assert ("guidance", "case6") in applied and ("vehicle", "case6") in applied
+    assert ("guidance", "ielos") in applied and ("vehicle", "ielos") in applied
     assert summary["overrides"] == ["guidance.Delta=3"]
     assert summary["parameters_in_effect"]["guidance"]["Delta"] == 3.0
-    assert summary["parameters_in_effect"]["guidance"]["k_eso"] == 2.0   # case6's value
+    # the default set's value, not the FMU's start value (0.005)
+    assert summary["parameters_in_effect"]["guidance"]["l_alos"] == 0.05
     values = [v for v in summary["parameter_values"] if v["name"] == "guidance.Delta"]
     assert values[-1] == {"name": "guidance.Delta", "value": "3", "origin": "--set"}
     assert summary["archive_sha256"] == hashlib.sha256(Path(circle).read_bytes()).hexdigest()

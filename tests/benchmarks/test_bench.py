@@ -1,0 +1,55 @@
+"""The benchmark keeps working (its short form, as CI runs it), and the fleet it times is N
+independent AUHs: each vehicle of a fleet follows its own circle exactly as that vehicle alone
+in the circle system does (the master's order, step and wiring do not mix the copies)."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orchestrator import api
+
+HERE = Path(__file__).parent
+sys.path.insert(0, str(HERE))
+from fleet import RADIUS_M, RADIUS_STEP_M, make_fleet  # noqa: E402
+
+
+def test_the_short_benchmark_runs_and_reports_every_contender(built, tmp_path):
+    report_path = tmp_path / "bench.json"
+    run = subprocess.run([sys.executable, str(HERE / "bench.py"), "--quick", "--json",
+                          str(report_path)], capture_output=True, text=True, timeout=900)
+    assert run.returncode == 0, run.stderr[-3000:]
+    report = json.loads(report_path.read_text())
+    table = report["sets"]["ielos"]
+    for name in ("plain", "gs", "gs-here", "jacobi", "isolated", "native"):
+        assert "error" not in table[name], (name, table[name])
+        assert table[name]["us_per_step"] > 0 and table[name]["peak_mib"] > 0
+    assert table["plain"]["x_plain_per_step"] == 1.0   # one round: the ratio of its own times
+    assert table["gs"]["x_plain_per_step"] == pytest.approx(
+        table["gs"]["us_per_step"] / table["plain"]["us_per_step"], rel=1e-12)
+    assert set(report["fleets"]) == {"1", "2"}
+    parts = report["breakdown"]["parts_s"]
+    assert {"inside vehicle's FMI calls", "(result writing)", "(the master's own code)"} <= \
+        set(parts)
+    assert "where the" in run.stdout and "fleets" in run.stdout
+
+
+def test_each_vehicle_of_a_fleet_runs_as_it_would_alone(built, tmp_path):
+    circle = built["ssp"]["circle"]
+    fleet = make_fleet(circle, 2, tmp_path / "fleet2.ssp")
+    stop = 10.0
+    together = api.simulate(fleet, stop_time=stop, output_dir=tmp_path / "fleet",
+                            make_plots=False, log=lambda _m: None).columns
+    for i in range(2):
+        radius = RADIUS_M + RADIUS_STEP_M * i
+        alone = api.simulate(circle, stop_time=stop, output_dir=tmp_path / f"alone{i}",
+                             make_plots=False, log=lambda _m: None, overrides=[
+                                 f"guidance.path=circle(cx=0, cy=0, R={radius:g}, dir=ccw)"]
+                             ).columns
+        for name in ("vehicle.x", "vehicle.y", "guidance.y_e", "autopilot.tau_N"):
+            component, variable = name.split(".")
+            assert np.array_equal(together[f"{component}_{i}.{variable}"], alone[name]), name
+    # the two vehicles follow different circles: the copies are not one run twice
+    assert not np.array_equal(together["guidance_0.y_e"], together["guidance_1.y_e"])
