@@ -196,13 +196,17 @@ def host_command(name: str, archive: Path, case: str, stop_time: float, tmp: Pat
 
 def measured(command: list[str], env=None, cwd=None) -> dict:
     """Run a command; its wall time, peak memory and (if it printed one) its own JSON."""
-    started = time.perf_counter()
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               env=env, cwd=cwd, text=True)
-    _pid, status, usage = os.wait4(process.pid, 0)
-    wall = time.perf_counter() - started
-    process.returncode = os.waitstatus_to_exitcode(status)
-    out, err = process.stdout.read(), process.stderr.read()
+    # the output goes to files, not pipes: a host that prints its rows would fill a pipe and
+    # wait for a reader while this process waits for it (wait4, for its memory)
+    with tempfile.TemporaryFile("w+") as stdout, tempfile.TemporaryFile("w+") as stderr:
+        started = time.perf_counter()
+        process = subprocess.Popen(command, stdout=stdout, stderr=stderr, env=env, cwd=cwd)
+        _pid, status, usage = os.wait4(process.pid, 0)
+        wall = time.perf_counter() - started
+        process.returncode = os.waitstatus_to_exitcode(status)
+        stdout.seek(0)
+        stderr.seek(0)
+        out, err = stdout.read(), stderr.read()
     result = {"wall_s": wall, "peak_mib": usage.ru_maxrss / 1024, "ok": process.returncode == 0}
     for line in (out + "\n" + err).splitlines():   # its own timing, if it printed one
         if line.startswith("{"):
