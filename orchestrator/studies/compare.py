@@ -23,6 +23,7 @@ from ..core.scratch import scratch_folder
 from . import html_report, measures
 from .guidance_laws import law_codes, law_parameter
 from .run import DEFAULT_SETTLING_TIME, ensure_built, simulate
+from .tables import aligned_text, markdown_table
 from ..core.errors import (InitializationRefused, OrchestratorError, ParameterError, RunInterrupted,
                      SimulationError)
 
@@ -238,10 +239,7 @@ def header(report: dict) -> list[str]:
 
 def format_table(report: dict) -> str:
     """The comparison as aligned text for the terminal."""
-    rows = [header(report), *table_rows(report)]
-    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
-    return "\n".join("  " + "  ".join(cell.rjust(width) for cell, width in zip(row, widths))
-                     for row in rows)
+    return aligned_text([header(report), *table_rows(report)])
 
 
 def markdown(report: dict, figures: list[str]) -> str:
@@ -256,9 +254,7 @@ def markdown(report: dict, figures: list[str]) -> str:
              f"quadratic trend, is above "
              f"{measures.OSCILLATION_THRESHOLD_DEG_S:g} deg/s, a sustained oscillation (see "
              "`orchestrator stability`).", ""]
-    head = header(report)
-    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    lines += ["| " + " | ".join(row) + " |" for row in table_rows(report)]
+    lines += markdown_table(header(report), table_rows(report))
     for law, entry in report["laws"].items():
         if "error" in entry:
             lines += ["", f"**{law.upper()} failed:** {entry['error']}"]

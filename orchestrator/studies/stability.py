@@ -39,6 +39,7 @@ from ..core.run import experiment_settings, run_archive
 from ..core.scratch import scratch_folder
 from .mode_fit import fit_dominant_mode
 from .run import ensure_built
+from .tables import aligned_text, markdown_table
 
 DEFAULT_PERTURBATION = "vehicle.y0=1e-7"   # m: far below any nonlinearity of the loop
 DEFAULT_OBSERVED = "y_e"                   # the guidance's cross-track error [m]
@@ -346,10 +347,7 @@ def header(report: dict) -> list[str]:
 
 
 def format_table(report: dict) -> str:
-    rows = [header(report), *table_rows(report)]
-    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]) - 1)]
-    return "\n".join("  " + "  ".join(cell.rjust(width) for cell, width in zip(row, widths))
-                     + (f"  {row[-1]}" if row[-1] else "") for row in rows)
+    return aligned_text([header(report), *table_rows(report)], free_last=True)
 
 
 def markdown(report: dict, figure: str | None) -> str:
@@ -359,9 +357,7 @@ def markdown(report: dict, figure: str | None) -> str:
              f"{report['perturbation']}, observed `{report['observed']}`, fitted from "
              f"{report['fit_from_s']:g} s. Growth rate and period of the dominant mode of the "
              "difference of two runs (orchestrator/studies/stability.py).", ""]
-    head = header(report)
-    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    lines += ["| " + " | ".join(row) + " |" for row in table_rows(report)]
+    lines += markdown_table(header(report), table_rows(report))
     if figure:
         lines += ["", f"![stability map]({figure})"]
     return "\n".join(lines) + "\n"

@@ -3,6 +3,7 @@ import math
 
 from .paper import CASE_LAW, CASES, PAPER_MAE, PAPER_POOL_MAE
 from .plan import FAST_HEADING_GAINS, HEADING_WN_FAST
+from ..tables import markdown_table
 
 CASE_FIGURES = (("fig_trajectories.png", "Trajectories"),
                 ("fig_cross_track.png", "y_e over time, all cases"),
@@ -21,10 +22,7 @@ def _yes(flag) -> str:
 
 
 def _table(header, rows) -> list[str]:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(str(cell).replace("|", "\\|") for cell in row) + " |"
-              for row in rows]
-    return lines + [""]
+    return markdown_table(header, rows) + [""]
 
 
 def _figure(figures, name, caption) -> list[str]:
