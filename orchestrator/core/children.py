@@ -3,8 +3,12 @@ host) and their parents share: the child's environment, the lifeline that ends a
 parent is gone, and how a child's end is told."""
 import os
 import signal
+import subprocess
+import sys
 import threading
+from multiprocessing.connection import Connection
 from pathlib import Path
+from typing import NamedTuple
 
 # The exit status of a child whose parent went away (EX_SOFTWARE of sysexits.h).
 ORPHANED_EXIT = 70
@@ -18,6 +22,37 @@ def child_environment() -> dict:
     environment["PYTHONPATH"] = os.pathsep.join(
         [package_root] + [p for p in environment.get("PYTHONPATH", "").split(os.pathsep) if p])
     return environment
+
+
+class Child(NamedTuple):
+    """A started child: its process, the pipes to and from it, and the parent's end of its
+    lifeline (closing it ends the child, see end_child)."""
+    process: subprocess.Popen
+    requests: Connection
+    replies: Connection
+    lifeline: int
+
+
+def start_child(module: str, *arguments: str, new_session: bool = False) -> Child:
+    """Start `python -m module REQUESTS REPLIES LIFELINE *arguments` with the three pipe ends
+    it reads and writes (OSError if it cannot start; every descriptor is closed then)."""
+    requests_read, requests_write = os.pipe()
+    replies_read, replies_write = os.pipe()
+    lifeline_read, lifeline = os.pipe()
+    child_fds = (requests_read, replies_write, lifeline_read)
+    try:
+        process = subprocess.Popen([sys.executable, "-m", module, *map(str, child_fds),
+                                    *arguments], pass_fds=child_fds,
+                                   start_new_session=new_session, env=child_environment())
+    except OSError:
+        for fd in (requests_write, replies_read, lifeline):
+            os.close(fd)
+        raise
+    finally:
+        for fd in child_fds:
+            os.close(fd)
+    return Child(process, Connection(requests_write, readable=False),
+                 Connection(replies_read, writable=False), lifeline)
 
 
 def watch_lifeline(fd: int) -> None:
@@ -49,7 +84,6 @@ def end_child(process, lifeline_fd: int, wait_s: float = 5.0) -> int:
     """In the parent, after the child's last reply: let it end by itself (its exit hooks
     must not be cut short), then close the lifeline, which ends it if it is still there.
     Its exit status."""
-    import subprocess
     try:
         code = process.wait(timeout=wait_s)
     except subprocess.TimeoutExpired:

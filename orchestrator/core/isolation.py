@@ -14,15 +14,12 @@ is refused); or a list of component names. The cost is one round trip through a 
 component and step: the inputs set before a step travel with its doStep, and the outputs the
 master reads after it come back in the same reply.
 """
-import os
 import subprocess
-import sys
-from multiprocessing.connection import Connection
 from pathlib import Path
 from time import monotonic
 from typing import NamedTuple
 
-from .children import child_environment, end_child, how_it_ended
+from .children import end_child, how_it_ended, start_child
 from .errors import OrchestratorError, ParameterError, SimulationError
 from .fmi_versions import standard_of
 from .fmu import Batch, batches_of
@@ -117,23 +114,12 @@ class IsolatedFmu:
                       what="loading the FMU")
 
     def _start(self) -> None:
-        requests_read, requests_write = os.pipe()
-        replies_read, replies_write = os.pipe()
-        self._lifeline_read, self._lifeline = os.pipe()
-        child_fds = (requests_read, replies_write, self._lifeline_read)
-        try:
-            self.process = subprocess.Popen(
-                [sys.executable, "-m", "orchestrator.core.fmu_host", *map(str, child_fds)],
-                pass_fds=child_fds, start_new_session=True, env=child_environment())
+        try:   # a session of its own: a Ctrl-C at the terminal reaches only the master
+            child = start_child("orchestrator.core.fmu_host", new_session=True)
         except OSError as error:
-            for fd in (*child_fds, requests_write, replies_read, self._lifeline):
-                os.close(fd)
             raise SimulationError(f"cannot start the process of the isolated FMU: {error}",
                                   file=self.label, element=self.name) from None
-        for fd in child_fds:
-            os.close(fd)
-        self._requests = Connection(requests_write, readable=False)
-        self._replies = Connection(replies_read, writable=False)
+        self.process, self._requests, self._replies, self._lifeline = child
 
     # -- the protocol ----------------------------------------------------------------------
     def _request(self, operation: str, arguments: tuple, what: str, time=None):

@@ -21,16 +21,13 @@ import os
 import shutil
 import signal
 import struct
-import subprocess
-import sys
 import tempfile
 import time
-from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import NamedTuple
 
 from . import scratch
-from .children import child_environment, end_child, how_it_ended
+from .children import end_child, how_it_ended, start_child
 from .errors import (InitializationRefused, OrchestratorError, OutputError, ParameterError,
                      RunInterrupted, SimulationError, SspError)
 from .watchdog import POLL_S, expiry
@@ -188,29 +185,18 @@ class _Child:
     """The child process, its pipes and its call record."""
 
     def __init__(self, record_path: Path, ring_path: Path):
-        requests_read, requests_write = os.pipe()
-        replies_read, replies_write = os.pipe()
-        lifeline_read, self.lifeline = os.pipe()
-        fds = (requests_read, replies_write, lifeline_read)
         self.record = CallRecord(record_path, create=True)
         self.ring = RowRing(ring_path, create=True)
         # Signals wait until the child has its handlers (it unblocks them): one that came
         # while it imports would end it with a traceback, not stop it between steps.
         blocked = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
         try:
-            self.process = subprocess.Popen(
-                [sys.executable, "-m", "orchestrator.core.run_host", *map(str, fds),
-                 str(record_path), str(ring_path)], pass_fds=fds, env=child_environment())
+            child = start_child("orchestrator.core.run_host", str(record_path), str(ring_path))
         except OSError as error:
-            for fd in (requests_write, replies_read, self.lifeline):
-                os.close(fd)
             raise SimulationError(f"cannot start the run's process: {error}") from None
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
-            for fd in fds:
-                os.close(fd)
-        self.requests = Connection(requests_write, readable=False)
-        self.replies = Connection(replies_read, writable=False)
+        self.process, self.requests, self.replies, self.lifeline = child
 
     def end(self) -> int:
         """Close everything; the child ends at once if it is still there. Its exit status."""
