@@ -51,8 +51,10 @@ def test_a_second_run_into_a_folder_in_use_is_refused_and_the_first_is_untouched
         case.mkdir()
     output = tmp_path / "out"
     started = time.monotonic()
+    # long enough to be still running when the second starts (a 30 s circle now takes under
+    # a second, less than the second's own start-up)
     first = start(["simulate", circle, "-p", "case1", "-o", output, "--no-plots",
-                   "--stop-time", "30"], first_case)
+                   "--stop-time", "300"], first_case)
     while (last_time(output / "results.incomplete.csv") or 0.0) <= 0.0:
         assert first.poll() is None and time.monotonic() - started < 120
         time.sleep(0.02)
@@ -63,7 +65,7 @@ def test_a_second_run_into_a_folder_in_use_is_refused_and_the_first_is_untouched
     assert first_run.returncode == 0, first_run.text
     summary = json.loads((output / "summary.json").read_text())
     assert summary["parameter_set"] == "case1" and summary["complete"]
-    assert summary["simulated_time_s"] == 30.0
+    assert summary["simulated_time_s"] == 300.0
 
 
 def test_runs_that_differ_get_different_default_folders():
