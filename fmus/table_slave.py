@@ -236,7 +236,6 @@ class TableSlave(Fmi2Slave):
             self._fail(f"{self.instance_name}: at initialization: {problem}")
 
     def do_step(self, current_time, step_size):
-        when = f"t = {current_time + step_size:.9g} s"
         if self._model is None:
             self.log(f"{self.instance_name}: fmi2DoStep called before initialization",
                      Fmi2Status.error)
@@ -244,17 +243,23 @@ class TableSlave(Fmi2Slave):
         try:
             self._model.step(self._inputs, step_size)
         except (ValueError, ArithmeticError) as error:
-            self.log(f"{self.instance_name}: {when}: step failed: {error}", Fmi2Status.error)
+            self.log(f"{self.instance_name}: t = {current_time + step_size:.9g} s: step "
+                     f"failed: {error}", Fmi2Status.error)
             return False
         problem = self._non_finite()
         if problem:
-            self.log(f"{self.instance_name}: {when}: {problem}", Fmi2Status.error)
+            self.log(f"{self.instance_name}: t = {current_time + step_size:.9g} s: {problem}",
+                     Fmi2Status.error)
             return False
         return True
 
     def _non_finite(self):
-        """The first non-finite input or output, described, or None."""
-        for kind, values in (("input", self._inputs), ("output", self._model.outputs)):
+        """The first non-finite input or output, described, or None. A sum is NaN or
+        infinite if any term is, so one sum per dict clears the common case."""
+        inputs, outputs = self._inputs, self._model.outputs
+        if math.isfinite(sum(inputs.values())) and math.isfinite(sum(outputs.values())):
+            return None
+        for kind, values in (("input", inputs), ("output", outputs)):
             for name, value in values.items():
                 if not math.isfinite(value):
                     return f"{kind} {name} = {value} is not finite"

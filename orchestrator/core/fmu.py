@@ -5,9 +5,8 @@ Values are got and set in one batched call per FMU, type and step, through ctype
 prepared once. Every message the FMU logs is kept (with its status), so that a failure can be
 reported with the FMU's own words.
 """
-import math
-from time import monotonic
 from pathlib import Path
+from typing import NamedTuple
 
 from fmpy import extract
 from fmpy.fmi1 import FMICallException
@@ -30,7 +29,10 @@ class Batch:
         self.count = len(refs)
         self.ref_list = list(refs)   # plain ints, for a request to an isolated FMU
         self.refs = (standard.reference_type * self.count)(*refs)
-        self.values = (standard.value_types[vtype] * self.count)()
+        self.value_type = standard.value_types[vtype]
+        # the buffer; the master may give it another one of the same type and length (a
+        # view of its table of values) before the first call
+        self.values = (self.value_type * self.count)()
 
 
 def batches_of(variables: dict, names: list[str], standard=fmi_versions.Fmi2
@@ -96,23 +98,31 @@ class FmuInstance:
         text = " ".join(text.split())  # one line per message: pythonfmu's span several
         self.messages.append((STATUS_NAMES[status] if 0 <= status < 6 else str(status), text))
 
+    @property
+    def watchdog(self):
+        """The CallWatchdog or supervisor.CallRecord told of every FMI call, or None."""
+        return self._watchdog
+
+    @watchdog.setter
+    def watchdog(self, watchdog) -> None:
+        self._watchdog = watchdog
+        self._marker = NO_WATCHDOG if watchdog is None else watchdog
+        self._calls = {}   # fetch, send and do_step's calls, made for this watchdog
+
     def call(self, what: str, function, time: float | None = None):
         """Call the FMU; on Discard, Error or Fatal raise SimulationError with its messages."""
+        marker = self._marker
+        marker.begin(marker.call_id(what, self.name), time)
         try:
-            watchdog = self.watchdog
-            if watchdog is None:
-                return function()
-            watchdog.call = (what, self.name, time, monotonic())   # see core/watchdog.py
-            try:
-                return function()
-            finally:
-                watchdog.call = None
+            return function()
         except FMICallException as error:
             self.worst_status = max(self.worst_status, error.status)
             status = STATUS_NAMES[error.status] if 0 <= error.status < 6 else str(error.status)
             raise self.failure(f"{what} returned {status}", time) from None
         except OSError as error:  # a crash reported by ctypes (access violation)
             raise self.failure(f"{what} failed: {error}", time) from None
+        finally:
+            marker.end()
 
     def failure(self, text: str, time: float | None = None) -> SimulationError:
         """A SimulationError naming this component, the time and the FMU's own messages."""
@@ -143,31 +153,96 @@ class FmuInstance:
     def batches(self, names: list[str]) -> list[tuple[Batch, list[str]]]:
         return batches_of(self.variables, names, self.standard)
 
-    def _direct(self, name: str, time: float | None, *arguments) -> None:
-        """One FMI call through its ctypes function, its status checked as fmpy checks it.
-        fmpy's own wrapper adds a call-logging hook and two lookups to each call, and the
-        master makes about ten calls a step; an fmpy without its function table
-        (`_functions`) is called through its wrapper."""
+    def _plan(self, action: str, batch: Batch) -> "CallPlan":
+        """The call that gets or sets `batch`, its arguments made once. fmpy's own wrappers
+        add a call-logging hook and two lookups to each call, so the ctypes function is
+        called straight, its status checked as fmpy checks it; an fmpy without its function
+        table (`_functions`) is called through its wrapper."""
+        name = self.standard.function(action, batch.type)
+        return CallPlan(name, self._function(name),
+                        self.standard.values_arguments(self.slave, batch),
+                        self._marker.call_id(name, self.name))
+
+    def _function(self, name: str):
         function = getattr(self.slave, "_functions", {}).get(name)
-        if function is None:
-            wrapped = getattr(self.slave, name)
-            self.call(name, lambda: wrapped(*arguments), time)
-            return
-        status = self.call(name, lambda: function(*arguments), time)
-        if status > 1:   # above Warning (FMI 2.0 and 3.0), as fmpy raises
-            self.worst_status = max(self.worst_status, status)
-            text = STATUS_NAMES[status] if 0 <= status < 6 else str(status)
-            raise self.failure(f"{name} returned {text}", time)
+        if function is not None:
+            return function
+        wrapped = getattr(self.slave, name)
+
+        def through_fmpy(*arguments):   # fmpy raises FMICallException above Warning
+            wrapped(*arguments)
+            return 0
+        return through_fmpy
+
+    def _caller(self, plan: "CallPlan"):
+        """`call(time)`: the plan's call, the watchdog told, its status checked (the
+        master's calls of every step are such closures, made once)."""
+        function, arguments, call_id = plan.function, plan.arguments, plan.call_id
+        begin, end = self._marker.begin, self._marker.end
+
+        def call(time: float | None) -> None:
+            begin(call_id, time)
+            try:
+                status = function(*arguments)
+            except FMICallException as error:
+                status = error.status
+            except OSError as error:  # a crash reported by ctypes (access violation)
+                raise self.failure(f"{plan.name} failed: {error}", time) from None
+            finally:
+                end()
+            if status > 1:   # above Warning (FMI 2.0 and 3.0), as fmpy raises
+                self._refused(plan.name, status, time)
+        return call
+
+    def _refused(self, name: str, status: int, time: float | None):
+        self.worst_status = max(self.worst_status, status)
+        text = STATUS_NAMES[status] if 0 <= status < 6 else str(status)
+        raise self.failure(f"{name} returned {text}", time)
+
+    def getter(self, batch: Batch):
+        """`get(time)`: the batch's values into its buffer, `batch.values`."""
+        return self._caller(self._plan("Get", batch))
+
+    def setter(self, batch: Batch):
+        """`set(time)`: set the values the batch's buffer holds."""
+        return self._caller(self._plan("Set", batch))
+
+    def stepper(self):
+        """`step(time, step_size)`: fmi2DoStep (or fmi3DoStep), as do_step."""
+        if self.standard is not fmi_versions.Fmi2:
+            return self._step_through_fmpy
+        plan = CallPlan("fmi2DoStep", self._function("fmi2DoStep"),
+                        [self.slave.component, 0.0, 0.0, 1],
+                        self._marker.call_id("fmi2DoStep", self.name))
+        call, arguments = self._caller(plan), plan.arguments
+
+        def step(time: float, step_size: float) -> None:
+            arguments[1] = time
+            arguments[2] = step_size
+            call(time)
+        return step
+
+    def fetch(self, batch: Batch, time: float) -> None:
+        """Get the batch's values into its buffer (a `getter` kept is faster)."""
+        call = self._calls.get(("Get", batch))
+        if call is None:
+            call = self._calls[("Get", batch)] = self.getter(batch)
+        call(time)
+
+    def send(self, batch: Batch, time: float | None) -> None:
+        """Set the values the batch's buffer holds."""
+        call = self._calls.get(("Set", batch))
+        if call is None:
+            call = self._calls[("Set", batch)] = self.setter(batch)
+        call(time)
 
     def get(self, batch: Batch, time: float) -> list:
-        self._direct(self.standard.function("Get", batch.type), time,
-                     *self.standard.values_arguments(self.slave, batch))
+        self.fetch(batch, time)
         return batch.values[:]
 
-    def set(self, batch: Batch, values: list, time: float) -> None:
+    def set(self, batch: Batch, values: list, time: float | None) -> None:
         batch.values[:] = values
-        self._direct(self.standard.function("Set", batch.type), time,
-                     *self.standard.values_arguments(self.slave, batch))
+        self.send(batch, time)
 
     def set_start_value(self, name: str, value) -> None:
         """Set one parameter or input before initialization (any type, strings included)."""
@@ -189,21 +264,43 @@ class FmuInstance:
     def exit_initialization(self, time: float) -> None:
         self.call(f"{self.fmi}ExitInitializationMode", self.slave.exitInitializationMode, time)
 
-    def do_step(self, time: float, step: float) -> None:
-        if self.standard is fmi_versions.Fmi2:   # the call of every step: straight through
-            self._direct("fmi2DoStep", time, self.slave.component, time, step, 1)
-            return
+    def _step_through_fmpy(self, time: float, step: float) -> None:
         self.call(f"{self.fmi}DoStep", lambda: self.standard.do_step(self.slave, time, step),
                   time)
 
+    def do_step(self, time: float, step: float) -> None:
+        if self.standard is fmi_versions.Fmi2:
+            call = self._calls.get("DoStep")
+            if call is None:
+                call = self._calls["DoStep"] = self.stepper()
+            call(time, step)
+            return
+        self._step_through_fmpy(time, step)
 
-def first_non_finite(names: list[str], values: list) -> str | None:
-    """The name of the first non-finite value, or None. A sum is NaN or infinite if any term
-    is, so one sum clears the common case; only then (or if finite values overflow the sum)
-    is each value looked at."""
-    if math.isfinite(sum(values)):
+
+class CallPlan(NamedTuple):
+    """One FMI call the master repeats: its name, its ctypes function, its arguments (the
+    batch's arrays, made once) and its name for the watchdog."""
+    name: str
+    function: object
+    arguments: object   # a tuple, or a list whose times the stepper fills in
+    call_id: object
+
+
+class _NoWatchdog:
+    """What an FMU's calls tell when no watchdog watches them: nothing."""
+
+    @staticmethod
+    def call_id(_what: str, _component: str) -> None:
         return None
-    for name, value in zip(names, values):
-        if isinstance(value, float) and not math.isfinite(value):
-            return name
-    return None
+
+    @staticmethod
+    def begin(_call_id, _time_s) -> None:
+        return None
+
+    @staticmethod
+    def end() -> None:
+        return None
+
+
+NO_WATCHDOG = _NoWatchdog()

@@ -25,7 +25,7 @@ class Host:
     def batch(self, vtype: str, refs: list[int]) -> Batch:
         key = (vtype, tuple(refs))
         if key not in self._batches:
-            self._batches[key] = Batch(vtype, refs)
+            self._batches[key] = Batch(vtype, refs, self.fmu.standard)
         return self._batches[key]
 
     def open(self, name, fmu_path, unzip_root, label):

@@ -172,11 +172,26 @@ class IsolatedFmu:
                       time=time)
 
     def set(self, batch: Batch, values: list, time: float) -> None:
+        batch.values[:] = values
+        self.send(batch, time)
+
+    def send(self, batch: Batch, time: float) -> None:
         """Kept until the next request: the inputs travel with the doStep (or get) after."""
-        for i, value in enumerate(values):
-            batch.values[i] = value
-        self._pending.append((batch.type, batch.ref_list, list(values)))
+        self._pending.append((batch.type, batch.ref_list, batch.values[:]))
         self._stepped.clear()
+
+    def fetch(self, batch: Batch, time: float) -> None:
+        self.get(batch, time)
+
+    # the master's calls of every step, as core/fmu.FmuInstance makes them
+    def getter(self, batch: Batch):
+        return lambda time: self.get(batch, time)
+
+    def setter(self, batch: Batch):
+        return lambda time: self.send(batch, time)
+
+    def stepper(self):
+        return self.do_step
 
     def get(self, batch: Batch, time: float) -> list:
         self._read_after_step[id(batch)] = batch

@@ -27,13 +27,16 @@ from functools import cached_property
 from pathlib import Path
 from typing import NamedTuple
 
+import numpy as np
+
 from .errors import InitializationRefused, ParameterError, RunInterrupted, SimulationError
-from .fmu import Batch, FmuInstance, first_non_finite
+from .fmu import Batch, FmuInstance
 from .isolation import IsolatedFmu
 from .modeldescription import variable_unit
 from .parameters import coerce_value
 from .scratch import scratch_folder
 from .system import ParameterValue, System
+from .value_table import ValueTable
 
 
 class StopRequest:
@@ -133,7 +136,8 @@ class InputBatch(NamedTuple):
 
 
 class _Wiring:
-    """For one component: what it reads (inputs from sources) and what it offers (outputs)."""
+    """For one component: what it reads (inputs from sources) and what it offers (outputs),
+    as batches bound to the run's ValueTable (`bind`)."""
 
     def __init__(self, instance: FmuInstance, system: System, name: str):
         self.instance = instance
@@ -141,33 +145,58 @@ class _Wiring:
                       if v.causality == "output" and v.type in ("Real", "Integer", "Boolean")]
         self.output_names = md_outputs
         self.output_batches = instance.batches(md_outputs)
-        self.outputs: dict[str, object] = {}
         links = {c.end_connector: (c.start_component, c.start_connector)
                  for c in system.connections if c.end_component == name}
         self.input_batches = [InputBatch(batch, [links[n] for n in names], names)
                               for batch, names in instance.batches(list(links))]
+        self.table: ValueTable | None = None
+        self._gets: list = []   # (Outputs, get(time)) of each output batch
+        self._sets: list = []   # (Inputs, set(time)) of each input batch
+        self.step = instance.do_step
+
+    def bind(self, table: ValueTable, name: str) -> None:
+        """Bind to the run's table, and make the calls of every step (after instantiation)."""
+        self.table = table
+        self._gets = [(o, self.instance.getter(o.batch)) for o in table.outputs(name)]
+        self._sets = [(i, self.instance.setter(i.batch)) for i in table.inputs(name)]
+        self.step = self.instance.stepper()
 
     def read_outputs(self, time):
-        for batch, names in self.output_batches:
-            values = self.instance.get(batch, time)
-            bad = first_non_finite(names, values)
+        table = self.table
+        for outputs, get in self._gets:
+            get(time)
+            bad = table.stored(outputs)
             if bad is not None:
-                raise SimulationError(
-                    f"at t = {time:.9g} s: output {bad} is not finite "
-                    f"({values[names.index(bad)]})", file=self.instance.label,
-                    element=f"{self.instance.name}.{bad}")
-            self.outputs.update(zip(names, values))
+                self._not_finite(outputs, bad, time)
 
-    def write_inputs(self, wirings, time, track_changes=False) -> bool:
+    def _not_finite(self, outputs, bad: str, time: float):
+        value = outputs.reals[outputs.names.index(bad)]
+        raise SimulationError(f"at t = {time:.9g} s: output {bad} is not finite ({value})",
+                              file=self.instance.label, element=f"{self.instance.name}.{bad}")
+
+    def write_inputs(self, time, track_changes=False) -> bool:
         """Set the inputs from the sources' current outputs. With `track_changes` (the
         initialization passes), True if any value changed; stepping needs no comparison."""
         changed = False
-        for inputs in self.input_batches:
-            values = [wirings[c].outputs[v] for c, v in inputs.sources]
-            if track_changes and values != list(inputs.batch.values):
+        gather = self.table.gather
+        for inputs, set_inputs in self._sets:
+            before = inputs.target.copy() if track_changes else None
+            gather(inputs)
+            if track_changes and not np.array_equal(before, inputs.target):
                 changed = True
-            self.instance.set(inputs.batch, values, time)
+            set_inputs(time)
         return changed
+
+
+def value_table(order: list[str], wirings: dict[str, _Wiring]) -> ValueTable:
+    """The run's table of values, every wiring bound to it."""
+    table = ValueTable(_column_variables(order, wirings),
+                       {n: wirings[n].output_batches for n in order},
+                       {n: [(i.batch, i.names, i.sources) for i in wirings[n].input_batches]
+                        for n in order})
+    for name in order:
+        wirings[name].bind(table, name)
+    return table
 
 
 class JacobiStep:
@@ -179,11 +208,11 @@ class JacobiStep:
     @staticmethod
     def step(order: list[str], wirings: dict[str, _Wiring], t: float, t_next: float) -> None:
         for name in order:
-            wirings[name].instance.do_step(t, t_next - t)
+            wirings[name].step(t, t_next - t)
         for name in order:
             wirings[name].read_outputs(t_next)
         for name in order:
-            wirings[name].write_inputs(wirings, t_next)
+            wirings[name].write_inputs(t_next)
 
 
 class GaussSeidelStep:
@@ -195,9 +224,10 @@ class GaussSeidelStep:
     @staticmethod
     def step(order: list[str], wirings: dict[str, _Wiring], t: float, t_next: float) -> None:
         for name in order:
-            wirings[name].write_inputs(wirings, t)
-            wirings[name].instance.do_step(t, t_next - t)
-            wirings[name].read_outputs(t_next)
+            wiring = wirings[name]
+            wiring.write_inputs(t)
+            wiring.step(t, t_next - t)
+            wiring.read_outputs(t_next)
 
 
 # The master's algorithms: one step strategy each, `step(order, wirings, t, t_next)` on the
@@ -211,7 +241,9 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
         progress=None, stop_request: StopRequest | None = None, watchdog=None,
         isolated=()) -> int:
     """Simulate; write a row to `writer` at each communication point it asks for
-    (`writer.due(k)`, a results.Recorder; a writer without `due` gets every point). Returns
+    (`writer.due(k)`, a results.Recorder; a writer without `due` gets every point): the run's
+    table of values (core/value_table.py), a float64 array valid during the call only, after
+    `writer.start(columns, units, kinds)`. Returns
     the steps done; `progress(steps_done, total_steps, time_s)` is called after each step.
     The components named in `isolated` run in processes of their own (core/isolation.py).
 
@@ -232,7 +264,8 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
                 instances[name].watchdog = watchdog
                 instances[name].instantiate()
             wirings = {n: _Wiring(instances[n], system, n) for n in order}
-            writer.start(columns(order, wirings), units(order, wirings))
+            table = value_table(order, wirings)
+            writer.start(columns(order, wirings), units(order, wirings), table.kinds())
             due = getattr(writer, "due", None) or (lambda _step: True)
             try:
                 _initialize(order, instances, wirings, values, settings)
@@ -240,7 +273,7 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
                 raise InitializationRefused(
                     f"refused at initialization, before any step: {error.message}",
                     file=error.file, element=error.element) from None
-            writer.row(settings.time(0), row(order, wirings))
+            writer.row(settings.time(0), table.values)
             total = settings.step_count()
             strategy = STEP_STRATEGIES[settings.algorithm]
             for k in range(total):
@@ -248,7 +281,7 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
                 strategy.step(order, wirings, t, t_next)
                 steps_done = k + 1
                 if due(steps_done):
-                    writer.row(t_next, row(order, wirings))
+                    writer.row(t_next, table.values)
                 if progress is not None:
                     progress(steps_done, total, t_next)
                 if stop_request is not None and stop_request.signal_name:
@@ -278,7 +311,7 @@ def _initialize(order, instances, wirings, values, settings) -> None:
     for _pass in range(len(order) + 1):
         changed = False
         for name in order:
-            changed |= wirings[name].write_inputs(wirings, t0, track_changes=True)
+            changed |= wirings[name].write_inputs(t0, track_changes=True)
             wirings[name].read_outputs(t0)
         if not changed and _pass > 0:
             break
@@ -307,11 +340,3 @@ def units(order, wirings) -> list[str | None]:
     """The unit of each result column (modelDescription; None for none or a non-Real)."""
     variables = [wirings[c].instance.variables[n] for c, n in _column_variables(order, wirings)]
     return [variable_unit(v) if v.type == "Real" else None for v in variables]
-
-
-def row(order, wirings) -> list:
-    values = [wirings[c].outputs[n] for c in order for n in wirings[c].output_names]
-    for c in order:
-        for inputs in wirings[c].input_batches:
-            values += list(inputs.batch.values)
-    return values

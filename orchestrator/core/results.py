@@ -46,10 +46,15 @@ _READ_CHUNK_ROWS = 4096  # rows converted at a time by read_csv
 _COUNT_CHUNK_BYTES = 1 << 20
 
 
+LINE_END = "\r\n"   # the csv module's, as the header is written
+
+
 class CsvWriter:
-    """Writes rows as they come; flushes at most every `flush_seconds` of wall time. The
+    """Writes rows in blocks, at the latest every `flush_seconds` of wall time. The
     previous run's results, summary and `stale_files` (what else the caller writes there,
     e.g. plots) are removed first: a folder never holds the files of two runs."""
+
+    BLOCK_ROWS = 512
 
     def __init__(self, folder: Path, flush_seconds: float = 1.0, stale_files=()):
         self.folder = Path(folder)
@@ -72,8 +77,10 @@ class CsvWriter:
         self._flush_seconds = flush_seconds
         self._last_flush = clock.monotonic()
         self._write_failed = False
+        self._lines: list[str] = []   # rows not yet written
+        self._typed: list[tuple[int, type]] = []   # the columns that are not float
         self.rows = 0
-        self.last_time = None   # [s] of the last row written
+        self.last_time = None   # [s] of the last row given
         self.columns: list[str] = []
 
     def _error(self, what: str, error: OSError) -> OutputError:
@@ -81,10 +88,13 @@ class CsvWriter:
         return OutputError(f"{what}: {reason}", file=self.folder, element="output folder",
                            value=getattr(error, "filename", None) or str(self.folder))
 
-    def start(self, columns: list[str], units: list[str | None] | None = None) -> None:
+    def start(self, columns: list[str], units: list[str | None] | None = None,
+              kinds: list[type] | None = None) -> None:
         """Write the header: time, then each column headed `name [unit]` (name alone when it
-        has no unit)."""
+        has no unit). `kinds`: Python's type of each column's values (float if not given),
+        as they are written: rows may come as float64 arrays (core/value_table.py)."""
         self.columns = ["time", *columns]
+        self._typed = [(i, kind) for i, kind in enumerate(kinds or ()) if kind is not float]
         units = [None] * len(columns) if units is None else units
         header = ["time [s]", *(header_cell(name, unit) for name, unit in zip(columns, units))]
         try:
@@ -95,25 +105,46 @@ class CsvWriter:
             self._write_failed = True
             raise self._error(f"cannot write {self.path.name}", error) from None
 
-    def row(self, time: float, values: list) -> None:
+    def row(self, time: float, values) -> None:
+        """One row: a list of Python numbers, or a float64 array (typed by `kinds`)."""
+        # A row is text at once (so a value's repr is final) but written in blocks: one
+        # write per BLOCK_ROWS rows or flush interval, not one through the csv module per
+        # row. repr of a number never needs the csv module's quoting, so the text is the same.
+        if isinstance(values, np.ndarray):
+            values = values.tolist()
+        elif self._typed:
+            values = list(values)
+        for column, kind in self._typed:
+            values[column] = kind(values[column])
+        self._lines.append(",".join([repr(time), *map(repr, values)]))
+        self.rows += 1
+        self.last_time = time
+        if len(self._lines) >= self.BLOCK_ROWS or \
+                clock.monotonic() - self._last_flush > self._flush_seconds:
+            self._write_lines()
+
+    def _write_lines(self) -> None:
+        lines, self._lines = self._lines, []
         try:
-            self._csv.writerow([repr(time), *map(repr, values)])
-            self.rows += 1
-            self.last_time = time
-            now = clock.monotonic()
-            if now - self._last_flush > self._flush_seconds:
-                self._file.flush()
-                self._last_flush = now
+            self._file.write(LINE_END.join(lines) + LINE_END)
+            self._file.flush()
+            self._last_flush = clock.monotonic()
         except OSError as error:
             self._write_failed = True
-            raise self._error(f"cannot write {self.path.name} after {self.rows} rows",
-                              error) from None
+            raise self._error(f"cannot write {self.path.name} after "
+                              f"{self.rows - len(lines)} rows", error) from None
 
     def close(self, complete: bool) -> Path | None:
         """Close the file; rename it to results.csv if the run is complete and every row was
         written. Never raises for a file whose writing already failed."""
         if self._file is None:
             return None
+        unwritten = None   # the rows still in memory could not be written
+        if self._lines and not self._write_failed:
+            try:
+                self._write_lines()
+            except OutputError as error:
+                unwritten = error
         file, self._file = self._file, None
         try:
             file.close()
@@ -121,6 +152,8 @@ class CsvWriter:
             if not self._write_failed:
                 self._write_failed = True
                 raise self._error(f"cannot write {self.path.name}", error) from None
+        if unwritten is not None and complete:   # else the run's own failure is the news
+            raise unwritten
         if complete and not self._write_failed:
             final = self.folder / COMPLETE_NAME
             try:
@@ -159,11 +192,12 @@ class MemoryTable:
         self.path = None
         self._blocks: list[np.ndarray] = []
 
-    def start(self, columns: list[str], units: list[str | None] | None = None) -> None:
+    def start(self, columns: list[str], units: list[str | None] | None = None,
+              _kinds=None) -> None:
         self.columns = ["time", *columns]
         self.units = ["s", *(units or [None] * len(columns))]
 
-    def row(self, time: float, values: list) -> None:
+    def row(self, time: float, values) -> None:
         filled = self.rows % self.BLOCK_ROWS
         if filled == 0:
             self._blocks.append(np.empty((self.BLOCK_ROWS, len(self.columns))))
@@ -243,21 +277,24 @@ class Recorder:
         self.columns: list[str] = []
         self.units: list[str | None] = []
 
-    def start(self, columns: list[str], units: list[str | None] | None = None) -> None:
+    def start(self, columns: list[str], units: list[str | None] | None = None,
+              kinds: list[type] | None = None) -> None:
         units = [None] * len(columns) if units is None else units
+        kinds = [float] * len(columns) if kinds is None else kinds
         indices = self.recording.selected(columns)
-        self._indices = None if len(indices) == len(columns) else indices
+        self._indices = None if len(indices) == len(columns) else np.array(indices, dtype=int)
         self.columns = ["time", *(columns[i] for i in indices)]
         self.units = ["s", *(units[i] for i in indices)]
-        self.sink.start(self.columns[1:], self.units[1:])
+        self.sink.start(self.columns[1:], self.units[1:], [kinds[i] for i in indices])
 
     def due(self, step: int) -> bool:
         """Whether the row after `step` steps is recorded (step 0: the start)."""
         return step % self._stride == 0 or step == self._total
 
-    def row(self, time: float, values: list) -> None:
+    def row(self, time: float, values) -> None:
+        """A row of every column (a list, or the master's float64 array)."""
         if self._indices is not None:
-            values = [values[i] for i in self._indices]
+            values = np.asarray(values)[self._indices]
         self.sink.row(time, values)
 
     def close(self, complete: bool):

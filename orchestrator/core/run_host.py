@@ -37,30 +37,23 @@ class _Progress:
 
 
 class RowPipe:
-    """The sink of this process's results.Recorder: each row goes, as binary numbers, into
+    """The sink of this process's results.Recorder: each row goes, as float64 numbers, into
     the supervisor's ring (supervisor.RowRing), which takes, formats and writes the rows while
     this process computes on; a row written there survives a crash of this process."""
 
     def __init__(self, replies: Connection, ring: RowRing):
         self.replies = replies
         self.ring = ring
-        self._started = False
         self.rows = 0
         self.last_time = None
         self.path = None
 
-    def start(self, columns: list[str], units=None) -> None:
-        self.replies.send(("start", columns, units))
+    def start(self, columns: list[str], units=None, kinds=None) -> None:
+        self.ring.set_width(1 + len(columns))
+        self.replies.send(("start", columns, units, kinds))
 
     def row(self, time_s: float, values) -> None:
-        if not self._started:   # the types of the first row are those of every row
-            codes = "".join("d" if isinstance(v, float) else "?" if isinstance(v, bool)
-                            else "q" for v in values)
-            layout = f"<d{codes}"
-            self.ring.set_layout(layout)
-            self.replies.send(("format", layout))
-            self._started = True
-        self.ring.put((time_s, *values))
+        self.ring.put(time_s, values)
         self.rows += 1
         self.last_time = time_s
 

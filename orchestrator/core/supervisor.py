@@ -20,11 +20,12 @@ import mmap
 import os
 import shutil
 import signal
-import struct
 import tempfile
 import time
 from pathlib import Path
 from typing import NamedTuple
+
+import numpy as np
 
 from . import scratch
 from .children import end_child, how_it_ended, start_child
@@ -45,88 +46,105 @@ ERROR_CLASSES = {cls.__name__: cls for cls in (
 
 
 class CallRecord:
-    """The FMI call under way, (what, component, simulated time, wall start) or None, in a
-    mapped file: set by the child at every call as `watchdog.call` is (core/fmu.py), read by
-    the supervisor at any moment, even after the child died. Strings are stored once each, in
-    a table after the header, and referred to by number. A sequence number, odd while the
-    child writes, lets the reader tell a record being written from a whole one."""
+    """The FMI call under way, (what, component, simulated time, start) or None, in a mapped
+    file: told by the child of every call as core/watchdog.CallWatchdog is (`call_id` once
+    per kind of call, then `begin` and `end`; core/fmu.py), read by the supervisor at any
+    moment, even after the child died.
 
-    _SEQUENCE_BYTES = 8   # a native 8-byte integer, read and written whole (see RowRing)
-    _BODY = struct.Struct("<BxxxiiIdd")   # active, what, component, table bytes, time, start
-    _TABLE = _SEQUENCE_BYTES + _BODY.size
+    Four native 8-byte numbers, each read and written whole, then a table of the calls'
+    names ("what<TAB>component" lines, numbered in order): a count of calls begun and ended,
+    odd while a call is under way; the number of that call; its simulated time; the table's
+    length. `begin` writes the call and its time, then the count: the reader takes them as
+    a whole when the count is the same before and after. A call costs the child four
+    stores and no clock: the start of a call is when the reader first saw its count (it
+    looks every POLL_S, so a call's duration is known to within that)."""
+
+    _HEADER = 32
 
     def __init__(self, path: Path, create: bool = False):
         with open(path, "w+b" if create else "r+b") as file:
             if create:
                 file.truncate(RECORD_BYTES)
             self._map = mmap.mmap(file.fileno(), RECORD_BYTES)
-        self._sequence_view = memoryview(self._map)[:self._SEQUENCE_BYTES].cast("Q")
-        self._ids: dict[str, int] = {}
-        self._used = 0
-        self._sequence = 0
+        header = memoryview(self._map)[:self._HEADER]
+        self._count_view = header[0:8].cast("Q")
+        self._call_view = header[8:16].cast("q")
+        self._time_view = header[16:24].cast("d")
+        self._used_view = header[24:32].cast("Q")
+        self._calls: dict[tuple[str, str], int] = {}
+        self._count = 0
+        self._seen = (None, 0.0)   # the reader's: a count, and when it first saw it
 
-    def _id(self, text: str) -> int:
-        number = self._ids.get(text)
+    # -- the child's side ------------------------------------------------------------------
+    def call_id(self, what: str, component: str) -> int:
+        number = self._calls.get((what, component))
         if number is None:
-            data = text.encode("utf-8", "replace").replace(b"\n", b" ") + b"\n"
-            start = self._TABLE + self._used
+            line = "\t".join(" ".join(text.split()) for text in (what, component)) + "\n"
+            data = line.encode("utf-8", "replace")
+            start = self._HEADER + self._used_view[0]
             if start + len(data) > RECORD_BYTES:
                 return -1   # the table is full: named "?"
             self._map[start:start + len(data)] = data
-            self._used += len(data)
-            number = self._ids[text] = len(self._ids)
+            self._used_view[0] += len(data)
+            number = self._calls[(what, component)] = len(self._calls)
         return number
 
-    def read(self, whole_only: bool = True):
-        """The call under way, or None; with `whole_only`, also None when no whole record
-        could be read (the child is writing it)."""
-        for _attempt in range(64):
-            before = self._sequence_view[0]
-            body = self._BODY.unpack_from(self._map, self._SEQUENCE_BYTES)
-            if before % 2 == 0 and self._sequence_view[0] == before:
-                break
-        else:
-            if whole_only:
-                return None
-        active, what, component, used, time_s, started = body
-        if not active:
-            return None
-        table = bytes(self._map[self._TABLE:self._TABLE + min(used, RECORD_BYTES)])
-        names = table.decode("utf-8", "replace").split("\n")
+    def begin(self, call_id: int, time_s: float | None) -> None:
+        self._call_view[0] = call_id
+        self._time_view[0] = math.nan if time_s is None else time_s
+        self._count += 1 + (self._count & 1)   # the next odd count: a call under way
+        self._count_view[0] = self._count
 
-        def name(number):
-            return names[number] if 0 <= number < len(names) - 1 else "?"
-        return name(what), name(component), None if math.isnan(time_s) else time_s, started
+    def end(self) -> None:
+        self._count += self._count & 1         # even: no call (once, however often told)
+        self._count_view[0] = self._count
 
     @property
     def call(self):
         return self.read()
 
     @call.setter
-    def call(self, value) -> None:
+    def call(self, value) -> None:   # as CallWatchdog.call is set (core/isolation.py)
         if value is None:
-            body = (0, -1, -1, self._used, math.nan, 0.0)
+            self.end()
         else:
-            what, component, time_s, started = value
-            body = (1, self._id(what), self._id(component), self._used,
-                    math.nan if time_s is None else time_s, started)
-        self._sequence += 1
-        self._sequence_view[0] = self._sequence   # odd: being written
-        self._BODY.pack_into(self._map, self._SEQUENCE_BYTES, *body)
-        self._sequence += 1
-        self._sequence_view[0] = self._sequence
+            self.begin(self.call_id(value[0], value[1]), value[2])
+
+    # -- the supervisor's side -------------------------------------------------------------
+    def read(self, whole_only: bool = True):
+        """The call under way, or None; with `whole_only`, also None when no whole record
+        could be read (the child is writing it)."""
+        for _attempt in range(64):
+            count = self._count_view[0]
+            number, time_s, used = self._call_view[0], self._time_view[0], self._used_view[0]
+            if self._count_view[0] == count:
+                break
+        else:
+            if whole_only:
+                return None
+        if count % 2 == 0:
+            return None
+        if self._seen[0] != count:
+            self._seen = (count, time.monotonic())
+        table = bytes(self._map[self._HEADER:self._HEADER + min(used, RECORD_BYTES)])
+        lines = table.decode("utf-8", "replace").split("\n")
+        names = lines[number].split("\t") if 0 <= number < len(lines) - 1 else []
+        what, component = names if len(names) == 2 else ("?", "?")
+        return what, component, None if math.isnan(time_s) else time_s, self._seen[1]
 
     def close(self) -> None:
-        self._sequence_view.release()
+        for view in (self._count_view, self._call_view, self._time_view, self._used_view):
+            view.release()
         self._map.close()
 
 
 class RowRing:
-    """The run's rows, of one fixed binary layout, in a ring in a mapped file: written by the
-    child with no system call per row, taken by the supervisor whenever it looks (and once
-    more after the child ended, however it ended). One writer, one reader: the writer
-    publishes a row by advancing the count of rows written after writing it, and waits while
-    the ring is full; the reader frees room by advancing the count of rows read."""
+    """The run's rows, each `width` float64 numbers (time first; integers and booleans are
+    exact as float64), in a ring in a mapped file: written by the child with no system call
+    per row, taken by the supervisor whenever it looks (and once more after the child ended,
+    however it ended). One writer, one reader: the writer publishes a row by advancing the
+    count of rows written after writing it, and waits while the ring is full; the reader
+    frees room by advancing the count of rows read."""
 
     _COUNTS_BYTES = 16   # rows written, rows read: two native 8-byte integers
 
@@ -139,38 +157,39 @@ class RowRing:
         # view; struct's little-endian packing writes byte by byte, and the other process
         # could read half a count).
         self._counts = memoryview(self._map)[:self._COUNTS_BYTES].cast("Q")
-        self._row = None
+        self._rows = None    # the ring's rows, an array over the map
         self._capacity = 0
         self._written = 0    # the writer's own count
         self._room_seen = 0  # the writer's last look at the reader's count
 
-    def set_layout(self, layout: str) -> None:
-        self._row = struct.Struct(layout)
-        self._capacity = (RING_BYTES - self._COUNTS_BYTES) // self._row.size
+    def set_width(self, width: int) -> None:
+        self._capacity = (RING_BYTES - self._COUNTS_BYTES) // (8 * width)
+        self._rows = np.ndarray((self._capacity, width), dtype=np.float64, buffer=self._map,
+                                offset=self._COUNTS_BYTES)
 
-    def _offset(self, index: int) -> int:
-        return self._COUNTS_BYTES + (index % self._capacity) * self._row.size
-
-    def put(self, values) -> None:
-        """Write one row (the writer's side)."""
+    def put(self, time_s: float, values) -> None:
+        """Write one row: the time, then `values` (the writer's side)."""
         while self._written - self._room_seen >= self._capacity:
             self._room_seen = self._counts[1]
             if self._written - self._room_seen >= self._capacity:
                 time.sleep(0.001)   # the reader is behind: wait for room
-        self._row.pack_into(self._map, self._offset(self._written), *values)
+        row = self._rows[self._written % self._capacity]
+        row[0] = time_s
+        row[1:] = values
         self._written += 1
         self._counts[0] = self._written   # published once the row is whole
 
-    def take(self) -> list[tuple]:
+    def take(self) -> list[list[float]]:
         """Every row written since the last take (the reader's side)."""
-        if self._row is None:
+        if self._rows is None:
             return []
         written, read = self._counts[0], self._counts[1]
-        rows = [self._row.unpack_from(self._map, self._offset(i)) for i in range(read, written)]
+        rows = self._rows[np.arange(read, written) % self._capacity].tolist()
         self._counts[1] = written   # the reader writes only its own count
         return rows
 
     def close(self) -> None:
+        self._rows = None   # the map cannot close while an array uses it
         self._counts.release()
         self._map.close()
 
@@ -254,7 +273,7 @@ def _failure_of(reply) -> OrchestratorError | None:
 
 
 class _Rows:
-    """The child's messages (start, format, progress, done) and its rows (in the ring),
+    """The child's messages (start, progress, done) and its rows (in the ring),
     written to the sink here."""
 
     def __init__(self, ring: RowRing, sink, progress):
@@ -266,9 +285,9 @@ class _Rows:
         """Handle one message; the child's last reply ("done", ...) when it is one."""
         kind = message[0]
         if kind == "start":
-            self.sink.start(*message[1:])
-        elif kind == "format":
-            self.ring.set_layout(message[1])
+            columns, units, kinds = message[1:]
+            self.ring.set_width(1 + len(columns))
+            self.sink.start(columns, units, kinds)
         elif kind == "progress":
             self.drain()
             if self.progress is not None:

@@ -1,8 +1,8 @@
 """A watchdog for FMU calls that do not return: an FMU that hangs (or busy-loops) inside a call
 cannot be interrupted from Python, and would otherwise ignore Ctrl-C and SIGTERM for ever.
 
-Each FMI call sets `call` (what, component, simulated time, wall start; core/fmu.py) while it
-runs; a thread checks every `POLL_S`. When one call has
+Each FMI call sets `call` (what, component, simulated time, wall start; core/fmu.py, through
+`begin` and `end`) while it runs; a thread checks every `POLL_S`. When one call has
 lasted longer than the step timeout, or a stop was asked (a signal) and the call has not
 returned `SIGNAL_GRACE_S` later, the watchdog ends the run from its own thread: the main thread
 is then inside the FMU, not in the master's code, so the results file can be closed under its
@@ -32,6 +32,18 @@ class CallWatchdog:
 
     def close(self) -> None:
         self._stopped.set()
+
+    # What core/fmu.py tells of each call: `call_id` once per kind of call, then `begin`
+    # and `end` around every call (the cheapest way that still names the call).
+    @staticmethod
+    def call_id(what: str, component: str) -> tuple[str, str]:
+        return what, component
+
+    def begin(self, call_id: tuple[str, str], time_s: float | None) -> None:
+        self.call = (call_id[0], call_id[1], time_s, time.monotonic())
+
+    def end(self) -> None:
+        self.call = None
 
     def _watch(self) -> None:
         while not self._stopped.wait(POLL_S):

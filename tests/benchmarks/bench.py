@@ -1,6 +1,7 @@
 """The benchmark: how fast the circle runs, by whom, what the master costs, and fleets.
 
     python tests/benchmarks/bench.py [--stop-time 150] [--repeats 3] [--json FILE] [--quick]
+                                     [--scaling]
 
 Every contender runs the same system (the circle, the recommended `ielos` set and the paper's
 `case6`; h = 0.01 s) in a process of its own, started afresh each time; the contenders take
@@ -18,9 +19,11 @@ when it started the child); and both times as ratios to the plain models of the 
   native       the orchestrator on circle_native (the C guidance and C plant);
   libcosim, ecos, omsimulator   the same archive in libcosimpy, ecospy and OMSimulator's
                command line (libpython preloaded, its result file on), where installed.
-Then a breakdown of one in-process run's time (inside each FMU's calls, in result writing, in
-the master's own code) and the fleets: N AUHs in one system (tests/benchmarks/fleet.py), cost
-per vehicle and step for N = 1, 2, 4, 8, 16.
+Then a breakdown of the stepping's time (inside each FMU's calls, in result writing, in the
+master's own code), as the run's child process does it and in one process; the fleets: N
+AUHs in one system (tests/benchmarks/fleet.py), cost per vehicle and step for N = 1, 2, 4, 8,
+16; with --scaling, the default run for 10^4 and 10^6 steps (a row a simulated second): cost
+per step and peak memory against run length.
 
 Not a test: the figures depend on the machine and on what else it runs (the load average is
 printed with them). --quick is the short form CI runs so that the benchmark keeps working.
@@ -42,6 +45,8 @@ RUNNERS = ROOT / "tests" / "orchestrator"
 STEP_S = 0.01
 SETS = ("ielos", "case6")
 FLEET_SIZES = (1, 2, 4, 8, 16)
+SCALING_STEPS = (10 ** 4, 10 ** 6)   # the issue's two run lengths
+SCALING_OUTPUT_INTERVAL_S = 1.0      # a row a simulated second: memory, not the disk
 OMSIMULATOR = Path(os.environ.get("OMSIMULATOR", ROOT.parent / "shared" / "tools" / "omsimulator"))
 
 
@@ -111,51 +116,117 @@ class StepClock:
 
 
 def orchestrator_run(archive: str, case: str, stop_time: float, algorithm="gauss-seidel",
-                     isolate="auto", supervise=True) -> dict:
+                     isolate="auto", supervise=True, output_interval=None) -> dict:
     from orchestrator import api
     clock = StepClock()
     with tempfile.TemporaryDirectory() as out:
         started = time.perf_counter()
         api.simulate(archive, case, stop_time=stop_time, algorithm=algorithm, output_dir=out,
                      make_plots=False, log=lambda _m: None, isolate=isolate,
-                     supervise=supervise, progress=clock)
+                     supervise=supervise, progress=clock, output_interval=output_interval)
         return {"run_s": time.perf_counter() - started, "step_s": clock.seconds_per_step()}
 
 
-def breakdown(archive: str, case: str, stop_time: float) -> dict:
-    """Where the stepping of one in-process run goes: inside each FMU's FMI calls (the FMU's
-    own work and fmpy's ctypes call), in result writing, and in the master's own code (the
-    rest), from the first step's end to the last's. The timers themselves cost about a
-    microsecond a call, counted in the FMUs' share."""
-    from orchestrator import api
-    from orchestrator.core import fmu, results
-    spent: dict[str, float] = {}
+class PartTimers:
+    """Time spent in named parts of a run, by wrapping the functions that do them."""
+
+    def __init__(self):
+        self.spent: dict[str, float] = {}
+
+    def timed(self, part: str, function):
+        def timing(*arguments, **keywords):
+            started = time.perf_counter()
+            try:
+                return function(*arguments, **keywords)
+            finally:
+                self.spent[part] = self.spent.get(part, 0.0) + time.perf_counter() - started
+        return timing
+
+
+def _timing_fmu_calls(timers: PartTimers):
+    """Wrap every FMI function an FmuInstance calls (its prepared calls and the others) in a
+    timer of its component: the FMU's own work and the ctypes call, nothing of the master's."""
+    from orchestrator.core import fmu
+    function, call = fmu.FmuInstance._function, fmu.FmuInstance.call
+    fmu.FmuInstance._function = lambda self, name: timers.timed(
+        f"inside {self.name}'s FMI calls", function(self, name))
+    fmu.FmuInstance.call = lambda self, what, f, time_s=None: call(
+        self, what, timers.timed(f"inside {self.name}'s FMI calls", f), time_s)
+
+
+def breakdown(archive: str, case: str, stop_time: float, supervised: bool) -> dict:
+    """Where the stepping goes: inside each FMU's FMI calls (the FMU's own work and fmpy's
+    ctypes call), in result writing, and in the master's own code (the rest, watchdog record
+    included), from the first step's end to the last's. `supervised`: as the run's child
+    process does it by default (rows into the ring, the call record written at every call);
+    the supervisor's share, taking the rows and writing the CSV in its own process, is timed
+    apart and is not part of the child's time. Else in one process (--in-process), the CSV
+    formatted and written there. The timers cost about a microsecond a call, counted in the
+    FMUs' share."""
+    from orchestrator.core import results
+    timers = PartTimers()
+    _timing_fmu_calls(timers)
+    results.Recorder.row = timers.timed("(result writing)", results.Recorder.row)
     marks = []   # (wall time, steps done, the timers then)
-    call, row = fmu.FmuInstance.call, results.Recorder.row
-
-    def timed(part: str, function, *arguments):
-        started = time.perf_counter()
-        try:
-            return function(*arguments)
-        finally:
-            spent[part] = spent.get(part, 0.0) + time.perf_counter() - started
-
-    fmu.FmuInstance.call = lambda self, what, function, time_s=None: timed(
-        f"inside {self.name}'s FMI calls", call, self, what, function, time_s)
-    results.Recorder.row = lambda self, time_s, values: timed(
-        "(result writing)", row, self, time_s, values)
 
     def progress(done, _total, _time_s):
-        marks[1:] = [(time.perf_counter(), done, dict(spent))]
+        marks[1:] = [(time.perf_counter(), done, dict(timers.spent))]
         if len(marks) == 1:
             marks.append(marks[0])
     with tempfile.TemporaryDirectory() as out:
-        api.simulate(archive, case, stop_time=stop_time, output_dir=out, make_plots=False,
-                     log=lambda _m: None, supervise=False, progress=progress)
+        if supervised:
+            child_form_run(archive, case, stop_time, Path(out), progress, timers)
+        else:
+            from orchestrator import api
+            api.simulate(archive, case, stop_time=stop_time, output_dir=out,
+                         make_plots=False, log=lambda _m: None, supervise=False,
+                         progress=progress)
     (t0, k0, before), (t1, k1, after) = marks
     parts = {part: after[part] - before.get(part, 0.0) for part in after}
-    parts["(the master's own code)"] = (t1 - t0) - sum(parts.values())
-    return {"breakdown_wall_s": t1 - t0, "breakdown_steps": k1 - k0, "parts_s": parts}
+    aside = parts.pop(SUPERVISOR_PART, 0.0)
+    parts["(the master's own code)"] = (t1 - t0) - aside - sum(parts.values())
+    return {"breakdown_wall_s": t1 - t0 - aside, "breakdown_steps": k1 - k0, "parts_s": parts,
+            "supervisor_s": aside}
+
+
+SUPERVISOR_PART = "(the supervisor: taking rows, writing the CSV)"
+
+
+def child_form_run(archive: str, case: str, stop_time: float, out: Path, progress,
+                   timers: PartTimers) -> None:
+    """The master as the run's child process runs it (core/run_host.run_job): rows into a
+    RowRing, the CallRecord told of every FMI call. This process also plays the supervisor,
+    taking the rows every 100 steps and writing them, timed as SUPERVISOR_PART."""
+    from orchestrator.core import master, parameters, results, ssp
+    from orchestrator.core.run import experiment_settings
+    from orchestrator.core.run_host import RowPipe
+    from orchestrator.core.supervisor import CallRecord, RowRing
+    system = ssp.load_ssp(Path(archive), out / "system", case=case)
+    values = parameters.resolve_parameters(system, case, [])
+    settings = experiment_settings(system, stop_time=stop_time)
+    ring, record = RowRing(out / "rows", create=True), CallRecord(out / "call", create=True)
+    csv = results.CsvWriter(out / "results")
+
+    class Replies:   # what the child tells its supervisor: the layout, at the start
+        @staticmethod
+        def send(message):
+            if message[0] == "start":
+                csv.start(*message[1:])
+
+    def supervise():
+        for row in ring.take():
+            csv.row(row[0], list(row[1:]))
+    supervise = timers.timed(SUPERVISOR_PART, supervise)
+
+    def progress_and_take(done, total, time_s):
+        if done % 100 == 0 or done == total:
+            supervise()
+        progress(done, total, time_s)
+    writer = results.Recorder(RowPipe(Replies(), ring), results.Recording(),
+                              settings.step_size, settings.step_count())
+    master.run(system, values, settings, writer, progress=progress_and_take, watchdog=record)
+    supervise()
+    csv.close(complete=True)
 
 
 def contender_main(name: str, archive: str, case: str, stop_time: float) -> None:
@@ -163,11 +234,12 @@ def contender_main(name: str, archive: str, case: str, stop_time: float) -> None
     if name == "plain":
         run_s = plain_models(archive, case, stop_time)
         print(json.dumps({"run_s": run_s, "step_s": run_s / round(stop_time / STEP_S)}))
-    elif name == "breakdown":
-        print(json.dumps(breakdown(archive, case, stop_time)))
+    elif name in ("breakdown", "breakdown-here"):
+        print(json.dumps(breakdown(archive, case, stop_time, supervised=name == "breakdown")))
     else:
         options = {"gs": {}, "gs-here": {"supervise": False}, "jacobi": {"algorithm": "jacobi"},
-                   "isolated": {"isolate": "all"}, "native": {}, "fleet": {}}[name]
+                   "isolated": {"isolate": "all"}, "native": {}, "fleet": {},
+                   "scaling": {"output_interval": SCALING_OUTPUT_INTERVAL_S}}[name]
         print(json.dumps(orchestrator_run(archive, case, stop_time, **options)))
 
 
@@ -295,6 +367,34 @@ def fleets(circle: Path, sizes, stop_time: float, tmp: Path) -> dict:
     return found
 
 
+def scaling(circle: Path, steps_list=SCALING_STEPS) -> dict:
+    """The default run (Gauss-Seidel, supervised) for each number of steps: its stepping cost
+    and its peak memory, against the shortest (cost linear in simulated time, memory flat)."""
+    found = {}
+    for steps in steps_list:
+        run = measured([sys.executable, __file__, "--contender", "scaling", str(circle),
+                        SETS[0], repr(steps * STEP_S)])
+        if run["ok"] and run.get("step_s"):
+            found[steps] = {"wall_s": run["wall_s"], "us_per_step": 1e6 * run["step_s"],
+                            "peak_mib": run["peak_mib"]}
+    first = found.get(steps_list[0])
+    for row in found.values():
+        if first:
+            row["x_step_cost"] = row["us_per_step"] / first["us_per_step"]
+            row["x_peak_memory"] = row["peak_mib"] / first["peak_mib"]
+    return found
+
+
+def print_scaling(found: dict) -> None:
+    print(f"\nrun length (Gauss-Seidel, supervised, a row every {SCALING_OUTPUT_INTERVAL_S:g} s):")
+    print(f"  {'steps':>9} {'wall s':>8} {'us/step':>9} {'x cost':>7} {'peak MiB':>9} "
+          f"{'x memory':>9}")
+    for steps, row in found.items():
+        print(f"  {steps:>9} {row['wall_s']:8.1f} {row['us_per_step']:9.1f} "
+              f"{row.get('x_step_cost', float('nan')):7.2f} {row['peak_mib']:9.1f} "
+              f"{row.get('x_peak_memory', float('nan')):9.3f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--stop-time", type=float, default=150.0)
@@ -302,6 +402,9 @@ def main() -> None:
     parser.add_argument("--json", type=Path, default=ROOT / "build" / "benchmark.json")
     parser.add_argument("--quick", action="store_true",
                         help="the short form: 3 s, one round, fleets of 1 and 2, no hosts")
+    parser.add_argument("--scaling", action="store_true",
+                        help="also run the circle for 10^4 and 10^6 steps: cost per step and "
+                             "peak memory against run length (about 4 minutes more)")
     parser.add_argument("--contender", nargs=4, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.contender:
@@ -325,12 +428,17 @@ def main() -> None:
             report["sets"][case] = summarize(rounds, stop)
             print_table(f"circle, set {case}, {stop:g} s, {round(stop / STEP_S)} steps, "
                         f"median of {repeats}", report["sets"][case])
-        report["breakdown"] = measured([sys.executable, __file__, "--contender", "breakdown",
-                                        str(archives["circle"]), SETS[0], str(stop)])
-        print_breakdown(report["breakdown"])
+        for form, title in (("breakdown", "the run's child process (the default, supervised)"),
+                            ("breakdown-here", "an in-process run (--in-process)")):
+            report[form] = measured([sys.executable, __file__, "--contender", form,
+                                     str(archives["circle"]), SETS[0], str(stop)])
+            print_breakdown(report[form], title)
         report["fleets"] = fleets(archives["circle"], FLEET_SIZES[:2] if args.quick else
                                   FLEET_SIZES, min(stop, 20.0), Path(tmp))
         print_fleets(report["fleets"])
+        if args.scaling:
+            report["scaling"] = scaling(archives["circle"])
+            print_scaling(report["scaling"])
     report["load_average_after"] = os.getloadavg()
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(report, indent=2))
@@ -342,15 +450,18 @@ def machine() -> dict:
             "cpus": os.cpu_count(), "load_average_before": os.getloadavg()}
 
 
-def print_breakdown(result: dict) -> None:
+def print_breakdown(result: dict, title: str) -> None:
     if not result.get("ok"):
-        print(f"\nbreakdown failed: {result.get('error')}")
+        print(f"\nbreakdown ({title}) failed: {result.get('error')}")
         return
     total, steps = result["breakdown_wall_s"], result["breakdown_steps"]
-    print(f"\nwhere the {steps} steps of an in-process run go ({total:.2f} s, "
+    print(f"\nwhere the {steps} steps of {title} go ({total:.2f} s, "
           f"{1e6 * total / steps:.1f} us/step):")
     for part, seconds in sorted(result["parts_s"].items(), key=lambda item: -item[1]):
         print(f"  {part:<40} {1e6 * seconds / steps:8.1f} us/step {100 * seconds / total:5.1f} %")
+    if result.get("supervisor_s"):
+        print(f"  and in the supervisor's process, beside: "
+              f"{1e6 * result['supervisor_s'] / steps:.1f} us/step")
 
 
 def print_fleets(found: dict) -> None:

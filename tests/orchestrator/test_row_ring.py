@@ -1,34 +1,71 @@
-"""The ring through which a supervised run's child hands its rows to the supervisor
-(core/supervisor.RowRing): a writer process and a reader taking as it goes lose no row, keep
-their order, and wrap round the ring many times (the writer waits while it is full)."""
+"""What a supervised run's child shares with its supervisor (core/supervisor.py): the ring of
+rows (a writer process and a reader taking as it goes lose no row, keep their order, and wrap
+round the ring many times, the writer waiting while it is full), the call record (the call
+under way, named, with the time it was first seen), and how the rows are written (the CSV
+gives integers and booleans as the FMUs gave them, though the rows travel as float64)."""
 import subprocess
 import sys
+import time
 
-from orchestrator.core.supervisor import RING_BYTES, RowRing
+import numpy as np
 
-LAYOUT = "<dq?"   # a float, an integer and a boolean, as a results row may hold
+from orchestrator.core import results
+from orchestrator.core.supervisor import RING_BYTES, CallRecord, RowRing
+
+WIDTH = 3   # the time and two values: a float and an integer (a boolean is 0 or 1)
 WRITER = """
 import sys
 from pathlib import Path
+import numpy as np
 from orchestrator.core.supervisor import RowRing
 ring = RowRing(Path(sys.argv[1]))
-ring.set_layout(sys.argv[2])
+ring.set_width(int(sys.argv[2]))
 for k in range(int(sys.argv[3])):
-    ring.put((k * 0.5, k, k % 3 == 0))
+    ring.put(k * 0.5, np.array([k / 3, k]))
 """
 
 
 def test_rows_taken_while_written_are_all_there_in_order(tmp_path):
-    import struct
-    count = 3 * RING_BYTES // struct.calcsize(LAYOUT)   # about three times round the ring
+    count = 3 * RING_BYTES // (8 * WIDTH)   # about three times round the ring
     ring = RowRing(tmp_path / "rows", create=True)
-    ring.set_layout(LAYOUT)
-    writer = subprocess.Popen([sys.executable, "-c", WRITER, str(tmp_path / "rows"), LAYOUT,
-                               str(count)])
+    ring.set_width(WIDTH)
+    writer = subprocess.Popen([sys.executable, "-c", WRITER, str(tmp_path / "rows"),
+                               str(WIDTH), str(count)])
     taken = []
     while writer.poll() is None:
         taken += ring.take()
     taken += ring.take()   # what was written after the last look
     assert writer.returncode == 0
     assert len(taken) == count
-    assert taken == [(k * 0.5, k, k % 3 == 0) for k in range(count)]
+    assert taken == [[k * 0.5, k / 3, float(k)] for k in range(count)]
+
+
+def test_the_call_record_names_the_call_under_way_and_keeps_its_start(tmp_path):
+    child = CallRecord(tmp_path / "call", create=True)
+    supervisor = CallRecord(tmp_path / "call")
+    step, get = child.call_id("fmi2DoStep", "plant"), child.call_id("fmi2GetReal", "pla\tnt")
+    assert supervisor.read() is None   # no call yet
+    child.begin(step, 1.5)
+    first = supervisor.read()
+    assert first[:3] == ("fmi2DoStep", "plant", 1.5)
+    time.sleep(0.01)
+    assert supervisor.read() == first   # the same call: the same start
+    child.end()
+    assert supervisor.read() is None
+    child.begin(get, None)
+    again = supervisor.read()
+    assert again[:3] == ("fmi2GetReal", "pla nt", None) and again[3] > first[3]
+    child.call = ("fmi2SetReal", "autopilot", 2.0, 0.0)   # as an isolated FMU's proxy sets it
+    assert supervisor.read()[:3] == ("fmi2SetReal", "autopilot", 2.0)
+    child.call = None
+    assert supervisor.read() is None and supervisor.read(whole_only=False) is None
+
+
+def test_rows_as_float64_are_written_with_their_kinds(tmp_path):
+    writer = results.CsvWriter(tmp_path)
+    writer.start(["a", "n", "b"], ["m", None, None], [float, int, bool])
+    writer.row(0.0, np.array([0.1, 3.0, 1.0]))   # the master's table of values
+    writer.row(0.5, [2.5, -4.0, 0.0])           # a row taken from the ring
+    writer.close(complete=True)
+    lines = (tmp_path / results.COMPLETE_NAME).read_bytes().split(b"\r\n")
+    assert lines[1:] == [b"0.0,0.1,3,True", b"0.5,2.5,-4,False", b""]

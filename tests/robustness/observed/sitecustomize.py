@@ -75,18 +75,25 @@ def _recorded(method_name: str, FMU2Slave):
 
 
 def _injecting(FmuInstance, component: str, status: int, from_time: float):
+    """FmuInstance.stepper, whose steps of `component` from `from_time` on return `status`."""
     from fmpy.fmi1 import FMICallException
-    original = FmuInstance.do_step
+    original = FmuInstance.stepper
 
-    def do_step(self, time: float, step: float) -> None:
-        if self.name == component and time >= from_time - 1e-12:
-            def failing():
-                raise FMICallException(function="fmi2DoStep", status=status)
-            self.call("fmi2DoStep", failing, time)
-            return
-        original(self, time, step)
+    def stepper(self):
+        step = original(self)
+        if self.name != component:
+            return step
 
-    return do_step
+        def injected(time: float, step_size: float) -> None:
+            if time >= from_time - 1e-12:
+                def failing():
+                    raise FMICallException(function="fmi2DoStep", status=status)
+                self.call("fmi2DoStep", failing, time)
+                return
+            step(time, step_size)
+        return injected
+
+    return stepper
 
 
 def _write_record(path: str) -> None:
@@ -105,7 +112,7 @@ def observe(log_path: str, inject: str) -> None:
         setattr(FMU2Slave, name, _recorded(name, FMU2Slave))
     if inject and inject != "-":
         component, status, from_time = inject.split(":")
-        fmu.FmuInstance.do_step = _injecting(fmu.FmuInstance, component, int(status),
+        fmu.FmuInstance.stepper = _injecting(fmu.FmuInstance, component, int(status),
                                              float(from_time))
     atexit.register(_write_record, log_path)   # cli.exit_after and run_host run these
 

@@ -1,0 +1,123 @@
+"""The master's table of values: every result column of a system in one float64 array.
+
+The columns are every output (component by component in the master's order, each in its
+modelDescription order), then every connected input. An FMU's Real values of one call (a
+Batch) are a contiguous run of columns, and the batch's ctypes buffer *is* that run of the
+array: fmi2GetReal writes the outputs straight into the table, fmi2SetReal reads the inputs
+from it, and setting the inputs is one gather from the source columns into the input
+columns. Integer and Boolean values (and a Real batch whose columns are not contiguous) have
+buffers of their own and are copied to or from the table; as float64 they are exact (FMI's
+integers are 32-bit; `kinds` says how to write them). So a step allocates nothing, and a row
+of results is the array itself.
+"""
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .fmu import Batch
+
+
+class Outputs(NamedTuple):
+    """One batch of a component's outputs and where it goes in the table."""
+    batch: Batch
+    names: list[str]
+    columns: np.ndarray      # the table's column of each value
+    copy: np.ndarray | None  # the batch's own buffer as an array, when it is not a view
+    reals: memoryview | None  # its values as doubles, to check for NaN (Real only)
+
+
+class Inputs(NamedTuple):
+    """One batch of a component's connected inputs and where its values come from."""
+    batch: Batch
+    names: list[str]
+    sources: np.ndarray      # the table's column of each value's source output
+    columns: np.ndarray      # the table's column of each input (a contiguous run)
+    target: np.ndarray       # those columns of the table
+    copy: np.ndarray | None  # the batch's own buffer as an array, when it is not a view
+
+
+def _as_array(batch: Batch) -> np.ndarray:
+    return np.ctypeslib.as_array(batch.values)
+
+
+def _contiguous(columns: list[int]) -> bool:
+    return columns == list(range(columns[0], columns[0] + len(columns)))
+
+
+class ValueTable:
+    """The values of every column; `outputs(component)` and `inputs(component)` are its
+    batches, bound to the table once (see the module docstring)."""
+
+    def __init__(self, columns: list[tuple[str, str]], output_batches: dict, input_batches: dict):
+        """`columns`: (component, variable) of each column; `output_batches[c]`: [(Batch,
+        names)]; `input_batches[c]`: [(Batch, names, [(source component, output)])]."""
+        self.values = np.zeros(len(columns))
+        index = {column: i for i, column in enumerate(columns)}
+        self._outputs = {c: [self._bind_outputs(batch, names, [index[(c, n)] for n in names])
+                             for batch, names in batches]
+                         for c, batches in output_batches.items()}
+        self._inputs = {c: [self._bind_inputs(batch, names, [index[s] for s in sources],
+                                              [index[(c, n)] for n in names])
+                            for batch, names, sources in batches]
+                        for c, batches in input_batches.items()}
+        # Python's type of each non-Real column's values (see kinds)
+        self._typed: list[tuple[int, type]] = []
+        for bound in [b for batches in self._outputs.values() for b in batches] + \
+                [b for batches in self._inputs.values() for b in batches]:
+            if bound.batch.type != "Real":
+                kind = type(bound.batch.values[0])
+                self._typed += [(int(column), kind) for column in bound.columns]
+
+    def _view(self, batch: Batch, columns: list[int]) -> bool:
+        """Make a Real batch's buffer the table's run of columns; False if it cannot be."""
+        if batch.type != "Real" or not _contiguous(columns):
+            return False
+        batch.values = (batch.value_type * batch.count).from_buffer(
+            self.values, columns[0] * self.values.itemsize)
+        return True
+
+    def _bind_outputs(self, batch, names, columns) -> Outputs:
+        viewed = self._view(batch, columns)
+        reals = memoryview(batch.values).cast("B").cast("d") if batch.type == "Real" else None
+        return Outputs(batch, names, np.array(columns), None if viewed else _as_array(batch),
+                       reals)
+
+    def _bind_inputs(self, batch, names, sources, columns) -> Inputs:
+        viewed = self._view(batch, columns)   # an input batch's columns are one run
+        target = self.values[columns[0]:columns[-1] + 1]
+        return Inputs(batch, names, np.array(sources), np.array(columns), target,
+                      None if viewed else _as_array(batch))
+
+    def outputs(self, component: str) -> list[Outputs]:
+        return self._outputs[component]
+
+    def inputs(self, component: str) -> list[Inputs]:
+        return self._inputs[component]
+
+    def stored(self, outputs: Outputs) -> str | None:
+        """After the batch was got: copy it to the table if it is not a view of it; the name
+        of its first value that is not finite, or None. A sum is NaN or infinite if any
+        term is, so one sum clears the common case."""
+        if outputs.copy is not None:
+            self.values[outputs.columns] = outputs.copy
+        if outputs.reals is None or math.isfinite(sum(outputs.reals)):
+            return None
+        for name, value in zip(outputs.names, outputs.reals):
+            if not math.isfinite(value):
+                return name
+        return None   # finite values whose sum overflowed
+
+    def gather(self, inputs: Inputs) -> None:
+        """Fill the inputs' columns (and buffer) from their sources' columns."""
+        self.values.take(inputs.sources, out=inputs.target, mode="clip")
+        if inputs.copy is not None:
+            inputs.copy[:] = inputs.target
+
+    def kinds(self) -> list[type]:
+        """Python's type of each column's values as the FMUs give them (float; int; bool
+        for FMI 3.0's Boolean): how a row of the table is written (results.CsvWriter)."""
+        kinds = [float] * len(self.values)
+        for column, kind in self._typed:
+            kinds[column] = kind
+        return kinds
