@@ -275,10 +275,11 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
                     file=error.file, element=error.element) from None
             writer.row(settings.time(0), table.values)
             total = settings.step_count()
-            strategy = STEP_STRATEGIES[settings.algorithm]
+            step = STEP_STRATEGIES[settings.algorithm].step
+            t_next = settings.time(0)
             for k in range(total):
-                t, t_next = settings.time(k), settings.time(k + 1)
-                strategy.step(order, wirings, t, t_next)
+                t, t_next = t_next, settings.time(k + 1)
+                step(order, wirings, t, t_next)
                 steps_done = k + 1
                 if due(steps_done):
                     writer.row(t_next, table.values)

@@ -154,7 +154,15 @@ def _timing_fmu_calls(timers: PartTimers):
         self, what, timers.timed(f"inside {self.name}'s FMI calls", f), time_s)
 
 
-def breakdown(archive: str, case: str, stop_time: float, supervised: bool) -> dict:
+def _no_op_fmu_calls():
+    """Every FMI function an FmuInstance calls returns OK at once (its outputs stay at their
+    initial values): what is left of a run's time is the master's own."""
+    from orchestrator.core import fmu
+    fmu.FmuInstance._function = lambda self, name: (lambda *arguments: 0)
+
+
+def breakdown(archive: str, case: str, stop_time: float, supervised: bool,
+              no_op_fmus: bool = False) -> dict:
     """Where the stepping goes: inside each FMU's FMI calls (the FMU's own work and fmpy's
     ctypes call), in result writing, and in the master's own code (the rest, watchdog record
     included), from the first step's end to the last's. `supervised`: as the run's child
@@ -162,10 +170,14 @@ def breakdown(archive: str, case: str, stop_time: float, supervised: bool) -> di
     the supervisor's share, taking the rows and writing the CSV in its own process, is timed
     apart and is not part of the child's time. Else in one process (--in-process), the CSV
     formatted and written there. The timers cost about a microsecond a call, counted in the
-    FMUs' share."""
+    FMUs' share. With `no_op_fmus`, every FMI function returns at once and is not timed: the
+    master's own cost measured directly, without the timers' overhead."""
     from orchestrator.core import results
     timers = PartTimers()
-    _timing_fmu_calls(timers)
+    if no_op_fmus:
+        _no_op_fmu_calls()
+    else:
+        _timing_fmu_calls(timers)
     results.Recorder.row = timers.timed("(result writing)", results.Recorder.row)
     marks = []   # (wall time, steps done, the timers then)
 
@@ -234,8 +246,9 @@ def contender_main(name: str, archive: str, case: str, stop_time: float) -> None
     if name == "plain":
         run_s = plain_models(archive, case, stop_time)
         print(json.dumps({"run_s": run_s, "step_s": run_s / round(stop_time / STEP_S)}))
-    elif name in ("breakdown", "breakdown-here"):
-        print(json.dumps(breakdown(archive, case, stop_time, supervised=name == "breakdown")))
+    elif name in ("breakdown", "breakdown-here", "master-alone"):
+        print(json.dumps(breakdown(archive, case, stop_time, supervised=name != "breakdown-here",
+                                   no_op_fmus=name == "master-alone")))
     else:
         options = {"gs": {}, "gs-here": {"supervise": False}, "jacobi": {"algorithm": "jacobi"},
                    "isolated": {"isolate": "all"}, "native": {}, "fleet": {},
@@ -429,7 +442,9 @@ def main() -> None:
             print_table(f"circle, set {case}, {stop:g} s, {round(stop / STEP_S)} steps, "
                         f"median of {repeats}", report["sets"][case])
         for form, title in (("breakdown", "the run's child process (the default, supervised)"),
-                            ("breakdown-here", "an in-process run (--in-process)")):
+                            ("breakdown-here", "an in-process run (--in-process)"),
+                            ("master-alone", "the child with every FMI function a no-op "
+                                             "(the master alone)")):
             report[form] = measured([sys.executable, __file__, "--contender", form,
                                      str(archives["circle"]), SETS[0], str(stop)])
             print_breakdown(report[form], title)
