@@ -6,7 +6,10 @@ from it.
 Every default is derived in fmus/autopilot/README.md ("Tuning"); the one-line derivation is
 repeated next to each number below.
 
-Design plant: the defaults of fmus/vehicle/auh_vehicle_model.py (SPEC section 4 estimates):
+Design plant: the vehicle's defaults before its one-body coefficients, now its `mixed_bodies`
+set (fmus/vehicle/README.md, "One body"; SPEC section 4 estimates). The default body (the
+envelope) has m_u = 2043.6 kg and m_w = 2350.8 kg; the surge and depth gains below were not
+re-derived for it (surge then has wn = 0.33 rad/s, zeta = 0.65: slower, still stable):
   yaw:   Iz_total = 303.75 + 30.375 = 334.1 kg.m2 (solid disk 0.5 m R^2 plus 10 % appendage
          added inertia), N_r = 30 N.m.s, N_rr = 0.5 rho (Cd A) R^3 = 119.556 N.m.s2
   surge: m_u = 750 + 125.67 = 875.7 kg, X_u = 20 N.s/m, X_uu = 0.5 rho Cd A = 590.4 kg/m

@@ -11,10 +11,10 @@ _PI = math.pi
 
 # Vehicle coefficients (fmus/vehicle/README.md "Coefficients") behind the default time
 # constants; repeated here because each FMU ships only its own modules.
-_VEHICLE_M11_KG = 875.6716               # m + A11 = 750 + 125.67 (surge = sway)
+_VEHICLE_M11_KG = 2043.5999              # m + A11 = 750 + 1293.60 (surge = sway)
 _VEHICLE_D1_N_S_M = 20.0                 # linear horizontal damping
 _VEHICLE_D2_KG_M = 590.4                 # quadratic horizontal damping 0.5 rho Cd A
-_VEHICLE_M33_KG = 2612.976               # m + A33 = 750 + 1862.98
+_VEHICLE_M33_KG = 2350.7885              # m + A33 = 750 + 1600.79
 _VEHICLE_D1Z_N_S_M = 40.0                # linear heave damping
 _VEHICLE_D2Z_KG_M = 1173.74              # quadratic heave damping
 _DESIGN_SPEED_M_S = 0.5                  # paper: desired speed of the simulation cases
@@ -25,11 +25,11 @@ _DESIGN_HEAVE_SPEED_M_S = 0.1            # a depth change of 1 m in about 10 s
 # (119.56 r^2 + 30 r = 240 -> r = 1.297 rad/s): pi / 1.297 = 2.42 s, rounded up to 2.5 s.
 _T_PSI_S = 2.5
 # Course: the sway relaxation time of the disk m11 / (d1 + d2 U) at U = 0.5 m/s
-# = 875.67 / (20 + 295.2) = 2.778 s (README "Sideslip").
+# = 2043.6 / (20 + 295.2) = 6.483 s (README "Sideslip").
 _T_CHI_S = _VEHICLE_M11_KG / (_VEHICLE_D1_N_S_M + _VEHICLE_D2_KG_M * _DESIGN_SPEED_M_S)
-# Speed: the linearized surge time constant m11 / (d1 + 2 d2 U) at U = 0.5 m/s = 1.43 s.
+# Speed: the linearized surge time constant m11 / (d1 + 2 d2 U) at U = 0.5 m/s = 3.35 s.
 _T_U_S = _VEHICLE_M11_KG / (_VEHICLE_D1_N_S_M + 2.0 * _VEHICLE_D2_KG_M * _DESIGN_SPEED_M_S)
-# Depth: the linearized heave time constant m33 / (d1z + 2 d2z w) at w = 0.1 m/s = 9.5 s.
+# Depth: the linearized heave time constant m33 / (d1z + 2 d2z w) at w = 0.1 m/s = 8.6 s.
 _T_Z_S = _VEHICLE_M33_KG / (_VEHICLE_D1Z_N_S_M
                            + 2.0 * _VEHICLE_D2Z_KG_M * _DESIGN_HEAVE_SPEED_M_S)
 _DT_MAX_S = 0.01                         # SPEC section 4

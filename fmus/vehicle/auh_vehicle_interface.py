@@ -58,9 +58,10 @@ VARIABLES = (
     _parameter("Iz", _C.IZ_KG_M2, "kg.m2", 0.0,
                "Rigid-body yaw inertia about the CG: 0.5 m R^2"),
     _parameter("added_mass_surge_sway", _C.ADDED_MASS_HORIZONTAL_KG, "kg", 0.0,
-               "Added mass in surge = sway, -X_udot = -Y_vdot (oblate spheroid, Lamb)"),
+               "Added mass in surge = sway, -X_udot = -Y_vdot (the envelope's spheroid, Lamb; "
+               "plus entrained water if flooded)"),
     _parameter("added_mass_heave", _C.ADDED_MASS_HEAVE_KG, "kg", 0.0,
-               "Added mass in heave, -Z_wdot (oblate spheroid, Lamb)"),
+               "Added mass in heave, -Z_wdot (the envelope's spheroid, Lamb)"),
     _parameter("added_inertia_yaw", _C.ADDED_INERTIA_YAW_KG_M2, "kg.m2", 0.0,
                "Added yaw inertia -N_rdot (appendages; 0 for the body of revolution)"),
     # --- damping (positive magnitudes)

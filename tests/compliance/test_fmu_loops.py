@@ -128,11 +128,20 @@ def los_steady_offset(speed, radius, lookahead, heading_lag, course_lag):
     return offset
 
 
+# The course lag of these loops: m11 / (d1 + d2 U) = 875.67 / (20 + 590.4 x 0.5) = 2.778 s, the
+# vehicle's `mixed_bodies` set (fmus/vehicle/README.md, "One body"). The kinematic vehicle's
+# default follows the vehicle's default body (6.48 s); on it, with the default heading lag of
+# 2.5 s, the laws' default gains (and the bound below) are not made for the slower loop: these
+# tests are about the laws closing the loop, so they keep the plant they were derived for.
+COURSE_LAG_S = 875.6716 / (20.0 + 590.4 * 0.5)
+
+
 def run_circle(built, law, stop, **guidance_params):
     members = {
         "guidance": (built["fmus"]["guidance.fmu"], {"law": law, **guidance_params}, {}),
         # from the circle's centre, heading north, at rest: the paper's start (y_e(0) = R)
-        "plant": (built["fmus"]["kinematic_vehicle.fmu"], {"x0": 0.0, "y0": 0.0, "psi0": 0.0}, {}),
+        "plant": (built["fmus"]["kinematic_vehicle.fmu"],
+                  {"x0": 0.0, "y0": 0.0, "psi0": 0.0, "T_chi": COURSE_LAG_S}, {}),
     }
     record = [("guidance", "y_e"), ("guidance", "beta_hat"), ("plant", "x"), ("plant", "y"),
               ("plant", "beta")]
@@ -142,7 +151,7 @@ def run_circle(built, law, stop, **guidance_params):
 def lag_offset(built):
     """(LOS offset d [m], guidance defaults, plant defaults) for the FMUs as built."""
     guidance = real_defaults(built["fmus"]["guidance.fmu"])
-    plant = real_defaults(built["fmus"]["kinematic_vehicle.fmu"])
+    plant = {**real_defaults(built["fmus"]["kinematic_vehicle.fmu"]), "T_chi": COURSE_LAG_S}
     offset = los_steady_offset(speed=guidance["U_ref"], radius=CIRCLE_RADIUS_M,
                                lookahead=guidance["Delta"], heading_lag=plant["T_psi"],
                                course_lag=plant["T_chi"])

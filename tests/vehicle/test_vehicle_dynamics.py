@@ -76,9 +76,11 @@ def test_relative_speed_decays_by_closed_form_and_ground_velocity_tends_to_curre
     c = coefficients(model)
     initial_relative = model.outputs["U_r"]
     assert initial_relative == pytest.approx(speed, rel=1e-14)   # at rest over ground
-    for k in range(1, 401):
+    # ten of the low-speed time constants m11/d1 (102 s for the defaults): U_r falls below 1e-5
+    horizon = math.ceil(10.0 * c["m11"] / c["d1"])
+    for k in range(1, horizon + 1):
         model.step(NO_FORCE, 1.0)
-        if k in (1, 5, 20, 100, 400):
+        if k in (1, 5, 20, 100, 400, horizon):
             expected = free_deceleration(k, initial_relative, c["m11"], c["d1"], c["d2"])
             assert model.outputs["U_r"] == pytest.approx(expected, rel=1e-8, abs=1e-13)
     o = model.outputs
@@ -214,11 +216,7 @@ def test_turn_with_thrust_has_large_sideslip_of_the_coriolis_sign(tau_N):
     model = make()
     c = coefficients(model)
     forces = {"tau_X": 100.0, "tau_Z": 0.0, "tau_N": tau_N}
-    for _ in range(200):
-        model.step(forces, 1.0)
-    o = model.outputs
     r_expected = math.copysign(steady_root(c["d1r"], c["d2r"], abs(tau_N)), tau_N)
-    assert o["r"] == pytest.approx(r_expected, abs=1e-9)
 
     def balance(velocity):
         u, v = velocity
@@ -226,6 +224,13 @@ def test_turn_with_thrust_has_large_sideslip_of_the_coriolis_sign(tau_N):
         return [100.0 + c["m11"] * r_expected * v - drag * u, -c["m11"] * r_expected * u - drag * v]
 
     u_steady, v_steady = fsolve(balance, [0.3, 0.0], xtol=1e-12)
+    # the velocity settles with the time constant m11 / (d1 + d2 U) (22 s for the defaults);
+    # 25 of them bring it within 1e-8 m/s
+    horizon = math.ceil(25.0 * c["m11"] / (c["d1"] + c["d2"] * math.hypot(u_steady, v_steady)))
+    for _ in range(horizon):
+        model.step(forces, 1.0)
+    o = model.outputs
+    assert o["r"] == pytest.approx(r_expected, abs=1e-9)
     assert o["u"] == pytest.approx(u_steady, abs=1e-8)
     assert o["v"] == pytest.approx(v_steady, abs=1e-8)
     drag = c["d1"] + c["d2"] * o["U"]
