@@ -283,13 +283,20 @@ def cmd_sweep(args) -> int:
 def cmd_reproduce(args) -> int:
     from .studies import reproduce
     report = reproduce.reproduce(args.output, quick=args.quick, workers=args.workers,
-                                 log=_log, project=_project(args), scheduler=args.scheduler)
-    met = sum(c["met"] for c in report["criteria"])
+                                 log=_log, project=_project(args), scheduler=args.scheduler,
+                                 document=args.document)
     print(f"report: {Path(args.output) / 'report.md'} ({report['wall_time_s']:.0f} s)")
-    print(f"criteria met: {met} of {len(report['criteria'])}")
-    for criterion in report["criteria"]:
+    met = sum(c["met"] for c in report["new_criteria"])
+    print(f"criteria met: {met} of {len(report['new_criteria'])}")
+    for criterion in report["new_criteria"]:
         print(f"  [{'x' if criterion['met'] else ' '}] {criterion['criterion']}: "
               f"{criterion['value']}")
+    old = report["criteria"]
+    print(f"issue 5's criteria (replaced where marked): {sum(c['met'] for c in old)} of "
+          f"{len(old)} met")
+    for criterion in old:
+        print(f"  [{'x' if criterion['met'] else ' '}] {criterion['criterion']}: "
+              f"{criterion['value']}" + (" (replaced)" if criterion["replaced"] else ""))
     return 0
 
 
@@ -420,6 +427,10 @@ def _reproduce_options(p) -> None:
                    help="output folder (default: results/reproduction)")
     p.add_argument("--quick", action="store_true", help="the CI version: the six cases and "
                    "their step halving in full, fewer sweep points, currents and pool starts")
+    p.add_argument("--document", metavar="PATH", default=None,
+                   help="also rewrite the generated blocks of this Markdown document "
+                   "(<!-- BEGIN reproduce:NAME --> ... <!-- END reproduce:NAME -->) and copy "
+                   "the figures they show beside it, e.g. docs/reproduction.md")
     _cluster_options(p)
     _project_option(p, "the one the current folder is in")
 

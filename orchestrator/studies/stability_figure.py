@@ -47,7 +47,7 @@ def _mark(ax, report, xlim, ylim=None) -> None:
                         bbox={"boxstyle": "round", "fc": "white", "alpha": 0.8, "lw": 0})
 
 
-def write_map(report: dict, folder: Path) -> str:
+def write_map(report: dict, folder: Path, name: str = FIGURE_NAME, dpi: int = 110) -> str:
     axes = report["axes"]
     growth = _growth(report["points"])
     fig, ax = plt.subplots(figsize=(8, 6))
@@ -82,6 +82,6 @@ def write_map(report: dict, folder: Path) -> str:
         _mark(ax, report, (x.min(), x.max()), (y.min(), y.max()))
     ax.set_title("Stability of path following (x: not decided; *: marked sets)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(Path(folder) / FIGURE_NAME, dpi=110)
+    fig.savefig(Path(folder) / name, dpi=dpi)
     plt.close(fig)
-    return FIGURE_NAME
+    return name

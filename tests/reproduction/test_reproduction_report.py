@@ -35,7 +35,9 @@ PAPER_CASES = {1: (0.0310, 1.4261), 2: (0.0192, 0.9265), 3: (0.0143, 0.7753),
 PAPER_POOL = {"LOS": (0.9439, 0.7395), "ALOS": (0.0392, 0.2641), "IELOS": (0.0309, 0.2001)}
 CIRCLE_RADIUS_M, SPEED_M_S, DELTA_M, ALOS_GAIN = 10.0, 0.5, 2.0, 0.005
 FIGURES = ("fig_trajectories.png", "fig_cross_track.png", "fig_sideslip.png", "fig_torque.png",
-           "fig_pool.png", "fig_sweep.png", "fig_currents.png")
+           "fig_pool.png", "fig_sweep.png", "fig_currents.png", "fig_trajectories_overlaid.png",
+           "fig_x_e_convergence.png", "fig_stability_map.png")
+DOCUMENT = ROOT / "docs" / "reproduction.md"
 
 
 @pytest.fixture(scope="session")
@@ -126,16 +128,133 @@ def test_every_criterion_not_met_is_named_in_the_report_with_its_number(report, 
 
 
 def test_criteria_that_hold_in_this_model(report):
-    """ALOS above the best ESO law; ELOS k = 10 and IELOS k = 10 within 20 % of the paper's y_e;
-    case 4's x_e far above every other; y_e independent of the step."""
+    """Of issue 5's criteria: ALOS above the best ESO law; ELOS k = 10 within 20 % of the
+    paper's y_e; case 4's x_e far above every other; y_e independent of the step."""
     ye = {c: mae(report, c, "y_e") for c in PAPER_CASES}
     xe = {c: mae(report, c, "x_e") for c in PAPER_CASES}
     assert ye[2] > min(ye[3], ye[5], ye[6])
     assert abs(ye[3] / 0.7753 - 1.0) <= 0.20
-    assert abs(ye[5] / 0.7656 - 1.0) <= 0.20
     assert all(xe[4] > 5.0 * xe[c] for c in PAPER_CASES if c != 4)
     for c in PAPER_CASES:
         assert abs(mae(report, c, "y_e", "halved") / ye[c] - 1.0) <= 0.02, c
+
+
+# ------------------------------------------------------------------ issue 16's criteria
+
+
+def recomputed_new_criteria(report):
+    """Issue 16's criteria, computed here from the numbers in the report."""
+    near, lag = report["near_ideal"], report["paper_lag"]
+    ye = {c: lag[str(c)]["mae_y_e_m"] for c in (1, 2, 3, 5, 6)}
+    steps = report["x_e_convergence"]["mae_x_e_m"]
+    order = math.log2((steps[-3] - steps[-2]) / (steps[-2] - steps[-1]))
+    flags = {f"near_ideal_case{c}_within_10pct":
+             abs(near[str(c)]["mae_y_e_m"] / PAPER_CASES[c][1] - 1.0) <= 0.10 for c in (3, 5, 6)}
+    flags["paper_lag_ranking"] = ye[1] > ye[2] > max(ye[3], ye[5], ye[6])
+    flags["xe_first_order_in_h"] = 0.7 <= order <= 1.3
+    flags["halving_y_e_below_2pct"] = all(
+        abs(mae(report, c, "y_e", "halved") / mae(report, c, "y_e") - 1.0) <= 0.02
+        for c in PAPER_CASES)
+    for law, study in report["boundary"].items():
+        flags[f"boundary_{law.lower()}_within_5pct"] = abs(
+            study["measured_boundary_k"] / study["linear_boundary_k"] - 1.0) <= 0.05
+        flags[f"limit_cycle_mode_{law.lower()}_within_5pct"] = all(
+            p["growth_rate_1_s"] is not None and p["period_s"] is not None
+            and abs(p["growth_rate_1_s"] / p["linear_growth_rate_1_s"] - 1.0) <= 0.05
+            and abs(p["period_s"] / p["linear_period_s"] - 1.0) <= 0.05
+            for p in study["paper_k"])
+    flags["alos_long_run_below_los"] = (report["long"]["2"]["mae_y_e_last_m"]
+                                        < report["long"]["1"]["mae_y_e_last_m"])
+    return flags
+
+
+def test_every_new_criterion_flag_agrees_with_the_numbers(report):
+    assert {c["id"]: c["met"] for c in report["new_criteria"]} == recomputed_new_criteria(report)
+
+
+def test_the_new_criteria_pass(report):
+    """Issue 16: every one of its criteria holds in this model."""
+    assert all(recomputed_new_criteria(report).values()), recomputed_new_criteria(report)
+
+
+def test_the_old_criteria_are_still_reported_and_the_replaced_ones_say_why(report, text):
+    for criterion in report["criteria"]:
+        if criterion["replaced"]:
+            assert criterion["reason"] and criterion["reason"] in text, criterion["id"]
+
+
+def kinematic_los_offset_m(heading_lag, course_lag):
+    """Plain LOS on the circle with the kinematic plant: y_e = -Delta tan(r (T_psi + T_chi)),
+    r = U/(R + d) (tests/compliance/test_fmu_loops.py, los_steady_offset, derived there)."""
+    offset = 0.0
+    for _ in range(100):
+        offset = DELTA_M * math.tan(SPEED_M_S / (CIRCLE_RADIUS_M + offset)
+                                    * (heading_lag + course_lag))
+    return offset
+
+
+def test_near_ideal_los_keeps_the_offset_of_the_lags(report, built):
+    """On the near-ideal plant LOS's steady error is the lags' alone: T_psi = 0.1 s and the
+    kinematic vehicle's course lag (its default, and 8.07 s in near_ideal_paper_lag)."""
+    from orchestrator.studies.reproduce.analysis import fmu_parameter_defaults
+    course_lag = fmu_parameter_defaults(built["fmus"]["kinematic_vehicle.fmu"])["T_chi"]
+    for item, lag in (("near_ideal", course_lag), ("paper_lag", 8.07)):
+        assert report[item]["1"]["mae_y_e_last_m"] == pytest.approx(
+            kinematic_los_offset_m(0.1, lag), rel=0.05), item
+
+
+def test_x_e_refinement_follows_the_sampling_offset(report):
+    """Below the guidance's 0.005 s sub-step the sampled offset is U h (first order): the x_e
+    MAE of LOS falls between successive halvings by about what the offset falls."""
+    convergence = report["x_e_convergence"]
+    steps, errors = convergence["steps_s"], convergence["mae_x_e_m"]
+    assert steps == sorted(steps, reverse=True) and steps[-1] < 0.005
+    for i in range(len(steps) - 3, len(steps) - 1):
+        predicted = SPEED_M_S * (steps[i] - steps[i + 1])
+        assert errors[i] - errors[i + 1] == pytest.approx(predicted, rel=0.25), steps[i]
+    assert 0.0 < convergence["extrapolated_m"] < errors[-1]
+
+
+def test_alos_over_the_long_run_estimates_the_sideslip(report):
+    """Over 600 s (three of its 196 s adaptation times) ALOS's estimate reaches the sideslip it
+    must cancel, and its error falls below LOS's."""
+    alos = report["long"]["2"]
+    assert alos["simulated_time_s"] == pytest.approx(600.0)
+    assert alos["beta_hat_end_deg"] == pytest.approx(alos["beta_last_deg"], rel=0.1)
+    assert alos["mae_y_e_last_m"] < 0.2 * report["long"]["1"]["mae_y_e_last_m"]
+
+
+def test_the_boundary_brackets_are_decided_on_both_sides(report):
+    for law, study in report["boundary"].items():
+        assert [p["verdict"] for p in study["bracket"]] == ["stable", "unstable"], law
+
+
+def _block(text, name):
+    start = text.index(f"<!-- BEGIN reproduce:{name} -->")
+    return text[start:text.index(f"<!-- END reproduce:{name} -->", start)]
+
+
+def test_the_document_shows_the_command_s_blocks_and_figures(report):
+    """docs/reproduction.md: every generated block is one the report makes (and, for the full
+    report it was made from, reads as the report renders it); every figure it shows exists, and
+    those in docs/reproduction/ are figures the command writes."""
+    from orchestrator.studies.reproduce import document
+    from orchestrator.studies.reproduce.markdown import document_blocks
+    text = DOCUMENT.read_text()
+    blocks = document_blocks(report)
+    assert set(document.block_names(text)) <= set(blocks)
+    assert {"paper-table", "criteria", "pool-table", "figures"} <= set(document.block_names(text))
+    if report["mode"] == "full":   # the document is regenerated from the full report
+        rendered = document.render_blocks(text, blocks)
+        for name in document.block_names(text):
+            if name != "run-times":    # wall times differ from run to run
+                assert _block(rendered, name) == _block(text, name), name
+    for relative in document.figures_referenced(text):
+        path = DOCUMENT.parent / relative
+        assert path.is_file() and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", relative
+        assert path.stat().st_size < 150_000, relative
+        if relative.startswith(document.FIGURE_FOLDER + "/"):
+            assert path.name in report["figures"], relative
 
 
 # ------------------------------------------------------------------ what is true where not met
@@ -167,12 +286,13 @@ def test_los_keeps_the_offset_of_the_plants_steady_sideslip(report):
     assert report["analysis"]["los_steady_offset"]["y_e_m"] == pytest.approx(offset, rel=1e-6)
 
 
-def test_alos_adapts_too_slowly_and_first_the_wrong_way(report):
-    """ALOS is not below LOS: its estimate grew positive during the approach from the centre
-    (y_e > 0) while the turn's sideslip it must cancel is negative, and its linear adaptation time
-    1/(l U Delta) exceeds the run."""
+def test_alos_adapts_too_slowly_within_the_paper_s_150_s(report):
+    """ALOS is hardly below LOS over 150 s: its linear adaptation time 1/(l U Delta) exceeds the
+    run, and its estimate averages less than a quarter of the turn's sideslip it must cancel
+    (on the plant of before, mixed_bodies, the approach from the centre even wound it the wrong
+    way first)."""
     alos = report["cases"]["2"]
-    assert alos["beta_hat_mean_deg"] > 0.0 > alos["beta_last_deg"]
+    assert abs(alos["beta_hat_mean_deg"]) < 0.25 * abs(alos["beta_last_deg"])
     assert 1.0 / (ALOS_GAIN * SPEED_M_S * DELTA_M) > 150.0
     assert report["analysis"]["alos_adaptation_time_s"] > 150.0
 

@@ -12,7 +12,11 @@ import math
 import numpy as np
 import pytest
 
+from orchestrator.core.errors import OrchestratorError
 from orchestrator.studies import reproduce
+from orchestrator.studies.reproduce import boundary, document
+from orchestrator.studies.reproduce import criteria as criteria_module
+from orchestrator.studies.reproduce import report as report_module
 
 # ------------------------------------------------------------------ metrics
 
@@ -210,11 +214,122 @@ def test_linearised_loop_predicts_the_unstable_mode_of_elos(built, project, eso_
 def test_linearised_loop_is_stable_for_los_and_for_a_slow_eso(built, project):
     plant = reproduce.plant_parameters(project.build_dir)
     speed, lookahead = reproduce.CIRCLE_SPEED_M_S, reproduce.CIRCLE_DELTA_M
-    for law, kwargs in (("LOS", {}), ("ALOS", {"l_alos": 0.005}), ("ILOS", {"sigma_ilos": 0.2}),
-                        ("ELOS", {"k_eso": 0.1}), ("IELOS", {"k_eso": 0.1})):
+    # a slow ESO: k = 0.05 1/s, below the boundary of the default plant (about 0.075 1/s,
+    # test_linear_boundary_is_where_the_dominant_mode_crosses_zero); ILOS with sigma = 0.1 m/s
+    # (the guidance's default 0.2 grows at +0.012 1/s on the envelope plant, as it did not on
+    # the mixed_bodies plant: its gains are to be chosen again for this plant)
+    for law, kwargs in (("LOS", {}), ("ALOS", {"l_alos": 0.005}), ("ILOS", {"sigma_ilos": 0.1}),
+                        ("ELOS", {"k_eso": 0.05}), ("IELOS", {"k_eso": 0.05})):
         mode = reproduce.dominant_mode(reproduce.loop_matrix(plant, law, speed, lookahead,
                                                              **kwargs))
         assert mode["growth_rate_1_s"] < 0.0, law
+
+
+@pytest.mark.parametrize("law", ["ELOS", "IELOS"])
+def test_linear_boundary_is_where_the_dominant_mode_crosses_zero(built, project, law):
+    plant = reproduce.plant_parameters(project.build_dir)
+    k_star = boundary.linear_boundary(plant, law)
+    assert boundary.growth(plant, law, 0.99 * k_star) < 0.0 < boundary.growth(plant, law,
+                                                                            1.01 * k_star)
+
+
+def test_measured_boundary_is_the_zero_of_the_line_through_the_two_points():
+    points = [{"coordinates": [0.09], "growth_rate_1_s": -0.002},
+              {"coordinates": [0.11], "growth_rate_1_s": 0.006}]
+    assert boundary.measured_boundary(points) == pytest.approx(0.095, rel=1e-12)
+    points[0]["growth_rate_1_s"] = None            # undecided: no boundary
+    assert math.isnan(boundary.measured_boundary(points))
+    points[0]["growth_rate_1_s"] = 0.001           # both unstable: not bracketed
+    assert math.isnan(boundary.measured_boundary(points))
+
+
+def convergence_report(mae_of_step, step=0.01):
+    """The items x_e_convergence reads, from a function of the step h [s]."""
+    return {"cases": {"1": {"mae_x_e_m": mae_of_step(step)}},
+            "halved": {"1": {"mae_x_e_m": mae_of_step(step / 2.0)}},
+            "step_convergence": {f"1/{f:g}": {"mae_x_e_m": mae_of_step(step * f)}
+                                 for f in (2.0, 0.25, 0.125)}}
+
+
+@pytest.mark.parametrize("order", [1.0, 2.0])
+def test_x_e_convergence_finds_the_order_and_extrapolates_a_first_order_error(order):
+    """e(h) = e0 + C h^p: the observed order over the finest three steps is p; at p = 1 the
+    Richardson value 2 e(h/8) - e(h/4) is e0 exactly."""
+    error = lambda h: 0.0018 + 0.3 * h ** order
+    result = report_module.x_e_convergence(convergence_report(error), 0.01)
+    assert result["steps_s"] == pytest.approx([0.02, 0.01, 0.005, 0.0025, 0.00125])
+    assert result["observed_order"] == pytest.approx(order, rel=1e-9)
+    if order == 1.0:
+        assert result["extrapolated_m"] == pytest.approx(0.0018, rel=1e-9)
+
+
+def new_criteria_report(**changes):
+    """A report whose issue-16 criteria all hold, with `changes` applied (dotted keys)."""
+    near = {str(c): {"mae_y_e_m": reproduce.PAPER_MAE[c][1]} for c in (1, 2, 3, 5, 6)}
+    lag = {"1": {"mae_y_e_m": 1.4}, "2": {"mae_y_e_m": 1.3}, "3": {"mae_y_e_m": 0.7},
+           "5": {"mae_y_e_m": 0.75}, "6": {"mae_y_e_m": 0.8}}
+    cases = {str(c): {"mae_y_e_m": 1.0, "mae_x_e_m": 0.01} for c in reproduce.CASES}
+    paper_point = {"k": 2.0, "growth_rate_1_s": 0.2, "period_s": 13.0,
+                   "linear_growth_rate_1_s": 0.2, "linear_period_s": 13.0}
+    report = {"near_ideal": near, "paper_lag": lag, "cases": cases,
+              "halved": {c: dict(v) for c, v in cases.items()},
+              "x_e_convergence": {"observed_order": 1.0, "extrapolated_m": 0.0018},
+              "boundary": {"IELOS": {"linear_boundary_k": 0.075, "measured_boundary_k": 0.075,
+                                     "paper_k": [paper_point]}},
+              "long": {"1": {"mae_y_e_last_m": 0.6, "simulated_time_s": 600.0},
+                       "2": {"mae_y_e_last_m": 0.3, "simulated_time_s": 600.0}}}
+    for key, value in changes.items():
+        *path, last = key.split(".")
+        node = report
+        for part in path:
+            node = node[part]
+        node[last] = value
+    return report
+
+
+@pytest.mark.parametrize("changes, failing", [
+    ({}, set()),
+    ({"near_ideal.5.mae_y_e_m": 0.7656 * 1.11}, {"near_ideal_case5_within_10pct"}),
+    ({"near_ideal.5.mae_y_e_m": 0.7656 * 1.09}, set()),
+    ({"paper_lag.2.mae_y_e_m": 1.5}, {"paper_lag_ranking"}),       # ALOS above LOS
+    ({"paper_lag.2.mae_y_e_m": 0.79}, {"paper_lag_ranking"}),      # ALOS below an ESO law
+    ({"x_e_convergence.observed_order": 2.0}, {"xe_first_order_in_h"}),
+    ({"halved.3.mae_y_e_m": 1.021}, {"halving_y_e_below_2pct"}),
+    ({"boundary.IELOS.measured_boundary_k": 0.075 * 1.06}, {"boundary_ielos_within_5pct"}),
+    ({"boundary.IELOS.paper_k": [{"k": 2.0, "growth_rate_1_s": 0.2, "period_s": 13.0 * 1.06,
+                                  "linear_growth_rate_1_s": 0.2, "linear_period_s": 13.0}]},
+     {"limit_cycle_mode_ielos_within_5pct"}),
+    ({"long.2.mae_y_e_last_m": 0.61}, {"alos_long_run_below_los"}),
+])
+def test_each_new_criterion_fails_exactly_where_its_threshold_is_crossed(changes, failing):
+    flags = met(criteria_module.evaluate_new_criteria(new_criteria_report(**changes)))
+    assert {name for name, ok in flags.items() if not ok} == failing
+
+
+def test_old_criteria_name_their_replacement_and_the_reason():
+    cases = paper_like_runs()
+    for criterion in reproduce.evaluate_criteria(cases, cases):
+        if criterion["replaced"]:
+            assert criterion["reason"], criterion["id"]
+        else:
+            assert criterion["id"] in ("xe_case4_over_5x_others", "halving_y_e_below_2pct")
+
+
+# ------------------------------------------------------------------ the document's blocks
+
+
+def test_document_blocks_are_replaced_and_their_figures_pointed_beside_it():
+    text = ("# Title\nprose\n<!-- BEGIN reproduce:table -->\nold numbers\n"
+            "<!-- END reproduce:table -->\nmore prose ![kept](other.png)\n")
+    blocks = {"table": ["| a |", "|---|", "| 1 |", "", "![fig](fig_x.png)"]}
+    updated = document.render_blocks(text, blocks)
+    assert "old numbers" not in updated and "| 1 |" in updated
+    assert "![fig](reproduction/fig_x.png)" in updated
+    assert updated.startswith("# Title\nprose\n") and "![kept](other.png)" in updated
+    assert document.block_names(updated) == ["table"]
+    assert document.render_blocks(updated, blocks) == updated        # idempotent
+    with pytest.raises(OrchestratorError, match="block"):
+        document.render_blocks(text, {})
 
 
 def test_alos_adaptation_time_is_the_slow_root_of_its_linearisation():

@@ -13,6 +13,30 @@ TOL_LOS_YE = 0.25       # LOS within 25 % of 1.4261
 TOL_CASE4_XE = 0.25     # case 4 x_e within 25 % of 0.3809
 CASE4_XE_FACTOR = 5.0   # ... and more than 5 times every other case
 TOL_HALVING = 0.02      # halving the step changes no MAE by more than 2 %
+# Issue 16's criteria:
+TOL_NEAR_IDEAL_YE = 0.10          # cases 3, 5, 6 within 10 % on the near-ideal-heading plant
+FIRST_ORDER_RANGE = (0.7, 1.3)    # observed order of the x_e MAE in h: first order
+TOL_BOUNDARY = 0.05               # stability boundary in k, FMUs against the linearisation
+TOL_MODE = 0.05                   # growth rate and period at the paper's k, the same
+# Why issue 5's criteria were replaced (issue 16): criterion id -> (replaced by, reason).
+REPLACED = {
+    "ye_los_above_alos": ("paper_lag_ranking", "the ranking is the paper's under its "
+                          "Assumption 1 and its LOS's course lag; the dynamic plant's ALOS "
+                          "cannot adapt in 150 s (slow root 1/196 s)"),
+    "ye_alos_above_best_eso": ("paper_lag_ranking", "as above"),
+    "ye_case3_within_20pct": ("near_ideal_case3_within_10pct", "the paper's ESO numbers are "
+                              "those of a heading that follows psi_d at once (Assumption 1)"),
+    "ye_case5_within_20pct": ("near_ideal_case5_within_10pct", "as above"),
+    "ye_case6_within_20pct": ("near_ideal_case6_within_10pct", "as above"),
+    "ye_los_within_25pct": ("paper_lag_ranking", "LOS's error is the plant's sideslip: no single "
+                            "plant matches the paper's circle and pool (vehicle README, 'One "
+                            "body')"),
+    "xe_case4_within_25pct": (None, "case 4's x_e measures the size of the limit cycle the "
+                              "linearised loop predicts, not a property of the law"),
+    "halving_x_e_below_2pct": ("xe_first_order_in_h", "x_e is a first-order coupling error of "
+                               "the co-simulation: a 2 % change cannot hold at any practical "
+                               "step"),
+}
 
 
 class Criterion(NamedTuple):
@@ -66,7 +90,79 @@ def evaluate_criteria(cases: dict, halved: dict) -> list[dict]:
                          "other case", f"{xe[4]:.4f} m vs largest other {others:.4f} m "
                          f"({xe[4] / others:.1f} x)", "> 5 x", xe[4] > CASE4_XE_FACTOR * others))
     out += [_halving_criterion(cases, halved, variable) for variable in ("y_e", "x_e")]
+    return [dict(criterion._asdict(), met=bool(criterion.met),
+                 replaced_by=REPLACED.get(criterion.id, (None, None))[0],
+                 replaced=criterion.id in REPLACED,
+                 reason=REPLACED.get(criterion.id, (None, None))[1]) for criterion in out]
+
+
+def evaluate_new_criteria(report: dict) -> list[dict]:
+    """Issue 16's criteria: the near-ideal-heading plant against the paper's ESO numbers, the
+    paper's ranking with the course lag its LOS implies, the x_e MAE first order in h, y_e
+    independent of the step, ALOS against LOS over a long run."""
+    near, lag = report["near_ideal"], report["paper_lag"]
+    out = []
+    for c in (3, 5, 6):
+        err = relative_error(near[str(c)]["mae_y_e_m"], PAPER_MAE[c][1])
+        out.append(Criterion(f"near_ideal_case{c}_within_10pct", f"near-ideal heading: y_e of "
+                             f"case {c} within 10 % of the paper's {PAPER_MAE[c][1]}",
+                             f"{near[str(c)]['mae_y_e_m']:.4f} m ({100 * err:+.1f} %)",
+                             "|error| <= 10 %", abs(err) <= TOL_NEAR_IDEAL_YE))
+    ye = {c: lag[str(c)]["mae_y_e_m"] for c in (1, 2, 3, 5, 6)}
+    eso = max(ye[3], ye[5], ye[6])
+    out.append(Criterion("paper_lag_ranking", "paper's course lag: LOS above ALOS above every "
+                         "ESO law (cases 3, 5, 6)", f"LOS {ye[1]:.4f}, ALOS {ye[2]:.4f}, "
+                         f"highest ESO {eso:.4f} m", "LOS > ALOS > max(3, 5, 6)",
+                         ye[1] > ye[2] > eso))
+    convergence = report["x_e_convergence"]
+    out.append(Criterion("xe_first_order_in_h", "x_e MAE of LOS first order in h "
+                         "(observed order over the finest three steps)",
+                         f"order {convergence['observed_order']:.2f}, h -> 0: "
+                         f"{convergence['extrapolated_m']:.5f} m",
+                         f"{FIRST_ORDER_RANGE[0]} <= order <= {FIRST_ORDER_RANGE[1]}",
+                         FIRST_ORDER_RANGE[0] <= convergence["observed_order"]
+                         <= FIRST_ORDER_RANGE[1]))
+    out.append(_halving_criterion({c: report["cases"][str(c)] for c in CASES},
+                                  {c: report["halved"][str(c)] for c in CASES}, "y_e"))
+    out += _boundary_criteria(report["boundary"])
+    los, alos = report["long"]["1"], report["long"]["2"]
+    out.append(Criterion("alos_long_run_below_los", f"ALOS over {alos['simulated_time_s']:.0f} s "
+                         "ends below LOS (y_e MAE, last 50 s)", f"ALOS {alos['mae_y_e_last_m']:.4f}"
+                         f" m, LOS {los['mae_y_e_last_m']:.4f} m", "ALOS < LOS",
+                         alos["mae_y_e_last_m"] < los["mae_y_e_last_m"]))
     return [dict(criterion._asdict(), met=bool(criterion.met)) for criterion in out]
+
+
+def _boundary_criteria(boundary: dict) -> list[Criterion]:
+    """Per law: the boundary k measured through the FMUs within 5 % of the linearisation's, and
+    at the paper's k the growth rate and period of the growing mode within 5 %."""
+    out = []
+    for law, study in boundary.items():
+        linear, measured = study["linear_boundary_k"], study["measured_boundary_k"]
+        err = relative_error(measured, linear)
+        out.append(Criterion(f"boundary_{law.lower()}_within_5pct", f"{law}: the stability "
+                             "boundary in k through the FMUs within 5 % of the linearisation",
+                             f"{measured:.4f} vs {linear:.4f} 1/s ({100 * err:+.1f} %)",
+                             "|error| <= 5 %", abs(err) <= TOL_BOUNDARY))
+        cells, ok = [], True
+        for point in study["paper_k"]:
+            rate = point["growth_rate_1_s"]
+            period = point["period_s"]
+            good = (rate is not None and period is not None and point["linear_period_s"]
+                    and abs(relative_error(rate, point["linear_growth_rate_1_s"])) <= TOL_MODE
+                    and abs(relative_error(period, point["linear_period_s"])) <= TOL_MODE)
+            ok &= bool(good)
+            cells.append(f"k = {point['k']:g}: {_g(rate, '+.4f')} 1/s, {_g(period, '.2f')} s "
+                         f"(linear {point['linear_growth_rate_1_s']:+.4f}, "
+                         f"{_g(point['linear_period_s'], '.2f')})")
+        out.append(Criterion(f"limit_cycle_mode_{law.lower()}_within_5pct", f"{law} at the "
+                             "paper's k: growth rate and period of the growing mode within 5 % "
+                             "of the linearisation", "; ".join(cells), "both within 5 %", ok))
+    return out
+
+
+def _g(value, spec) -> str:
+    return "-" if value is None else format(value, spec)
 
 
 def _halving_criterion(cases: dict, halved: dict, variable: str) -> Criterion:

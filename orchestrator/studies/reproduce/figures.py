@@ -21,14 +21,16 @@ def write_figures(items, outcomes, report, folder: Path) -> list[str]:
     from .. import plots  # matplotlib only when plotting (plots sets the Agg backend)
     cases = series_of(items, outcomes, "cases")
     pool = series_of(items, outcomes, "pool")
-    drawn = [_trajectories(plots, cases), _cross_track(plots, cases),
+    near = series_of(items, outcomes, "near_ideal")
+    drawn = [_trajectories(plots, cases), _overlaid_trajectories(plots, cases, near),
+             _x_e_convergence(plots, report["x_e_convergence"]), _cross_track(plots, cases),
              _sideslip(plots, cases, report), _torque(plots, cases, report),
              _pool(plots, pool) if pool else None, _sweep(plots, report["sweep"]),
              _currents(plots, report["currents_summary"])]
     names = []
     for figure, name in filter(None, drawn):
         figure.tight_layout()
-        figure.savefig(folder / name, dpi=110)
+        figure.savefig(folder / name, dpi=80)
         plots.plt.close(figure)
         names.append(name)
     return names
@@ -52,6 +54,44 @@ def _trajectories(plots, cases):
     axes.flat[0].legend(fontsize=8, loc="lower left")
     fig.suptitle("Trajectories against the R = 10 m circle (NED seen from above)")
     return fig, "fig_trajectories.png"
+
+
+def _overlaid_trajectories(plots, cases, near):
+    """The six cases in one plot on the paper's axes (its Fig. 'trajectories': east to the
+    right, north up), the dynamic plant beside the near-ideal heading."""
+    fig, axes = plots.plt.subplots(1, 2, figsize=(12, 5.6))
+    for ax, runs, title in ((axes[0], cases, "dynamic plant, paper gains"),
+                            (axes[1], near, "near-ideal heading (kinematic, T_psi = 0.1 s)")):
+        _circle(ax)
+        for c in CASES:
+            s = runs.get(str(c))
+            if s is not None:
+                ax.plot(s["y"], s["x"], lw=0.9, label=f"case {c}: {CASE_LAW[c]}")
+        plots.plan_view(ax)
+        ax.set_title(title, fontsize=10)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, loc="lower left")
+    return fig, "fig_trajectories_overlaid.png"
+
+
+def _x_e_convergence(plots, convergence):
+    """x_e MAE of LOS against the step h, with the first-order sampling offset and the
+    extrapolated value at h -> 0."""
+    fig, ax = plots.plt.subplots(figsize=(6.5, 4.2))
+    steps = np.array(convergence["steps_s"])
+    ax.plot(steps, convergence["mae_x_e_m"], "o-", label=f"case {convergence['case']} x_e MAE")
+    ax.plot(steps, convergence["predicted_offset_m"], "s--", label="|sampling offset| alone")
+    ax.axhline(convergence["extrapolated_m"], color="k", ls=":", lw=0.8,
+               label=f"h -> 0 (Richardson, first order): {convergence['extrapolated_m']:.4f} m")
+    ax.set_xlabel("communication step h [s]")
+    ax.set_ylabel("[m]")
+    ax.set_xlim(left=0.0)
+    ax.set_ylim(bottom=0.0)
+    ax.set_title(f"x_e MAE in h: observed order {convergence['observed_order']:.2f}",
+                 fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig, "fig_x_e_convergence.png"
 
 
 def _cross_track(plots, cases):

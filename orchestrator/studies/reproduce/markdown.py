@@ -5,7 +5,9 @@ from .paper import CASE_LAW, CASES, PAPER_MAE, PAPER_POOL_MAE
 from .plan import FAST_HEADING_GAINS, HEADING_WN_FAST
 from ..tables import markdown_table
 
-CASE_FIGURES = (("fig_trajectories.png", "Trajectories"),
+CASE_FIGURES = (("fig_trajectories_overlaid.png", "The six trajectories on the paper's axes"),
+                ("fig_trajectories.png", "Trajectories"),
+                ("fig_x_e_convergence.png", "x_e MAE against the step"),
                 ("fig_cross_track.png", "y_e over time, all cases"),
                 ("fig_sideslip.png", "beta_hat against the true beta, cases 3 to 6"),
                 ("fig_torque.png", "tau_N, cases 3 and 5, cases 4 and 6"))
@@ -77,16 +79,93 @@ def _cases_section(report, figures) -> list[str]:
 
 
 def _criteria_section(report) -> list[str]:
-    criteria = report["criteria"]
-    lines = ["## 2. The criteria of the issue", ""]
-    lines += _table(["criterion", "value", "target", "met"],
+    return (["## 2. The criteria (issue 16)", ""] + _criteria_tables(report)
+            + _convergence_table(report) + _boundary_table(report) + _paper_table(report))
+
+
+def document_blocks(report: dict) -> dict[str, list[str]]:
+    """The generated blocks of docs/reproduction.md (document.py), by name."""
+    return {"paper-table": _paper_table(report), "criteria": _criteria_tables(report),
+            "x_e-convergence": _convergence_table(report)
+            + ["![x_e MAE against the step](fig_x_e_convergence.png)", ""],
+            "boundary": _boundary_table(report), "near-ideal": _near_ideal_section(report)[2:],
+            "pool-table": _pool_paper_table(report),
+            "figures": [line for name, caption in CASE_FIGURES
+                        if name not in ("fig_trajectories.png", "fig_x_e_convergence.png")
+                        for line in (f"![{caption}]({name})", "")],
+            "run-times": _run_times_section(report)[2:]}
+
+
+def _criteria_tables(report) -> list[str]:
+    criteria = report["new_criteria"]
+    lines = _table(["criterion", "value", "target", "met"],
                     [[c["criterion"], c["value"], c["target"], "yes" if c["met"] else "**NO**"]
                      for c in criteria])
     unmet = [c for c in criteria if not c["met"]]
-    return lines + [f"{len(criteria) - len(unmet)} of {len(criteria)} criteria are met."
-                    + (" Not met: " + "; ".join(f"{c['criterion']} ({c['value']})"
-                                                for c in unmet)
-                       + ". Sections 3 and 4 give the evidence." if unmet else ""), ""]
+    lines += [f"{len(criteria) - len(unmet)} of {len(criteria)} criteria are met."
+              + (" Not met: " + "; ".join(f"{c['criterion']} ({c['value']})" for c in unmet)
+                 + "." if unmet else ""), ""]
+    old = report["criteria"]
+    lines += ["The criteria of issue 5, still computed; those replaced name their replacement "
+              "and the reason:", ""]
+    lines += _table(["criterion", "value", "target", "met", "replaced by: why"],
+                    [[c["criterion"], c["value"], c["target"], "yes" if c["met"] else "**NO**",
+                      (f"{c['replaced_by'] or 'the limit-cycle analysis'}: {c['reason']}"
+                       if c["replaced"] else "kept")] for c in old])
+    return lines
+
+
+def _convergence_table(report) -> list[str]:
+    conv = report["x_e_convergence"]
+    rows = [[f"{h:g}", _f(e, 5), _f(p, 5)] for h, e, p in
+            zip(conv["steps_s"], conv["mae_x_e_m"], conv["predicted_offset_m"])]
+    return [f"x_e MAE of case {conv['case']} against the communication step h: observed order "
+            f"{conv['observed_order']:.2f} over the finest three steps, Richardson-extrapolated "
+            f"value at h -> 0 (first order) {conv['extrapolated_m']:.5f} m. The last column is "
+            "the sampling offset of the zero-order hold alone (`sampling_offset_m`).", ""] + \
+        _table(["h [s]", "x_e MAE [m]", "abs(sampling offset) [m]"], rows)
+
+
+def _boundary_table(report) -> list[str]:
+    rows = []
+    for law, study in report["boundary"].items():
+        for point in study["bracket"]:
+            rows.append([law, f"{point['k']:.4f} (near the boundary)", point["verdict"],
+                         _f(point["growth_rate_1_s"], 4), "-", "-", "-"])
+        for point in study["paper_k"]:
+            rows.append([law, f"{point['k']:g} (paper)", point["verdict"],
+                         _f(point["growth_rate_1_s"], 4), _f(point["period_s"], 2),
+                         _f(point["linear_growth_rate_1_s"], 4), _f(point["linear_period_s"], 2)])
+    lines = ["The dynamic plant at the paper's gains on a straight path (`orchestrator "
+             "stability`, two runs per point, from the circle's paper sets with "
+             "`guidance.path=line(0, 0, 1000, 0)`): " + "; ".join(
+                 f"{law} boundary k = {s['measured_boundary_k']:.4f} 1/s through the FMUs, "
+                 f"{s['linear_boundary_k']:.4f} 1/s linearised" for law, s in
+                 report["boundary"].items()) + ".", ""]
+    return lines + _table(["law", "k [1/s]", "verdict", "growth [1/s], FMUs", "period [s], FMUs",
+                           "growth [1/s], linearised", "period [s], linearised"], rows) + \
+        ["![stability map](fig_stability_map.png)", ""]
+
+
+def _paper_table(report) -> list[str]:
+    """The paper's Table 5 layout: per case, paper | near-ideal heading | dynamic plant at the
+    paper's gains | dynamic plant with the recommended set of the case's law."""
+    rows = []
+    for c in CASES:
+        near = report["near_ideal"].get(str(c))
+        dyn, rec = report["cases"][str(c)], report["recommended"][str(c)]
+        px, py = PAPER_MAE[c]
+        rows.append([c, CASE_LAW[c], f"{px:.4f} / {py:.4f}",
+                     "-" if near is None else f"{_f(near['mae_x_e_m'])} / "
+                                              f"{_f(near['mae_y_e_m'])}",
+                     f"{_f(dyn['mae_x_e_m'])} / {_f(dyn['mae_y_e_m'])}",
+                     f"{_f(rec['mae_x_e_m'])} / {_f(rec['mae_y_e_m'])}"])
+    return ["MAE x_e / y_e [m] in the paper's layout (Table 5). Near-ideal heading: "
+            "ssp/circle_kinematic, vehicle set near_ideal (T_psi = 0.1 s, the plant's course "
+            "lag); recommended: the circle's set of the case's law (`-p los`, `alos`, `elos`, "
+            "`ielos`).", ""] + _table(
+        ["case", "law", "paper", "near-ideal heading", "dynamic plant, paper gains",
+         "dynamic plant, recommended gains"], rows)
 
 
 def _halving_section(report) -> list[str]:
@@ -202,6 +281,7 @@ def _pool_section(report, figures) -> list[str]:
     lines += _table(["law", "starts", "paper x_e [m]", "ours x_e [m] (min-max)", "paper y_e [m]",
                      "ours y_e [m] (min-max)", "y_e last 50 s [m]", "final depth [m]",
                      "mean abs(tau_N) [N.m]", "complete"], rows)
+    lines += _pool_paper_table(report)
     pool = report["analysis"]["pool"]
     lines += [f"Linearised pool loop (U = 0.3, Delta = 10): dominant growth rates LOS "
               f"{pool['LOS']['growth_rate_1_s']:+.4f}, ALOS {pool['ALOS']['growth_rate_1_s']:+.4f},"
@@ -213,6 +293,24 @@ def _pool_section(report, figures) -> list[str]:
     return lines + _figure(figures, "fig_pool.png", "Pool scenario")
 
 
+def _pool_paper_table(report) -> list[str]:
+    """The pool in the paper's layout (Table 7): paper | near-ideal heading (none: the pool is
+    the dynamic plant's experiment) | dynamic plant, paper gains (patch centre) | dynamic
+    plant, recommended gains (plan.POOL_RECOMMENDED_SETS; '-' while there are none)."""
+    rows = []
+    for law in ("LOS", "ALOS", "ELOS", "IELOS"):
+        paper_x, paper_y = _pool_paper_cells(law)
+        ours = report["pool"].get(f"{law}/centre")
+        recommended = report.get("pool_recommended", {}).get(law)
+        rows.append([law, f"{paper_x} / {paper_y}", "-",
+                     "-" if ours is None else f"{_f(ours['mae_x_e_m'])} / {_f(ours['mae_y_e_m'])}",
+                     "-" if recommended is None else
+                     f"{_f(recommended['mae_x_e_m'])} / {_f(recommended['mae_y_e_m'])}"])
+    return ["MAE x_e / y_e [m] in the paper's layout (Table 7), from the patch centre:", ""] + \
+        _table(["law", "paper", "near-ideal heading", "dynamic plant, paper gains",
+                "dynamic plant, recommended gains"], rows)
+
+
 def _beyond_section(report, figures) -> list[str]:
     lines = ["## 6. Beyond the paper", ""]
     lines += _eso_measured_section(report)
@@ -222,7 +320,7 @@ def _beyond_section(report, figures) -> list[str]:
         lines += _start_at_rest_section(report)
     if "fast_heading" in report:
         lines += _fast_heading_section(report)
-    if "near_ideal_heading" in report:
+    if "near_ideal" in report:
         lines += _near_ideal_section(report)
     return lines
 
@@ -314,16 +412,18 @@ def _fast_heading_section(report) -> list[str]:
 
 def _near_ideal_section(report) -> list[str]:
     lines = ["### Close to the paper's Assumption 1: a heading that follows psi_d in 0.1 s", "",
-             "ssp/circle_kinematic.ssp (guidance driving the kinematic plant, no "
-             "autopilot) with the heading lag T_psi = 0.1 s instead of 2.5 s; the course "
-             "still lags the heading by 2.78 s as the vehicle's does. The paper's sets "
-             "(case 4: k = 2, kappa = 0.3; case 5: k = 10).", ""]
-    rows = [[c, CASE_LAW[int(c)], _f(PAPER_MAE[int(c)][1], 4), _f(e["mae_y_e_m"], 3),
-             _f(report["cases"][c]["mae_y_e_m"], 3), _f(PAPER_MAE[int(c)][0], 4),
-             _f(e["mae_x_e_m"]), _f(e["r_std_last_deg_s"], 2), _yes(e["complete"])]
-            for c, e in report["near_ideal_heading"].items()]
-    return lines + _table(["case", "law", "paper y_e", "y_e, T_psi = 0.1 s", "y_e, vehicle",
-                           "paper x_e", "x_e, T_psi = 0.1 s", "std r last 50 s [deg/s]",
+             "ssp/circle_kinematic.ssp (guidance driving the kinematic plant, no autopilot), "
+             "vehicle sets near_ideal (T_psi = 0.1 s, the course lag of the vehicle's default "
+             "body) and near_ideal_paper_lag (T_chi = 8.07 s, the lag the paper's LOS implies); "
+             "the guidance set to each paper case.", ""]
+    rows = []
+    for c, e in report["near_ideal"].items():
+        lag = report["paper_lag"].get(c, {})
+        rows.append([c, CASE_LAW[int(c)], _f(PAPER_MAE[int(c)][1], 4), _f(e["mae_y_e_m"], 3),
+                     _f(lag.get("mae_y_e_m"), 3), _f(report["cases"][c]["mae_y_e_m"], 3),
+                     _f(e["r_std_last_deg_s"], 2), _yes(e["complete"])])
+    return lines + _table(["case", "law", "paper y_e", "y_e, near_ideal", "y_e, paper lag",
+                           "y_e, dynamic plant", "std r last 50 s [deg/s], near_ideal",
                            "complete"], rows)
 
 

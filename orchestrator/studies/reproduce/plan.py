@@ -60,14 +60,33 @@ POOL_STARTS_FULL = {"centre": (10.0, 0.0), "inner-west": (8.5, -2.5), "outer-eas
 POOL_STARTS_QUICK = ("centre",)
 POOL_STARTS_FULL_USED = ("centre", "inner-west", "outer-east")
 POOL_LAWS = ("LOS", "ALOS", "ELOS", "IELOS")
-# Near the paper's Assumption 1 (full mode): the guidance drives the kinematic plant
-# (ssp/circle_kinematic.ssp) whose heading follows psi_d with a lag of 0.1 s instead of its
-# default 2.5 s, while its course still lags the heading by the vehicle's 2.78 s
-# (fmus/kinematic_vehicle/README.md); it starts at 0.5 m/s like the circle's vehicle.
-NEAR_IDEAL_PLANT = ("vehicle.T_psi=0.1", "vehicle.U0=0.5")
-KINEMATIC_CASES = {1: ("los", ()), 3: ("elos", ()),
-                   4: ("elos", ("guidance.k_eso=2.0", "guidance.kappa=0.3")),
-                   5: ("ielos", ("guidance.k_eso=10.0",)), 6: ("ielos", ())}
+# The paper's Assumption 1 (issue 16): the guidance drives the kinematic plant
+# (ssp/circle_kinematic.ssp) whose heading follows psi_d with a lag of 0.1 s, starting at
+# 0.5 m/s: its vehicle set near_ideal (the course lag of the vehicle's default body) and
+# near_ideal_paper_lag (the 8.07 s course lag the paper's LOS implies). The guidance is set to
+# each paper case by overrides (the kinematic SSP's guidance default is case 6's set).
+NEAR_IDEAL_SETS = {"near_ideal": "near_ideal", "paper_lag": "near_ideal_paper_lag"}
+NEAR_IDEAL_CASES_QUICK = (1, 2, 3, 5, 6)
+# law, k_eso [1/s], kappa [1/s] of the paper's Table 4 (Delta = 2 m, l = 0.005 for all)
+CASE_GUIDANCE = {1: ("los", 2.0, 10.0), 2: ("alos", 2.0, 10.0), 3: ("elos", 10.0, 10.0),
+                 4: ("elos", 2.0, 0.3), 5: ("ielos", 10.0, 10.0), 6: ("ielos", 2.0, 10.0)}
+# The circle's recommended sets by name (they belong to issue 15; the numbers come from the
+# runs): each paper case compared with the recommended set of its law.
+RECOMMENDED_SET_OF_CASE = {1: "los", 2: "alos", 3: "elos", 4: "elos", 5: "ielos", 6: "ielos"}
+# The pool's paper-gain sets, in one place: issue 15 renames them to paper_<law> and puts its
+# recommended sets under the plain names; then this mapping changes and POOL_RECOMMENDED_SETS
+# gets {"LOS": "los", ...}.
+POOL_PAPER_SETS = {"LOS": "los", "ALOS": "alos", "ELOS": "elos", "IELOS": "ielos",
+                   "ILOS": "ilos"}
+POOL_RECOMMENDED_SETS: dict[str, str] = {}
+# x_e under step refinement (case 1, LOS): the SSD's h times these factors; h and h/2 are the
+# cases and the halving themselves. At and below h/2 = 0.005 s the guidance takes one internal
+# step per communication step, so the sampling offset is U h, first order in h alone (above,
+# its sub-step stays at 0.005 s and the offset is U (h + 0.005)/2: analysis.sampling_offset_m);
+# the order is judged on h/2, h/4, h/8.
+STEP_FACTORS_CONVERGENCE = (2.0, 0.25, 0.125)
+STEP_CONVERGENCE_CASES = (1,)
+LONG_RUN_S = 600.0                 # ALOS against LOS over a run long enough to adapt (4 x 196 s)
 # A faster heading loop (full mode): the autopilot's own design rule (fmus/autopilot/README.md,
 # "Tuning": poles (s^2 + 2 zeta wn s + wn^2)(s + wn/10), zeta = 1, on m66 = 334.125 kg.m2 and
 # N_r = 30 N.m.s) at wn = 2 rad/s instead of 1: Kp = m66 (wn^2 + 2 zeta wn p), Ki = m66 wn^2 p,
@@ -90,19 +109,21 @@ class RunSpec:
     overrides: tuple = ()
     step_size: float | None = None  # [s]; None: the SSD's
     series: bool = False           # keep downsampled time series for the figures
+    stop_time: float | None = None  # [s]; None: the SSD's
 
     def label(self) -> str:
         extra = " ".join(self.overrides)
         step = "" if self.step_size is None else f" h={self.step_size:g}"
-        return f"{self.ssp}:{self.parameter_set}{step}{(' ' + extra) if extra else ''}"
+        stop = "" if self.stop_time is None else f" stop={self.stop_time:g}"
+        return f"{self.ssp}:{self.parameter_set}{step}{stop}{(' ' + extra) if extra else ''}"
 
     def identity(self) -> tuple:
         """What makes two specs the same run (whether series are kept does not)."""
-        return (self.ssp, self.parameter_set, self.overrides, self.step_size)
+        return (self.ssp, self.parameter_set, self.overrides, self.step_size, self.stop_time)
 
 
-def _circle(parameter_set, *overrides, step=None, series=False) -> RunSpec:
-    return RunSpec("circle", parameter_set, tuple(overrides), step, series)
+def _circle(parameter_set, *overrides, step=None, series=False, stop=None) -> RunSpec:
+    return RunSpec("circle", parameter_set, tuple(overrides), step, series, stop)
 
 
 def circle_step_size(circle: Path) -> float:
@@ -122,15 +143,31 @@ def plan(quick: bool, step: float, law_codes: dict[str, int]) -> dict[str, dict[
     items["sweep"] = _sweep(quick)
     items["currents"] = _currents(quick, law_codes)
     items["pool"] = _pool_starts(quick)
+    items["pool_recommended"] = {law: _pool(name, "centre")
+                                 for law, name in POOL_RECOMMENDED_SETS.items()}
+    for name, vehicle_set in NEAR_IDEAL_SETS.items():
+        items[name] = {str(c): _near_ideal(vehicle_set, c, law_codes)
+                       for c in (NEAR_IDEAL_CASES_QUICK if quick else CASES)}
+    items["recommended"] = {str(c): _circle(RECOMMENDED_SET_OF_CASE[c]) for c in CASES}
+    items["step_convergence"] = {f"{c}/{factor:g}": _circle(f"case{c}", step=step * factor)
+                                 for c in STEP_CONVERGENCE_CASES
+                                 for factor in STEP_FACTORS_CONVERGENCE}
+    items["long"] = {str(c): _circle(f"case{c}", stop=LONG_RUN_S) for c in (1, 2)}
     if not quick:
         items["start_at_rest"] = {str(c): _circle(f"case{c}", "vehicle.u0=0.0")
                                   for c in (1, 2, 3, 6)}
         items["fast_heading"] = {str(c): _circle(f"case{c}", *FAST_HEADING_GAINS)
                                  for c in (1, 3, 4, 5, 6)}
-        items["near_ideal_heading"] = {
-            str(c): RunSpec("circle_kinematic", law, (*NEAR_IDEAL_PLANT, *extra))
-            for c, (law, extra) in KINEMATIC_CASES.items()}
     return items
+
+
+def _near_ideal(vehicle_set: str, case: int, law_codes: dict[str, int]) -> RunSpec:
+    """A paper case on the kinematic plant with the vehicle set `vehicle_set`."""
+    law, k_eso, kappa = CASE_GUIDANCE[case]
+    return RunSpec("circle_kinematic", vehicle_set,
+                   (f"guidance.law={law_codes[law]}", f"guidance.k_eso={k_eso!r}",
+                    f"guidance.kappa={kappa!r}", "guidance.Delta=2.0",
+                    "guidance.l_alos=0.005", "guidance.eso_heading=0"), series=True)
 
 
 def _sweep(quick: bool) -> dict[str, RunSpec]:
@@ -170,12 +207,14 @@ def _pool_starts(quick: bool) -> dict[str, RunSpec]:
     starts = POOL_STARTS_QUICK if quick else POOL_STARTS_FULL_USED
     for law in POOL_LAWS:
         for start in starts:
-            pool[f"{law}/{start}"] = _pool(law.lower(), start, series=start == "centre")
+            pool[f"{law}/{start}"] = _pool(POOL_PAPER_SETS[law], start,
+                                           series=start == "centre")
     if not quick:
         for start in starts:
-            pool[f"ELOS-measured/{start}"] = _pool("elos", start, "guidance.eso_heading=1",
+            pool[f"ELOS-measured/{start}"] = _pool(POOL_PAPER_SETS["ELOS"], start,
+                                                   "guidance.eso_heading=1",
                                                    series=start == "centre")
-        pool["ILOS/centre"] = _pool("ilos", "centre", series=True)
+        pool["ILOS/centre"] = _pool(POOL_PAPER_SETS["ILOS"], "centre", series=True)
     return pool
 
 

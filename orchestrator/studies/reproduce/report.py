@@ -7,7 +7,9 @@ import numpy as np
 from ...core.inspection import describe
 from .analysis import (alos_adaptation_time_s, los_steady_offset, plant_parameters,
                        pool_stability, sampling_offset_m, stability_analysis)
-from .criteria import evaluate_criteria, mean_or_nan, paper_claims, relative_error
+from .criteria import (evaluate_criteria, evaluate_new_criteria, mean_or_nan, paper_claims,
+                       relative_error)
+from .plan import STEP_CONVERGENCE_CASES, STEP_FACTORS_CONVERGENCE
 from .paper import (ALOS_GAIN_CIRCLE, CASE_KAPPA, CASE_LAW, CASES, CIRCLE_DELTA_M,
                     CIRCLE_DURATION_S, CIRCLE_RADIUS_M, CIRCLE_SPEED_M_S, PAPER_MAE)
 
@@ -17,10 +19,11 @@ POOL_MEASURES = ("mae_x_e_m", "mae_y_e_m", "mae_y_e_last_m", "mean_abs_tau_N_Nm"
 
 
 def build_report(items, outcomes, *, quick, step, wall_time_s, workers, build_dir,
-                 pool) -> dict:
+                 pool, boundary) -> dict:
     """Assemble every number of the report (the JSON) from the plan and the run outcomes
     (by RunSpec.identity()); `step` [s] is the circle's communication step, `build_dir` where
-    the FMUs are, `pool` the pool archive."""
+    the FMUs are, `pool` the pool archive, `boundary` the stability study of the dynamic plant
+    (boundary.boundary_study)."""
     report: dict = {"mode": "quick" if quick else "full", "step_size_s": step,
                     "halved_step_size_s": step / 2.0, "runs": len(outcomes),
                     "workers": workers, "wall_time_s": wall_time_s,
@@ -38,12 +41,33 @@ def build_report(items, outcomes, *, quick, step, wall_time_s, workers, build_di
     cases = {c: report["cases"][str(c)] for c in CASES}
     halved = {c: report["halved"][str(c)] for c in CASES}
     report["criteria"] = evaluate_criteria(cases, halved)
+    report["x_e_convergence"] = x_e_convergence(report, step)
+    report["boundary"] = boundary
+    report["new_criteria"] = evaluate_new_criteria(report)
     report["halving"] = {str(c): halving_changes(cases[c], halved[c], step) for c in CASES}
     report["analysis"] = analyses(step, build_dir, pool)
     report["pool_summary"] = summarize_pool(report["pool"])
     report["currents_summary"] = summarize_currents(report["currents"])
     report["claims"] = paper_claims(report)
     return report
+
+
+def x_e_convergence(report: dict, step: float) -> dict:
+    """The x_e MAE of case 1 over the steps h * (2, 1, 1/2, 1/4, 1/8): the observed order over
+    the finest three, p = log2((e(h/2) - e(h/4)) / (e(h/4) - e(h/8))), and the value at h -> 0
+    by Richardson extrapolation at first order (the sampling offset's there,
+    analysis.sampling_offset_m): e0 = 2 e(h/8) - e(h/4)."""
+    case = STEP_CONVERGENCE_CASES[0]
+    points = {step: report["cases"][str(case)]["mae_x_e_m"],
+              step / 2.0: report["halved"][str(case)]["mae_x_e_m"]}
+    for factor in STEP_FACTORS_CONVERGENCE:
+        points[step * factor] = report["step_convergence"][f"{case}/{factor:g}"]["mae_x_e_m"]
+    steps = sorted(points, reverse=True)
+    coarse, middle, fine = (points[h] for h in steps[-3:])
+    order = math.log2((coarse - middle) / (middle - fine)) if middle != fine else float("nan")
+    return {"case": case, "steps_s": steps, "mae_x_e_m": [points[h] for h in steps],
+            "observed_order": order, "extrapolated_m": 2.0 * fine - middle,
+            "predicted_offset_m": [abs(sampling_offset_m(h)) for h in steps]}
 
 
 def halving_changes(case: dict, halved: dict, step: float) -> dict:

@@ -20,7 +20,7 @@ SERIES = {variable: measures.Column(variable, component) for variable, component
 def spec_settings(spec: RunSpec) -> dict:
     """A RunSpec as a campaign run's settings (JSON: the overrides as a list)."""
     return {"parameter_set": spec.parameter_set, "overrides": list(spec.overrides),
-            "step_size": spec.step_size, "series": spec.series}
+            "step_size": spec.step_size, "series": spec.series, "stop_time": spec.stop_time}
 
 
 def execute(context: campaign.TaskContext) -> dict:
@@ -32,6 +32,7 @@ def execute(context: campaign.TaskContext) -> dict:
     with scratch_folder("reproduce") as folder:   # a killed run's is removed by the next run
         try:
             run = simulate(context.archive, spec["parameter_set"], step_size=spec["step_size"],
+                           stop_time=spec.get("stop_time"),
                            overrides=spec["overrides"], output_dir=Path(folder),
                            make_plots=False, log=lambda _message: None,
                            stop_request=context.stop_request)
@@ -53,7 +54,8 @@ def run_all(specs: list[RunSpec], cluster: campaign.Cluster, archives: dict[str,
             log=print, store: campaign.Store | None = None) -> dict[tuple, dict]:
     """Run the specs on the cluster (core/campaign.py), longest first, each on its archive of
     `archives` (by name); their outcomes by RunSpec.identity()."""
-    ordered = sorted(specs, key=lambda s: (s.ssp != "pool", s.step_size or 1.0))
+    ordered = sorted(specs, key=lambda s: (-(s.stop_time or 0.0), s.ssp != "pool",
+                                           s.step_size or 1.0))
     plan = [campaign.PlannedRun(spec.label(), Path(archives[spec.ssp]), spec_settings(spec),
                                 {"label": spec.label()}) for spec in ordered]
     result = campaign.run_campaign(plan, execute, store=store, cluster=cluster, log=log)
