@@ -9,6 +9,8 @@ import numpy as np
 from .criteria import sweep_points
 from .paper import CASE_LAW, CASES, CIRCLE_RADIUS_M
 
+FIGURE_DPI = 64   # the figures docs/reproduction.md shows stay under about 150 kB each
+
 
 def series_of(items, outcomes, item) -> dict:
     """{point: series} of a report item's runs that kept their series."""
@@ -30,7 +32,7 @@ def write_figures(items, outcomes, report, folder: Path) -> list[str]:
     names = []
     for figure, name in filter(None, drawn):
         figure.tight_layout()
-        figure.savefig(folder / name, dpi=80)
+        figure.savefig(folder / name, dpi=FIGURE_DPI)
         plots.plt.close(figure)
         names.append(name)
     return names

@@ -50,8 +50,9 @@ def _introduction(report) -> list[str]:
             f"on {report['workers']} worker processes. The findings are told in "
             "docs/reproduction.md; every number here is in report.json.", "",
             "Model choices that shape the numbers (each documented in its block's README): the "
-            "plant's coefficients are engineering estimates (added mass of the equivalent oblate "
-            "spheroid, Cd = 0.4 on the 1.8 m x 1.6 m silhouette), the heading PID is designed for "
+            "plant's coefficients are engineering estimates from one body, the 1.8 m x 1.6 m "
+            "envelope (added mass of the spheroid that fills it, not flooded; Cd = 0.4 on its "
+            "silhouette; fmus/vehicle/README.md, 'One body'), the heading PID is designed for "
             "1 rad/s, the ESO is fed the desired heading psi_d as printed in the paper's eq. (8), "
             "the vehicle starts at the circle's centre heading north at 0.5 m/s, and the runs "
             "last 150 s.", ""]
@@ -93,7 +94,26 @@ def document_blocks(report: dict) -> dict[str, list[str]]:
             "figures": [line for name, caption in CASE_FIGURES
                         if name not in ("fig_trajectories.png", "fig_x_e_convergence.png")
                         for line in (f"![{caption}]({name})", "")],
-            "run-times": _run_times_section(report)[2:]}
+            "run-times": _run_times_section(report)[2:],
+            "plant": _plant_lines(report),
+            **({"start-at-rest": _start_at_rest_section(report)[2:]}
+               if "start_at_rest" in report else {}),
+            **({"fast-heading": _fast_heading_section(report)[2:]}
+               if "fast_heading" in report else {})}
+
+
+def _plant_lines(report) -> list[str]:
+    """The plant's numbers behind the LOS offset and the paper's implied lag."""
+    a = report["analysis"]
+    los, plant = a["los_steady_offset"], a["plant"]
+    return [f"Plant (vehicle.fmu defaults): m11 = {plant['m11']:.1f} kg, d2 = {plant['d2']:.1f} "
+            f"kg/m, course lag m11/(d1 + d2 U) = {los['course_lag_s']:.2f} s at 0.5 m/s; LOS's "
+            f"steady turn on the circle: beta = {los['beta_deg']:.1f} deg, y_e = "
+            f"{los['y_e_m']:.3f} m (the simulation keeps {report['cases']['1']['mae_y_e_last_m']:.3f}"
+            f" m over its last 50 s). The paper's LOS implies a sideslip of "
+            f"{a['paper_implied_sideslip_deg']:.1f} deg, a course lag of "
+            f"{a['paper_implied_course_lag_s']:.2f} s. ALOS (l = 0.005) adapts with the slow root "
+            f"1/{a['alos_adaptation_time_s']:.0f} s.", ""]
 
 
 def _criteria_tables(report) -> list[str]:
@@ -200,7 +220,7 @@ def _claims_section(report) -> list[str]:
 
 def _los_offset_section(report) -> list[str]:
     analysis, los = report["analysis"], report["analysis"]["los_steady_offset"]
-    return ["### Why LOS stays below the paper's 1.4261 m", "",
+    return ["### LOS and the paper's 1.4261 m", "",
             f"Plain LOS keeps the steady offset y_e = Delta tan(beta) of the turn's sideslip. "
             f"Our plant turns the 10 m circle at 0.5 m/s with beta = {los['beta_deg']:.1f} deg "
             f"(tan beta = -m11 r/(d1 + d2 U), course lag m11/(d1 + d2 U) = "
@@ -211,9 +231,9 @@ def _los_offset_section(report) -> list[str]:
             f"i.e. a sideslip of {analysis['paper_implied_sideslip_deg']:.1f} deg and a course "
             f"lag of {analysis['paper_implied_course_lag_s']:.1f} s: about "
             f"{analysis['paper_implied_course_lag_s'] / los['course_lag_s']:.1f} times ours. "
-            "That needs a much larger sway mass or much less drag than the AUH's geometry "
-            "gives (docs/reproduction.md, 'Plant'); the coefficients were not changed to get it.",
-            ""]
+            "The two readings of the AUH's envelope, not flooded (the default) and flooded, "
+            "bracket it (fmus/vehicle/README.md, 'One body'); the coefficients were not "
+            "changed to meet it.", ""]
 
 
 def _stability_section(report) -> list[str]:
