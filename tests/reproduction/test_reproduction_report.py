@@ -239,10 +239,11 @@ def test_the_document_shows_the_command_s_blocks_and_figures(report):
     report it was made from, reads as the report renders it); every figure it shows exists, and
     those in docs/reproduction/ are figures the command writes."""
     from orchestrator.studies.reproduce import document
-    from orchestrator.studies.reproduce.markdown import document_blocks
+    from orchestrator.studies.reproduce.markdown import FULL_REPORT_BLOCKS, document_blocks
     text = DOCUMENT.read_text()
     blocks = document_blocks(report)
-    assert set(document.block_names(text)) <= set(blocks)
+    made_elsewhere = set(FULL_REPORT_BLOCKS) if report["mode"] == "quick" else set()
+    assert set(document.block_names(text)) - made_elsewhere <= set(blocks)
     assert {"paper-table", "criteria", "pool-table", "figures"} <= set(document.block_names(text))
     if report["mode"] == "full":   # the document is regenerated from the full report
         rendered = document.render_blocks(text, blocks)

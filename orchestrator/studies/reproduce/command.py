@@ -49,8 +49,9 @@ def reproduce(output_dir, *, quick=False, workers=2, log=print, project=None,
     specs = unique_runs(items)
     log(f"reproduce ({'quick' if quick else 'full'}): {len(specs)} simulations on "
         f"{scheduler or f'{workers} local worker processes'}")
-    outcomes = run_all(specs, cluster, paths, log=log,
-                       store=campaign.Store(folder / campaign.STORE_FOLDER))
+    runs = run_all(specs, cluster, paths, log=log,
+                   store=campaign.Store(folder / campaign.STORE_FOLDER))
+    outcomes = runs.outcomes
     plant = plant_parameters(project.build_dir)
     boundary = boundary_study(paths["circle"], plant, folder, workers=workers,
                               scheduler=scheduler, log=log)
@@ -61,6 +62,7 @@ def reproduce(output_dir, *, quick=False, workers=2, log=print, project=None,
     figures.append(_stability_map(report, plant, folder))
     report["figures"] = figures
     report["wall_time_s"] = clock.monotonic() - started
+    report["resumed_runs"] = runs.resumed
     (folder / "report.json").write_text(
         json.dumps(finite_or_none(report), indent=1, default=json_default) + "\n")
     (folder / "report.md").write_text(markdown(report, figures))

@@ -84,6 +84,9 @@ def _criteria_section(report) -> list[str]:
             + _convergence_table(report) + _boundary_table(report) + _paper_table(report))
 
 
+FULL_REPORT_BLOCKS = ("start-at-rest", "fast-heading")   # made by the full report only
+
+
 def document_blocks(report: dict) -> dict[str, list[str]]:
     """The generated blocks of docs/reproduction.md (document.py), by name."""
     return {"paper-table": _paper_table(report), "criteria": _criteria_tables(report),
@@ -448,7 +451,10 @@ def _near_ideal_section(report) -> list[str]:
 
 
 def _run_times_section(report) -> list[str]:
+    resumed = report.get("resumed_runs", 0)
     return ["## 7. Run times", "",
             f"{report['runs']} simulations, {report['cpu_time_of_runs_s']:.0f} s of run time "
-            f"in total, {report['wall_time_s']:.0f} s wall time with {report['workers']} "
-            "workers.", ""]
+            f"in total (each run's own wall time, as it ran), {report['wall_time_s']:.0f} s "
+            f"wall time of this report with {report['workers']} workers"
+            + (f", {resumed} of the runs taken from the output folder's store of an earlier "
+               "report (its wall time is not in this one)" if resumed else "") + ".", ""]

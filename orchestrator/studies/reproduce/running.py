@@ -2,6 +2,7 @@
 the run's metrics, and its downsampled series when the figures need them."""
 import time as clock
 from pathlib import Path
+from typing import NamedTuple
 from ...core import campaign
 from ...core.errors import RunInterrupted, SimulationError
 from ...core.scratch import scratch_folder
@@ -50,10 +51,17 @@ def execute(context: campaign.TaskContext) -> dict:
     return outcome
 
 
+class Runs(NamedTuple):
+    """The outcomes of the report's runs, by RunSpec.identity(), and how many of them were
+    taken from the store of an earlier, interrupted or repeated report (not run again)."""
+    outcomes: dict
+    resumed: int
+
+
 def run_all(specs: list[RunSpec], cluster: campaign.Cluster, archives: dict[str, Path],
-            log=print, store: campaign.Store | None = None) -> dict[tuple, dict]:
+            log=print, store: campaign.Store | None = None) -> Runs:
     """Run the specs on the cluster (core/campaign.py), longest first, each on its archive of
-    `archives` (by name); their outcomes by RunSpec.identity()."""
+    `archives` (by name)."""
     ordered = sorted(specs, key=lambda s: (-(s.stop_time or 0.0), s.ssp != "pool",
                                            s.step_size or 1.0))
     plan = [campaign.PlannedRun(spec.label(), Path(archives[spec.ssp]), spec_settings(spec),
@@ -66,7 +74,8 @@ def run_all(specs: list[RunSpec], cluster: campaign.Cluster, archives: dict[str,
     if lost:
         raise SimulationError(f"the report needs every run, and {len(lost)} did not report: "
                               f"{'; '.join(lost)}")
-    return {spec.identity(): _outcome(row) for spec, row in zip(ordered, result.rows)}
+    return Runs({spec.identity(): _outcome(row) for spec, row in zip(ordered, result.rows)},
+                result.resumed)
 
 
 def _outcome(row: dict) -> dict:
