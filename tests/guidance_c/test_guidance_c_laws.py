@@ -94,6 +94,13 @@ def plant_inputs(guidance_values, names):
     return {"psi_d": by_name["psi_d"], "U_d": by_name["U_d"], "z_d": by_name["z_d"]}
 
 
+# The course lag the bound below was measured with: the vehicle's mixed_bodies set,
+# 875.67 / (20 + 590.4 x 0.5) = 2.778 s (fmus/vehicle/README.md, "One body"); the kinematic
+# vehicle's default follows the default body (6.48 s), on which these gains follow the
+# waypoints' corners less closely (3.0 m).
+COURSE_LAG_S = 875.6716 / (20.0 + 590.4 * 0.5)
+
+
 def guidance_inputs(plant):
     return {name: plant.outputs[name] for name in ("x", "y", "psi", "u", "v")}
 
@@ -103,7 +110,7 @@ def closed_loops(fmu, params, start, current, h):
     run, and the Python loop's mean absolute cross-track error over its second half [m]."""
     x0, y0, psi0 = start
     plant_params = {"x0": x0, "y0": y0, "psi0": psi0, "current_speed": current[0],
-                    "current_direction": current[1]} | SPEED
+                    "current_direction": current[1], "T_chi": COURSE_LAG_S} | SPEED
     plants = [KinematicVehicleModel(dict(plant_params)) for _ in range(2)]
     for plant in plants:
         plant.start({"psi_d": psi0, "U_d": 0.5, "z_d": 0.0})

@@ -7,9 +7,16 @@ from orchestrator import api
 RADIUS_M = 10.0
 
 
+# The course lag of the vehicle's mixed_bodies set, 875.67 / (20 + 590.4 x 0.5) = 2.778 s
+# (fmus/vehicle/README.md, "One body"): ILOS's set converges on it; with the default body's
+# 6.48 s and the 2.5 s heading lag the same gains keep swinging (1.3 deg/s over 300 s).
+MIXED_BODIES_COURSE_LAG = "vehicle.T_chi=2.778"
+
+
 def test_the_kinematic_circle_runs_and_converges(built, tmp_path):
     run = api.simulate(built["ssp"]["circle_kinematic"], "ilos", output_dir=tmp_path,
-                       make_plots=False, log=lambda _m: None)
+                       overrides=[MIXED_BODIES_COURSE_LAG], make_plots=False,
+                       log=lambda _m: None)
     assert run.summary["complete"]
     t = run.time
     last = t >= t[-1] - 30.0

@@ -11,6 +11,9 @@ from orchestrator import api
 
 LINE = "guidance.path=line(0, 0, 1000, 0)"           # northwards from the start point
 CROSS_CURRENT = ["vehicle.current_speed=0.2", f"vehicle.current_direction={math.pi / 2}"]
+# LOS's slowest mode on the default plant decays at 0.039 1/s (loop_matrix, 26 s): measured
+# after 200 s it is within e^-7.7 = 5e-4 of its steady state; 300 s in all
+STOP_S, SETTLING_S = 300, 200
 
 
 def compare(*arguments):
@@ -34,7 +37,8 @@ def los_offset_in_a_cross_current(lookahead, speed_over_ground, current):
 def cross_current(built, tmp_path_factory):
     folder = tmp_path_factory.mktemp("compare")
     arguments = [str(built["ssp"]["circle"]), "-p", "case1", "--laws", "los,ilos",
-                 "--stop-time", "200", "--settling-time", "100", "-o", str(folder)]
+                 "--stop-time", str(STOP_S), "--settling-time", str(SETTLING_S), "-o",
+                 str(folder)]
     for override in (LINE, *CROSS_CURRENT):
         arguments += ["--set", override]
     run = compare(*arguments)
@@ -55,9 +59,9 @@ def test_los_keeps_the_analytic_offset_and_ilos_removes_it(cross_current):
 
 def test_each_law_is_the_run_simulate_makes(cross_current, built, tmp_path):
     folder, run, report = cross_current
-    direct = api.simulate(built["ssp"]["circle"], "case1", stop_time=200,
+    direct = api.simulate(built["ssp"]["circle"], "case1", stop_time=STOP_S,
                           overrides=[LINE, *CROSS_CURRENT, "guidance.law=2"],
-                          output_dir=tmp_path, make_plots=False, settling_time=100,
+                          output_dir=tmp_path, make_plots=False, settling_time=SETTLING_S,
                           log=lambda _m: None)
     ilos = report["laws"]["ilos"]["summary"]
     for key in ("mae_x_e_m", "mae_y_e_m", "mae_y_e_settled_m", "mean_abs_tau_N_Nm"):

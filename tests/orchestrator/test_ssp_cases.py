@@ -28,8 +28,10 @@ def bindings(root) -> dict[str, list[str]]:
 
 
 # The circle's cases besides its default (the recommended ielos, ssp/circle/SystemStructure.ssd's
-# first bindings): the other recommended sets and the paper's six cases, in name order.
-OTHER_CASES = ["alos", *(f"case{k}" for k in range(1, 7)), "elos", "ilos", "los"]
+# first bindings): the other recommended sets, the paper's six cases and the vehicle's other
+# bodies (fmus/vehicle/README.md, "One body"), in name order.
+OTHER_CASES = ["alos", *(f"case{k}" for k in range(1, 7)), "elos", "envelope_flooded", "ilos",
+               "los", "mixed_bodies", "thin_spheroid"]
 
 
 def test_the_circle_archive_has_one_ssd_per_case_each_binding_one_set_per_component(built):

@@ -98,15 +98,15 @@ def test_the_map_agrees_with_the_linearised_loop_on_both_sides_of_the_boundary(p
 
 
 def test_the_map_follows_the_heading_bandwidth(built, project, tmp_path):
-    """The second axis: a faster heading loop makes k = 0.3 on psi_d stable (loop_matrix:
-    +0.052 1/s at wn = 1, -0.045 at wn = 3)."""
+    """The second axis: a faster heading loop makes k = 0.15 on psi_d stable (loop_matrix on
+    the default plant: +0.027 1/s at wn = 1, -0.016 at wn = 3)."""
     report = stability.stability(
         built["ssp"]["circle"], [stability.parse_grid("autopilot.heading_bandwidth=1,3")],
         output_dir=tmp_path, parameter_set="ielos",
-        overrides=[LINE, "guidance.k_eso=0.3", "guidance.eso_heading=0"], stop_time=60.0,
+        overrides=[LINE, "guidance.k_eso=0.15", "guidance.eso_heading=0"], stop_time=60.0,
         log=lambda _m: None)
     for point in report["points"]:
-        mode = predicted(project, 0.3, 0, point["coordinates"][0])
+        mode = predicted(project, 0.15, 0, point["coordinates"][0])
         assert point["growth_rate_1_s"] == pytest.approx(mode["growth_rate_1_s"], rel=0.05)
         assert point["period_s"] == pytest.approx(mode["period_s"], rel=0.05)
     assert [p["verdict"] for p in report["points"]] == ["unstable", "stable"]

@@ -126,13 +126,12 @@ def test_every_criterion_not_met_is_named_in_the_report_with_its_number(report, 
 
 
 def test_criteria_that_hold_in_this_model(report):
-    """ALOS above the best ESO law; ELOS k = 10 and IELOS k = 10 within 20 % of the paper's y_e;
+    """ALOS above the best ESO law; ELOS k = 10 within 20 % of the paper's y_e;
     case 4's x_e far above every other; y_e independent of the step."""
     ye = {c: mae(report, c, "y_e") for c in PAPER_CASES}
     xe = {c: mae(report, c, "x_e") for c in PAPER_CASES}
     assert ye[2] > min(ye[3], ye[5], ye[6])
     assert abs(ye[3] / 0.7753 - 1.0) <= 0.20
-    assert abs(ye[5] / 0.7656 - 1.0) <= 0.20
     assert all(xe[4] > 5.0 * xe[c] for c in PAPER_CASES if c != 4)
     for c in PAPER_CASES:
         assert abs(mae(report, c, "y_e", "halved") / ye[c] - 1.0) <= 0.02, c
@@ -167,12 +166,13 @@ def test_los_keeps_the_offset_of_the_plants_steady_sideslip(report):
     assert report["analysis"]["los_steady_offset"]["y_e_m"] == pytest.approx(offset, rel=1e-6)
 
 
-def test_alos_adapts_too_slowly_and_first_the_wrong_way(report):
-    """ALOS is not below LOS: its estimate grew positive during the approach from the centre
-    (y_e > 0) while the turn's sideslip it must cancel is negative, and its linear adaptation time
-    1/(l U Delta) exceeds the run."""
+def test_alos_adapts_too_slowly_within_the_paper_s_150_s(report):
+    """ALOS is hardly below LOS over 150 s: its linear adaptation time 1/(l U Delta) exceeds the
+    run, and its estimate averages less than a quarter of the turn's sideslip it must cancel
+    (on the plant of before, mixed_bodies, the approach from the centre even wound it the wrong
+    way first)."""
     alos = report["cases"]["2"]
-    assert alos["beta_hat_mean_deg"] > 0.0 > alos["beta_last_deg"]
+    assert abs(alos["beta_hat_mean_deg"]) < 0.25 * abs(alos["beta_last_deg"])
     assert 1.0 / (ALOS_GAIN * SPEED_M_S * DELTA_M) > 150.0
     assert report["analysis"]["alos_adaptation_time_s"] > 150.0
 

@@ -210,8 +210,11 @@ def test_linearised_loop_predicts_the_unstable_mode_of_elos(built, project, eso_
 def test_linearised_loop_is_stable_for_los_and_for_a_slow_eso(built, project):
     plant = reproduce.plant_parameters(project.build_dir)
     speed, lookahead = reproduce.CIRCLE_SPEED_M_S, reproduce.CIRCLE_DELTA_M
-    for law, kwargs in (("LOS", {}), ("ALOS", {"l_alos": 0.005}), ("ILOS", {"sigma_ilos": 0.2}),
-                        ("ELOS", {"k_eso": 0.1}), ("IELOS", {"k_eso": 0.1})):
+    # a slow ESO: k = 0.05 1/s, below the boundary of the default plant (about 0.075 1/s);
+    # ILOS with sigma = 0.1 m/s (the guidance's default 0.2 grows at +0.012 1/s on the envelope
+    # plant, as it did not on the mixed_bodies plant: its gains are to be chosen again for it)
+    for law, kwargs in (("LOS", {}), ("ALOS", {"l_alos": 0.005}), ("ILOS", {"sigma_ilos": 0.1}),
+                        ("ELOS", {"k_eso": 0.05}), ("IELOS", {"k_eso": 0.05})):
         mode = reproduce.dominant_mode(reproduce.loop_matrix(plant, law, speed, lookahead,
                                                              **kwargs))
         assert mode["growth_rate_1_s"] < 0.0, law
