@@ -2,6 +2,7 @@
 the run's metrics, and its downsampled series when the figures need them."""
 import time as clock
 from pathlib import Path
+from typing import NamedTuple
 from ...core import campaign
 from ...core.errors import RunInterrupted, SimulationError
 from ...core.scratch import scratch_folder
@@ -20,7 +21,7 @@ SERIES = {variable: measures.Column(variable, component) for variable, component
 def spec_settings(spec: RunSpec) -> dict:
     """A RunSpec as a campaign run's settings (JSON: the overrides as a list)."""
     return {"parameter_set": spec.parameter_set, "overrides": list(spec.overrides),
-            "step_size": spec.step_size, "series": spec.series}
+            "step_size": spec.step_size, "series": spec.series, "stop_time": spec.stop_time}
 
 
 def execute(context: campaign.TaskContext) -> dict:
@@ -32,6 +33,7 @@ def execute(context: campaign.TaskContext) -> dict:
     with scratch_folder("reproduce") as folder:   # a killed run's is removed by the next run
         try:
             run = simulate(context.archive, spec["parameter_set"], step_size=spec["step_size"],
+                           stop_time=spec.get("stop_time"),
                            overrides=spec["overrides"], output_dir=Path(folder),
                            make_plots=False, log=lambda _message: None,
                            stop_request=context.stop_request)
@@ -49,11 +51,19 @@ def execute(context: campaign.TaskContext) -> dict:
     return outcome
 
 
+class Runs(NamedTuple):
+    """The outcomes of the report's runs, by RunSpec.identity(), and how many of them were
+    taken from the store of an earlier, interrupted or repeated report (not run again)."""
+    outcomes: dict
+    resumed: int
+
+
 def run_all(specs: list[RunSpec], cluster: campaign.Cluster, archives: dict[str, Path],
-            log=print, store: campaign.Store | None = None) -> dict[tuple, dict]:
+            log=print, store: campaign.Store | None = None) -> Runs:
     """Run the specs on the cluster (core/campaign.py), longest first, each on its archive of
-    `archives` (by name); their outcomes by RunSpec.identity()."""
-    ordered = sorted(specs, key=lambda s: (s.ssp != "pool", s.step_size or 1.0))
+    `archives` (by name)."""
+    ordered = sorted(specs, key=lambda s: (-(s.stop_time or 0.0), s.ssp != "pool",
+                                           s.step_size or 1.0))
     plan = [campaign.PlannedRun(spec.label(), Path(archives[spec.ssp]), spec_settings(spec),
                                 {"label": spec.label()}) for spec in ordered]
     result = campaign.run_campaign(plan, execute, store=store, cluster=cluster, log=log)
@@ -64,7 +74,8 @@ def run_all(specs: list[RunSpec], cluster: campaign.Cluster, archives: dict[str,
     if lost:
         raise SimulationError(f"the report needs every run, and {len(lost)} did not report: "
                               f"{'; '.join(lost)}")
-    return {spec.identity(): _outcome(row) for spec, row in zip(ordered, result.rows)}
+    return Runs({spec.identity(): _outcome(row) for spec, row in zip(ordered, result.rows)},
+                result.resumed)
 
 
 def _outcome(row: dict) -> dict:
