@@ -236,6 +236,9 @@ complete -o filenames -F _orchestrator orchestrator""")
 def cmd_stability(args) -> int:
     from .studies import stability
     axes = [stability.parse_grid(text) for text in args.grid or []]
+    demand = None
+    if args.demand_limit or args.demand_start:
+        demand = stability.parse_demand_check(args.demand_limit or "", args.demand_start)
     marks = [name.strip() for name in (args.mark or "").split(",") if name.strip()]
     folder = args.output or str(default_output_dir(Path(args.ssp), args.parameter_set)) \
         + "-stability"
@@ -244,7 +247,7 @@ def cmd_stability(args) -> int:
         overrides=args.set or [], marks=marks, perturbation=args.perturb,
         observed=args.observe, stop_time=args.stop_time, step_size=args.step_size,
         algorithm=args.algorithm, fit_from_s=args.fit_from, workers=args.workers,
-        scheduler=args.scheduler, log=_log, project=_project(args))
+        scheduler=args.scheduler, log=_log, project=_project(args), demand=demand)
     print(stability.format_table(report))
     print(f"  map: {Path(folder) / 'stability.md'}")
     return 0
@@ -391,6 +394,14 @@ def _stability_options(p) -> None:
     p.add_argument("--fit-from", type=float, default=stability.DEFAULT_FIT_FROM_S,
                    metavar="S", help="the fit window's start [s] (default "
                    f"{stability.DEFAULT_FIT_FROM_S:g})")
+    p.add_argument("--demand-limit", metavar="OUTPUT=EXPRESSION", help="also check a demand "
+                   "against its actuators' limit: the peak |OUTPUT| of a third run per point "
+                   "(started with --demand-start) against EXPRESSION, a product of numbers and "
+                   "component.variable parameters read from the point, e.g. "
+                   "tau_N_demand=2*autopilot.arm_y*autopilot.T_max_h")
+    p.add_argument("--demand-start", action="append", metavar="COMPONENT.VARIABLE=VALUE",
+                   help="the known initial error of the demand check's run (repeatable), "
+                   "e.g. vehicle.y0=1")
     p.add_argument("-o", "--output", help="output folder (default: "
                    "results/<ssp>[-<set>]-stability)")
     _cluster_options(p)

@@ -15,9 +15,18 @@ steady over the window (a limit cycle from the start: the difference then measur
 own Floquet modes, not the stability of path following); or the growth rate changes the
 difference by less than 10 % over the window.
 
+With `--demand-limit OUTPUT=EXPRESSION` and `--demand-start COMPONENT.VARIABLE=VALUE` each point
+runs a third time, started with that known error, and the map says whether the actuators can make
+the correction linearly: the peak |OUTPUT| over that run (a demand before saturation, e.g. the
+autopilot's tau_N_demand) against a limit computed from the run's own parameters (EXPRESSION a
+product of numbers and component.variable names, e.g. 2*autopilot.arm_y*autopilot.T_max_h). The
+peak demand, not the share of time saturated, is the measure: it is a continuous number on both
+sides of the limit (the share is 0 everywhere inside it, so it has no boundary to interpolate),
+and below the limit no actuator saturates, so the linear map describes the whole correction.
+
 Output folder: stability.json (every point), stability.md (the table) and stability.png (the
-heat map of the growth rate, the boundary growth = 0 drawn, the `--mark` parameter sets shown
-where their values put them). The per-point computation is the plain function
+heat map of the growth rate, the boundary growth = 0 drawn, the demand limit drawn where it is
+checked, the `--mark` parameter sets shown where their values put them). The per-point computation is the plain function
 `measure_point(StabilityPoint) -> dict`, each point a run of a campaign (core/campaign.py, the
 engine of `sweep`: local worker processes or a Dask cluster, resumable from the output
 folder's `.campaign/`).
@@ -56,6 +65,40 @@ class GridAxis(NamedTuple):
     values: tuple
 
 
+class DemandCheck(NamedTuple):
+    """The check of a demand against its actuators' limit (module docstring): the peak |output|
+    of a run started with `start` (overrides), against factor x the product of `parameters`."""
+    output: str            # an output variable, e.g. tau_N_demand
+    factor: float          # the numbers of the limit's expression, multiplied
+    parameters: tuple      # its component.variable names
+    expression: str        # as given, for the report
+    start: tuple           # the third run's overrides: the known initial error
+
+
+def parse_demand_check(limit: str, start) -> DemandCheck:
+    """'tau_N_demand=2*autopilot.arm_y*autopilot.T_max_h' and ('vehicle.y0=1',) -> DemandCheck."""
+    output, _, expression = limit.partition("=")
+    output, factor, names = output.strip(), 1.0, []
+    for term in (t.strip() for t in expression.split("*")):
+        try:
+            factor *= float(term)
+        except ValueError:
+            if "." not in term:
+                raise ParameterError("must read OUTPUT=EXPRESSION, the expression a product of "
+                                     "numbers and component.variable parameters",
+                                     element="--demand-limit", value=limit) from None
+            names.append(term)
+    if not output or "." in output or not names or not math.isfinite(factor) or factor <= 0:
+        raise ParameterError("must read OUTPUT=EXPRESSION (an output name, then a positive "
+                             "product of numbers and at least one component.variable "
+                             "parameter)", element="--demand-limit", value=limit)
+    start = tuple(start or ())
+    if not start:
+        raise ParameterError("a demand check needs the known error its run starts with",
+                             element="--demand-start", value="(none)")
+    return DemandCheck(output, factor, tuple(names), expression.strip(), start)
+
+
 @dataclass(frozen=True)
 class StabilityPoint:
     """One point of the map: everything its two runs need (picklable)."""
@@ -72,6 +115,9 @@ class StabilityPoint:
     algorithm: str
     fit_from_s: float
     coordinates: tuple = ()    # the point's values of the map's axes
+    demand_output: str | None = None   # the demand checked (None: no third run)
+    demand_start: tuple = ()           # the third run's overrides (its known initial error)
+    demand_limit: float | None = None  # the limit [the output's unit], from this point's values
 
 
 def parse_grid(text: str) -> GridAxis:
@@ -136,8 +182,33 @@ class MapPlan(NamedTuple):
     marks: list           # StabilityPoint of each --mark parameter set
 
 
+def _check_output(system, name: str) -> None:
+    """Refuse an output name no component of the system has."""
+    for component in system.components.values():
+        if any(v.name == name and v.causality == "output"
+               for v in model_description(component.fmu_path).modelVariables):
+            return
+    raise ParameterError("no component of the system has this output",
+                         element="--demand-limit", value=name, file=system.archive)
+
+
+def _demand_fields(system, demand: DemandCheck | None, values) -> dict:
+    """A point's demand check: its output, start and the limit its own values give."""
+    if demand is None:
+        return {}
+    limit = demand.factor * math.prod(resolved_value(system, values, name, "--demand-limit")
+                                      for name in demand.parameters)
+    if not limit > 0.0:
+        raise ParameterError(f"the limit {demand.expression} is {limit:g}: it must be > 0",
+                             element="--demand-limit", value=demand.expression,
+                             file=system.archive)
+    return {"demand_output": demand.output, "demand_start": demand.start,
+            "demand_limit": limit}
+
+
 def plan(archive: Path, axes: list[GridAxis], *, parameter_set, overrides, marks,
-         perturbation: str, observed: str, settings: dict, fit_from_s: float) -> MapPlan:
+         perturbation: str, observed: str, settings: dict, fit_from_s: float,
+         demand: DemandCheck | None = None) -> MapPlan:
     """The points of the map and of the marked sets, every name and value checked first (bad
     input stops before any run)."""
     perturbed, delta = parse_perturbation(perturbation)
@@ -153,6 +224,9 @@ def plan(archive: Path, axes: list[GridAxis], *, parameter_set, overrides, marks
             texts[axis.name] = (lambda v: str(int(v))) if integer else repr
         base = dict(archive=str(archive), perturbed=perturbed, perturbation=delta,
                     observed=observed, fit_from_s=fit_from_s, **settings)
+        if demand is not None:
+            _check_output(system, demand.output)
+            parameters.resolve_parameters(system, parameter_set, [*overrides, *demand.start])
 
         def point(label, set_name, extra, coordinates=None):
             run_overrides = (*overrides, *extra)
@@ -163,10 +237,13 @@ def plan(archive: Path, axes: list[GridAxis], *, parameter_set, overrides, marks
             if _numeric_parameter(system, perturbed, "--perturb")[1].type != "Real":
                 raise ParameterError("must be a Real parameter (it is moved by a small amount)",
                                      element="--perturb", value=perturbed)
+            demand_values = values if demand is None else parameters.resolve_parameters(
+                system, set_name, [*run_overrides, *demand.start])
             return StabilityPoint(label=label, parameter_set=set_name, overrides=run_overrides,
                                   perturbed_base=resolved_value(system, values, perturbed,
                                                                 "--perturb"),
-                                  coordinates=coordinates, **base)
+                                  coordinates=coordinates, **base,
+                                  **_demand_fields(system, demand, demand_values))
 
         grid = [point(" ".join(f"{a.name}={v:g}" for a, v in zip(axes, combo)), parameter_set,
                       tuple(f"{a.name}={texts[a.name](v)}" for a, v in zip(axes, combo)), combo)
@@ -195,6 +272,7 @@ def execute(context: campaign.TaskContext) -> dict:
     fields = dict(context.settings, archive=context.archive)
     fields["overrides"] = tuple(fields["overrides"])
     fields["coordinates"] = tuple(fields["coordinates"])
+    fields["demand_start"] = tuple(fields["demand_start"])
     return measure_point(StabilityPoint(**fields), context.stop_request)
 
 
@@ -209,6 +287,10 @@ def measure_point(point: StabilityPoint, stop_request=None) -> dict:
             first = _run(point, point.overrides, Path(folder) / "base", stop_request)
             second = _run(point, (*point.overrides, moved), Path(folder) / "perturbed",
                           stop_request)
+            if point.demand_output is not None:
+                third = _run(point, (*point.overrides, *point.demand_start),
+                             Path(folder) / "demand", stop_request)
+                outcome["demand"] = demand_measure(third, point)
     except OrchestratorError as error:
         if error.results is None:
             raise   # bad input: the whole map stops
@@ -216,6 +298,21 @@ def measure_point(point: StabilityPoint, stop_request=None) -> dict:
         return dict(outcome, verdict="interrupted" if stopped else "failed", note=str(error))
     return dict(outcome, **judge(first["time"], _observed(first, point.observed),
                                  _observed(second, point.observed), point.fit_from_s))
+
+
+def demand_measure(columns: dict, point: StabilityPoint) -> dict:
+    """The peak |demand| of the third run against the point's limit, when it peaks, and the
+    share of the run's samples beyond the limit."""
+    name = results.find_column(columns, point.demand_output)
+    if name is None:
+        raise OrchestratorError("the run recorded no such output", element="--demand-limit",
+                                value=point.demand_output)
+    magnitude = np.abs(columns[name])
+    peak = int(np.argmax(magnitude))
+    ratio = float(magnitude[peak]) / point.demand_limit
+    return {"peak": float(magnitude[peak]), "at_s": float(columns["time"][peak]),
+            "limit": point.demand_limit, "ratio": ratio, "within_limit": ratio <= 1.0,
+            "share_beyond_limit": float(np.mean(magnitude > point.demand_limit))}
 
 
 def judge(t, base, perturbed, fit_from_s) -> dict:
@@ -274,10 +371,11 @@ def stability(ssp_path, axes: list[GridAxis], *, output_dir, parameter_set=None,
               marks=(), perturbation=DEFAULT_PERTURBATION, observed=DEFAULT_OBSERVED,
               stop_time=None, step_size=None, algorithm="gauss-seidel",
               fit_from_s=DEFAULT_FIT_FROM_S, workers=2, plots=True, log=print,
-              project=None, scheduler=None) -> dict:
+              project=None, scheduler=None, demand: DemandCheck | None = None) -> dict:
     """Compute the map; write stability.json, stability.md and (plots) stability.png into
     `output_dir`; return the report. The points run as a campaign on `workers` local
-    processes or the Dask cluster at `scheduler`."""
+    processes or the Dask cluster at `scheduler`; with `demand` each point also checks a
+    demand against its limit (a third run, module docstring)."""
     cluster = campaign.Cluster(workers, scheduler)
     cluster.check()
     if not 1 <= len(axes) <= 2:
@@ -287,7 +385,7 @@ def stability(ssp_path, axes: list[GridAxis], *, output_dir, parameter_set=None,
     settings = {"stop_time": stop_time, "step_size": step_size, "algorithm": algorithm}
     layout = plan(archive, axes, parameter_set=parameter_set, overrides=tuple(overrides),
                   marks=tuple(marks), perturbation=perturbation, observed=observed,
-                  settings=settings, fit_from_s=fit_from_s)
+                  settings=settings, fit_from_s=fit_from_s, demand=demand)
     folder = Path(output_dir)
     try:
         folder.mkdir(parents=True, exist_ok=True)
@@ -296,7 +394,7 @@ def stability(ssp_path, axes: list[GridAxis], *, output_dir, parameter_set=None,
             from None
     everything = layout.points + layout.marks
     log(f"stability map of {ssp_path}: {len(layout.points)} points and {len(layout.marks)} "
-        f"marked sets, two runs each ({scheduler or f'{workers} local worker processes'})")
+        f"marked sets, {'two' if demand is None else 'three'} runs each ({scheduler or f'{workers} local worker processes'})")
     plan_runs = [campaign.PlannedRun(point.label, archive, _settings_of(point))
                  for point in everything]
     result = campaign.run_campaign(plan_runs, execute, cluster=cluster, log=log,
@@ -310,7 +408,13 @@ def stability(ssp_path, axes: list[GridAxis], *, output_dir, parameter_set=None,
               "observed": observed, "fit_from_s": fit_from_s, "algorithm": algorithm,
               "axes": [{"name": a.name, "values": list(a.values)} for a in axes],
               "points": outcomes[:len(layout.points)],
-              "marks": outcomes[len(layout.points):], "complete": not interrupted}
+              "marks": outcomes[len(layout.points):], "complete": not interrupted,
+              "demand_check": None if demand is None else {
+                  "output": demand.output, "limit": demand.expression,
+                  "start": list(demand.start),
+                  "measure": "peak |output| over a run started with `start`, divided by the "
+                             "limit computed from the point's parameters; within the limit "
+                             "where the ratio is <= 1"}}
     (folder / "stability.json").write_text(json.dumps(report, indent=2) + "\n")
     figure = None
     if plots:
@@ -335,15 +439,24 @@ def table_rows(report: dict) -> list[list[str]]:
             cells = [kind + entry["label"] if kind else "",
                      *(f"{v:g}" for v in entry["coordinates"]),
                      "-" if rate is None else f"{rate:+.4f}",
-                     "-" if period is None else f"{period:.2f}", entry["verdict"],
-                     entry.get("note", "")]
-            rows.append(cells)
+                     "-" if period is None else f"{period:.2f}", entry["verdict"]]
+            if report.get("demand_check"):
+                cells.append(_demand_cell(entry.get("demand")))
+            rows.append([*cells, entry.get("note", "")])
     return rows
 
 
+def _demand_cell(demand: dict | None) -> str:
+    if demand is None:
+        return "-"
+    return f"{demand['ratio']:.2f} ({'within' if demand['within_limit'] else 'beyond'})"
+
+
 def header(report: dict) -> list[str]:
+    check = report.get("demand_check")
+    demand = [f"peak {check['output']} / limit"] if check else []
     return ["set", *(a["name"] for a in report["axes"]), "growth [1/s]", "period [s]",
-            "verdict", "note"]
+            "verdict", *demand, "note"]
 
 
 def format_table(report: dict) -> str:
@@ -357,6 +470,12 @@ def markdown(report: dict, figure: str | None) -> str:
              f"{report['perturbation']}, observed `{report['observed']}`, fitted from "
              f"{report['fit_from_s']:g} s. Growth rate and period of the dominant mode of the "
              "difference of two runs (orchestrator/studies/stability.py).", ""]
+    check = report.get("demand_check")
+    if check:
+        lines += [f"Demand check: the peak |{check['output']}| of a run started with "
+                  f"{', '.join(check['start'])}, divided by the limit {check['limit']} "
+                  "(computed from each point's parameters); within the limit at 1 or less.",
+                  ""]
     lines += markdown_table(header(report), table_rows(report))
     if figure:
         lines += ["", f"![stability map]({figure})"]

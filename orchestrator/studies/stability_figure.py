@@ -1,6 +1,8 @@
 """The figure of `orchestrator stability`: the growth rate over the map's axes, the boundary
 (growth rate 0) drawn, the points that could not be decided crossed out, the marked parameter
-sets shown where their values put them (on the edge, with an arrow in the label, when outside)."""
+sets shown where their values put them (on the edge, with an arrow in the label, when outside);
+with a demand check, its limit (peak demand / limit = 1) dashed and the region beyond it
+hatched."""
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +21,28 @@ def _scale(values) -> str:
 def _growth(entries) -> np.ndarray:
     return np.array([np.nan if e.get("verdict") not in ("stable", "unstable")
                      else e["growth_rate_1_s"] for e in entries])
+
+
+def _demand_ratio(entries) -> np.ndarray:
+    return np.array([np.nan if e.get("demand") is None else e["demand"]["ratio"]
+                     for e in entries])
+
+
+def _draw_demand_limit(ax, report, x, y) -> None:
+    """The demand limit on a 2-axis map: dashed where peak demand / limit = 1 (interpolated),
+    hatched beyond it."""
+    check = report.get("demand_check")
+    if not check:
+        return
+    ratio = _demand_ratio(report["points"]).reshape(len(x), len(y)).T
+    if not np.isfinite(ratio).any():
+        return
+    masked = np.ma.masked_invalid(ratio)
+    ax.contourf(x, y, masked, levels=[1.0, np.inf], colors="none", hatches=["//"])
+    if np.nanmin(ratio) < 1.0 < np.nanmax(ratio):
+        contour = ax.contour(x, y, masked, levels=[1.0], colors="darkorange", linewidths=2,
+                             linestyles="--")
+        ax.clabel(contour, fmt={1.0: f"{check['output']} limit"}, fontsize=8)
 
 
 def _mark(ax, report, xlim, ylim=None) -> None:
@@ -58,6 +82,12 @@ def write_map(report: dict, folder: Path) -> str:
         ax.set_xscale(_scale(x))
         ax.set_xlabel(axes[0]["name"])
         ax.set_ylabel("growth rate of the dominant mode [1/s]")
+        ratio = _demand_ratio(report["points"])
+        beyond = ratio > 1.0
+        if beyond.any():
+            ax.plot(x[beyond], growth[beyond], "s", mfc="none", color="darkorange", ms=10,
+                    label=f"peak {report['demand_check']['output']} beyond its limit")
+            ax.legend(fontsize=8)
         _mark(ax, report, (x.min(), x.max()))
     else:
         x, y = np.array(axes[0]["values"]), np.array(axes[1]["values"])
@@ -73,6 +103,7 @@ def write_map(report: dict, folder: Path) -> str:
             contour = ax.contour(x, y, np.ma.masked_invalid(grid), levels=[0.0], colors="k",
                                  linewidths=2)
             ax.clabel(contour, fmt={0.0: "boundary"}, fontsize=8)
+        _draw_demand_limit(ax, report, x, y)
         for i, j in zip(*np.nonzero(~np.isfinite(grid))):
             ax.plot(x[j], y[i], "kx", ms=8)
         ax.set_xscale(_scale(x))
@@ -80,7 +111,12 @@ def write_map(report: dict, folder: Path) -> str:
         ax.set_xlabel(axes[0]["name"])
         ax.set_ylabel(axes[1]["name"])
         _mark(ax, report, (x.min(), x.max()), (y.min(), y.max()))
-    ax.set_title("Stability of path following (x: not decided; *: marked sets)", fontsize=10)
+    title = "Stability of path following (x: not decided; *: marked sets"
+    if report.get("demand_check"):
+        check = report["demand_check"]
+        title += (f";\nhatched: peak |{check['output']}| from {', '.join(check['start'])} "
+                  f"beyond {check['limit']}")
+    ax.set_title(title + ")", fontsize=10)
     fig.tight_layout()
     fig.savefig(Path(folder) / FIGURE_NAME, dpi=110)
     plt.close(fig)

@@ -180,3 +180,57 @@ def test_the_analysis_places_the_heading_gains_as_the_autopilot_does(project):
         fmu = ap.heading_gains(params)
         ours = analysis.placed_heading_gains(params)
         assert (ours["Kp"], ours["Ki"], ours["Kd"]) == pytest.approx(tuple(fmu), rel=1e-12)
+
+
+# ------------------------------------------------------------------ the demand check
+
+LIMIT = "tau_N_demand=2*autopilot.arm_y*autopilot.T_max_h"
+
+
+def test_the_demand_check_matches_the_torque_a_known_error_asks_by_hand(built, tmp_path):
+    """LOS started 1 m beside the straight path, heading along it: at t = 0 the guidance asks
+    psi_d = -atan(1 m / Delta) and the heading PID (r = 0, integral 0) demands
+    Kp atan(1/Delta), Kp = Iz (wn^2 + 2 zeta wn p) = 1.2 Iz wn^2 at zeta = 1, p = wn/10; after
+    t = 0 the error falls and the derivative term opposes, so that is the peak. The limit is
+    2 arm_y T_max_h, read from the run: with T_max_h = 150 N it is 180 N.m, not 240."""
+    import auh_autopilot_model as ap
+    inertia = ap.DEFAULT_PARAMETERS["heading_design_inertia"]
+    report = stability.stability(
+        built["ssp"]["circle"], [stability.parse_grid("autopilot.heading_bandwidth=0.8,1.3")],
+        output_dir=tmp_path, parameter_set="los", overrides=[LINE, "autopilot.T_max_h=150"],
+        stop_time=30.0, log=lambda _m: None,
+        demand=stability.parse_demand_check(LIMIT, ["vehicle.y0=1"]))
+    assert report["demand_check"]["start"] == ["vehicle.y0=1"]
+    for point, bandwidth in zip(report["points"], (0.8, 1.3)):
+        by_hand = 1.2 * inertia * bandwidth ** 2 * np.arctan(1.0 / LOOKAHEAD)
+        demand = point["demand"]
+        assert demand["limit"] == pytest.approx(2 * 0.6 * 150.0, rel=1e-12)
+        assert demand["peak"] == pytest.approx(by_hand, rel=1e-6), point
+        assert demand["at_s"] == 0.0
+        assert demand["ratio"] == pytest.approx(by_hand / 180.0, rel=1e-6)
+        assert demand["within_limit"] == (by_hand <= 180.0)
+    # 103 N.m at 0.8 rad/s is within, 301 N.m at 1.3 beyond: the table says which
+    assert [p["demand"]["within_limit"] for p in report["points"]] == [True, False]
+    assert "(beyond)" in stability.format_table(report)
+    assert (tmp_path / "stability.png").stat().st_size > 1000   # drawn with the beyond marks
+
+
+@pytest.mark.parametrize("limit, start, fragment", [
+    ("tau_N_demand", ["vehicle.y0=1"], "--demand-limit"),
+    ("tau_N_demand=240", ["vehicle.y0=1"], "--demand-limit"),
+    ("tau_N_demand=2*arm_y", ["vehicle.y0=1"], "--demand-limit"),
+    (LIMIT, [], "--demand-start")])
+def test_a_bad_demand_check_is_refused(limit, start, fragment):
+    with pytest.raises(ParameterError, match=fragment):
+        stability.parse_demand_check(limit, start)
+
+
+def test_a_demand_of_no_component_is_bad_input_before_any_run(built, tmp_path):
+    for limit, fragment in (("tau_Q_demand=2*autopilot.arm_y", "tau_Q_demand"),
+                            ("tau_N_demand=2*autopilot.arm_z", "autopilot.arm_z")):
+        with pytest.raises(ParameterError, match=fragment):
+            stability.stability(built["ssp"]["circle"],
+                                [stability.parse_grid("guidance.k_eso=0.1")],
+                                output_dir=tmp_path, log=lambda _m: None,
+                                demand=stability.parse_demand_check(limit, ["vehicle.y0=1"]))
+    assert not (tmp_path / "stability.json").exists()
