@@ -26,10 +26,10 @@ and below the limit no actuator saturates, so the linear map describes the whole
 
 Output folder: stability.json (every point), stability.md (the table) and stability.png (the
 heat map of the growth rate, the boundary growth = 0 drawn, the demand limit drawn where it is
-checked, the `--mark` parameter sets shown where their values put them). The per-point computation is the plain function
-`measure_point(StabilityPoint) -> dict`, each point a run of a campaign (core/campaign.py, the
-engine of `sweep`: local worker processes or a Dask cluster, resumable from the output
-folder's `.campaign/`).
+checked, the `--mark` parameter sets shown where their values put them). The per-point
+computation is the plain function `measure_point(StabilityPoint) -> dict`, each point a run
+of a campaign (core/campaign.py, the engine of `sweep`: local worker processes or a Dask
+cluster, resumable from the output folder's `.campaign/`).
 """
 import dataclasses
 import itertools
@@ -394,7 +394,8 @@ def stability(ssp_path, axes: list[GridAxis], *, output_dir, parameter_set=None,
             from None
     everything = layout.points + layout.marks
     log(f"stability map of {ssp_path}: {len(layout.points)} points and {len(layout.marks)} "
-        f"marked sets, {'two' if demand is None else 'three'} runs each ({scheduler or f'{workers} local worker processes'})")
+        f"marked sets, {'two' if demand is None else 'three'} runs each "
+        f"({scheduler or f'{workers} local worker processes'})")
     plan_runs = [campaign.PlannedRun(point.label, archive, _settings_of(point))
                  for point in everything]
     result = campaign.run_campaign(plan_runs, execute, cluster=cluster, log=log,
