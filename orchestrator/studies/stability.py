@@ -213,7 +213,17 @@ def plan(archive: Path, axes: list[GridAxis], *, parameter_set, overrides, marks
     input stops before any run)."""
     perturbed, delta = parse_perturbation(perturbation)
     with scratch_folder("ssp") as workdir:
-        system = ssp.load_ssp(archive, Path(workdir))
+        cases: dict = {}
+
+        def system_of(case):
+            """The system as a run of `case` reads it: the archive's `<case>.ssd` if it has
+            one (one SSD per case holds that case's bindings only)."""
+            if case not in cases:
+                cases[case] = ssp.load_ssp(archive, Path(workdir) / f"case{len(cases)}",
+                                           case=case)
+            return cases[case]
+
+        system = system_of(parameter_set)
         experiment_settings(system, **settings)
         texts = {}   # an axis value as an override's text: Integer axes take integers
         for axis in axes:
@@ -229,21 +239,22 @@ def plan(archive: Path, axes: list[GridAxis], *, parameter_set, overrides, marks
             parameters.resolve_parameters(system, parameter_set, [*overrides, *demand.start])
 
         def point(label, set_name, extra, coordinates=None):
+            own = system_of(set_name)
             run_overrides = (*overrides, *extra)
-            values = parameters.resolve_parameters(system, set_name, list(run_overrides))
+            values = parameters.resolve_parameters(own, set_name, list(run_overrides))
             if coordinates is None:
-                coordinates = tuple(resolved_value(system, values, a.name, "--grid")
+                coordinates = tuple(resolved_value(own, values, a.name, "--grid")
                                     for a in axes)
-            if _numeric_parameter(system, perturbed, "--perturb")[1].type != "Real":
+            if _numeric_parameter(own, perturbed, "--perturb")[1].type != "Real":
                 raise ParameterError("must be a Real parameter (it is moved by a small amount)",
                                      element="--perturb", value=perturbed)
             demand_values = values if demand is None else parameters.resolve_parameters(
-                system, set_name, [*run_overrides, *demand.start])
+                own, set_name, [*run_overrides, *demand.start])
             return StabilityPoint(label=label, parameter_set=set_name, overrides=run_overrides,
-                                  perturbed_base=resolved_value(system, values, perturbed,
+                                  perturbed_base=resolved_value(own, values, perturbed,
                                                                 "--perturb"),
                                   coordinates=coordinates, **base,
-                                  **_demand_fields(system, demand, demand_values))
+                                  **_demand_fields(own, demand, demand_values))
 
         grid = [point(" ".join(f"{a.name}={v:g}" for a, v in zip(axes, combo)), parameter_set,
                       tuple(f"{a.name}={texts[a.name](v)}" for a, v in zip(axes, combo)), combo)
