@@ -170,12 +170,14 @@ def _pool_starts(quick: bool) -> dict[str, RunSpec]:
     starts = POOL_STARTS_QUICK if quick else POOL_STARTS_FULL_USED
     for law in POOL_LAWS:
         for start in starts:
-            pool[f"{law}/{start}"] = _pool(law.lower(), start, series=start == "centre")
+            pool[f"{law}/{start}"] = _pool(f"paper_{law.lower()}", start,
+                                           series=start == "centre")
     if not quick:
         for start in starts:
-            pool[f"ELOS-measured/{start}"] = _pool("elos", start, "guidance.eso_heading=1",
+            pool[f"ELOS-measured/{start}"] = _pool("paper_elos", start,
+                                                   "guidance.eso_heading=1",
                                                    series=start == "centre")
-        pool["ILOS/centre"] = _pool("ilos", "centre", series=True)
+        pool["ILOS/centre"] = _pool("paper_ilos", "centre", series=True)
     return pool
 
 
