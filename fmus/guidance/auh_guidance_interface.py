@@ -40,8 +40,9 @@ VARIABLES = (
              None, None,
              "Desired path: circle(cx, cy, R, dir), line(x0, y0, x1, y1), waypoints((x, y), ...), "
              "lemniscate(cx, cy, a); grammar in README.md"),
-    Variable("Delta", "Real", "parameter", "tunable", 2.0, "m", 0.0, None,
-             "Lookahead distance, > 0 (paper cases 1-6: 2 m)"),
+    # 5 m: the project's recommendation with k_eso below (README "Recommended gains")
+    Variable("Delta", "Real", "parameter", "tunable", 5.0, "m", 0.0, None,
+             "Lookahead distance, > 0 (recommended 5 m; paper cases 1-6: 2 m, pool: 10 m)"),
     Variable("kappa", "Real", "parameter", "tunable", 10.0, "1/s", 0.0, None,
              "Along-track gain of the path-point speed u_p (eq. 14), >= 0 (paper cases: 10, case "
              "4: 0.3)"),
@@ -50,12 +51,13 @@ VARIABLES = (
     Variable("sigma_ilos", "Real", "parameter", "tunable", 0.2, "m/s", 0.0, None,
              "ILOS integral gain sigma (Caharija 2016), >= 0; 0.2 gives damping 0.79 at U = 0.5 "
              "m/s"),
-    # 0.1 1/s with the measured heading: the project's recommendation (README "Recommended
-    # gains"; the loop with the vehicle and autopilot is stable up to k = 0.23 and its dominant
-    # mode decays at 0.032 1/s here); the paper's cases use 2 and 10 on psi_d.
-    Variable("k_eso", "Real", "parameter", "tunable", 0.1, "1/s", 0.0, None,
-             "ESO bandwidth k (eq. 8), > 0 and k_eso*dt_internal < 2 (recommended 0.1; paper "
-             "cases 4 and 6: 2, cases 3 and 5: 10)"),
+    # 0.05 1/s with the measured heading and Delta = 5 m: the project's recommendation (README
+    # "Recommended gains"; with the one-body vehicle and the autopilot the loop's dominant mode
+    # decays at 0.036 1/s here, and the map finds it unstable from k = 0.2); the paper's cases
+    # use 2 and 10 on psi_d with Delta = 2 m.
+    Variable("k_eso", "Real", "parameter", "tunable", 0.05, "1/s", 0.0, None,
+             "ESO bandwidth k (eq. 8), > 0 and k_eso*dt_internal < 2 (recommended 0.05; paper "
+             "cases 4 and 6: 2, cases 3 and 5: 10, pool: 0.1)"),
     Variable("r_td", "Real", "parameter", "tunable", 30.0, "rad/s2", 0.0, None,
              "Tracking-differentiator speed factor r (eq. 10), > 0 (paper cases 5-6: 30)"),
     Variable("h_td", "Real", "parameter", "tunable", 0.05, "s", 0.0, None,

@@ -18,11 +18,14 @@ STEP = 0.05   # s, communication step
 # slow to settle in a short test; l = 0.1 gives s^2 + (U/Delta) s + l U^2 with damping 0.79.
 FAST_ALOS = 0.1
 LAWS = tuple(GuidanceLaw)
+PAPER_DELTA = 2.0   # m, the paper's lookahead (cases 1 to 6)
 
 
 def simulate(params, start, beta, duration, heading_lag=None, step=STEP):
-    """Return (model, list of x_e, list of y_e) at every communication point after the start."""
-    model = GuidanceModel(params)
+    """Return (model, list of x_e, list of y_e) at every communication point after the start.
+    The lookahead is the paper's 2 m unless given (the tolerances below are set for it; the
+    FMU's default is the project's recommended 5 m)."""
+    model = GuidanceModel({"Delta": PAPER_DELTA, **params})
     x, y, psi = start
     u, v = SPEED * math.cos(beta), SPEED * math.sin(beta)
     model.start({"x": x, "y": y, "psi": psi, "u": u, "v": v})
@@ -73,8 +76,9 @@ def test_los_keeps_the_analytic_steady_error_with_sideslip(beta):
 @pytest.mark.parametrize("beta", [0.2, -0.3])
 @pytest.mark.parametrize("heading_lag", [None, 1.0])
 def test_sideslip_compensating_laws_remove_the_steady_error(law, beta, heading_lag):
-    model, _, cross = simulate({"law": law, "path": "line(0, 0, 100, 0)", "l_alos": FAST_ALOS},
-                               (0.0, 5.0, 0.0), beta, 150.0, heading_lag)
+    # k = 0.1 1/s: the ESO's time constant 10 s settles within the 150 s at the tolerance
+    model, _, cross = simulate({"law": law, "path": "line(0, 0, 100, 0)", "l_alos": FAST_ALOS,
+                                "k_eso": 0.1}, (0.0, 5.0, 0.0), beta, 150.0, heading_lag)
     assert abs(cross[-1]) < 1e-4
     # On the line with y_e = 0 the course psi_d + beta must be 0 and psi_d = -atan(beta_hat),
     # so beta_hat = tan(beta).

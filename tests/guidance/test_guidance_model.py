@@ -32,7 +32,7 @@ def test_start_at_the_papers_initial_condition(law):
     """(0,0) at the centre of the R = 10 ccw circle, w0 = 0: x_e = 0, y_e = 10, alpha = pi/2,
     path point (10, 0); every sideslip estimate is 0, so psi_d = pi/2 + atan(-10/2) for all laws;
     p(0) = -k y_e(0) so that g_hat(0) = 0 (SPEC section 3)."""
-    model = GuidanceModel({"law": law, "k_eso": 2.0})
+    model = GuidanceModel({"law": law, "k_eso": 2.0, "Delta": 2.0})   # the paper's case 6
     model.start(PAPER_START)
     out = model.outputs
     assert out["y_e"] == pytest.approx(10.0, abs=1e-14) and out["x_e"] == pytest.approx(0.0, abs=1e-14)
@@ -135,7 +135,7 @@ def test_dt_internal_can_be_raised_for_large_gains(k_eso, dt_internal):
         # the ESO on psi_d as printed (the default before the recommendation): the Euler
         # limit does not depend on the heading, but this drive excites psi_d's ESO
         model = GuidanceModel({"law": ELOS, "k_eso": k_eso, "dt_internal": step,
-                               "eso_heading": 0})
+                               "eso_heading": 0, "Delta": 2.0})
         assert (model.k_eso, model.dt_internal) == (k_eso, step)
         model.start(PAPER_START)
         drive(model, 200, 0.05)

@@ -35,9 +35,10 @@ def test_the_default_set_is_the_recommended_ielos(built):
     first = next(s for s in info["parameter_sets"] if s["component"] == "guidance")
     assert first["name"] == "ielos"
     values = {k: float(v) for k, v in first["values"].items()}
-    assert (values["law"], values["k_eso"], values["eso_heading"]) == (4, 0.1, 1)
+    assert (values["law"], values["eso_heading"]) == (4, 1)
     defaults = guidance.DEFAULT_PARAMETERS
-    assert (defaults["law"], defaults["k_eso"], defaults["eso_heading"]) == (4, 0.1, 1)
+    for name in ("law", "k_eso", "eso_heading", "Delta", "kappa", "r_td", "h_td"):
+        assert defaults[name] == values[name], name
 
 
 def test_the_default_circle_run_settles(runs):
