@@ -249,3 +249,28 @@ def test_a_marked_set_is_placed_at_its_own_values(built):
         fit_from_s=5.0)
     assert [m.coordinates for m in layout.marks] == [(2.0, 0.0), (10.0, 0.0), (0.1, 1.0)]
     assert [p.coordinates for p in layout.points] == [(0.5, 0.0), (0.5, 1.0)]
+
+
+def test_the_pools_recommended_ielos_decays_as_the_linearised_pool_loop_says(built, project,
+                                                                            tmp_path):
+    """ssp/pool.ssp, the recommended `ielos` (its own Delta, k_eso and ESO on psi, read from the
+    set), on a straight path through the start point at the pool's 0.3 m/s and 4 m depth:
+    the FMUs' dominant mode agrees with `loop_matrix` on the pool's vehicle values within 5 %,
+    and it decays."""
+    from orchestrator import api
+    sets = {(s["component"], s["name"]): {k: float(v) for k, v in s["values"].items()
+                                          if k != "path"}
+            for s in api.inspect(built["ssp"]["pool"])["parameter_sets"]}
+    guidance, vehicle = sets[("guidance", "ielos")], sets[("vehicle", "pool")]
+    report = stability.stability(
+        built["ssp"]["pool"], [stability.parse_grid(f"guidance.k_eso={guidance['k_eso']!r}")],
+        output_dir=tmp_path, parameter_set="ielos",
+        overrides=["guidance.path=line(10, 0, 1000, 0)", "vehicle.u0=0.3", "vehicle.z0=4"],
+        stop_time=120.0, log=lambda _m: None)
+    plant = analysis.plant_parameters(project.build_dir, vehicle)
+    mode = analysis.dominant_mode(analysis.loop_matrix(
+        plant, "IELOS", guidance["U_ref"], guidance["Delta"], k_eso=guidance["k_eso"],
+        eso_heading=int(guidance["eso_heading"]), h_td=guidance["h_td"]))
+    point = report["points"][0]
+    assert point["growth_rate_1_s"] == pytest.approx(mode["growth_rate_1_s"], rel=0.05), point
+    assert point["verdict"] == "stable" and mode["growth_rate_1_s"] < 0
