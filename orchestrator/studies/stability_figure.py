@@ -18,9 +18,14 @@ def _scale(values) -> str:
     return "log" if np.all(values > 0) and values.max() / values.min() > 20 else "linear"
 
 
-def _growth(entries) -> np.ndarray:
-    return np.array([np.nan if e.get("verdict") not in ("stable", "unstable")
-                     else e["growth_rate_1_s"] for e in entries])
+def _growth(entries, marginal=False) -> np.ndarray:
+    """The decided points' growth rates (NaN elsewhere); with `marginal`, also the rates of the
+    points left undecided as marginal (close to 0 by definition: they are on the boundary, and
+    the boundary's line runs through them instead of breaking there)."""
+    def usable(entry):
+        return entry.get("verdict") in ("stable", "unstable") or (
+            marginal and entry.get("note", "").startswith("marginal"))
+    return np.array([e["growth_rate_1_s"] if usable(e) else np.nan for e in entries])
 
 
 def _demand_ratio(entries) -> np.ndarray:
@@ -100,8 +105,9 @@ def write_map(report: dict, folder: Path) -> str:
                              norm=norm)
         fig.colorbar(mesh, ax=ax, label="growth rate of the dominant mode [1/s]")
         if np.nanmin(grid) < 0.0 < np.nanmax(grid):
-            contour = ax.contour(x, y, np.ma.masked_invalid(grid), levels=[0.0], colors="k",
-                                 linewidths=2)
+            with_marginal = _growth(report["points"], marginal=True).reshape(len(x), len(y)).T
+            contour = ax.contour(x, y, np.ma.masked_invalid(with_marginal), levels=[0.0],
+                                 colors="k", linewidths=2)
             ax.clabel(contour, fmt={0.0: "boundary"}, fontsize=8)
         _draw_demand_limit(ax, report, x, y)
         for i, j in zip(*np.nonzero(~np.isfinite(grid))):
