@@ -23,9 +23,12 @@ def test_crosscheck_folder_validates(built, tmp_path):
     inputs = read_csv(str(folder / "guidance_in.csv"))
     assert reference["time"][-1] == options["StopTime"] and len(reference) == len(inputs)
     # independent truth at t = 0: the path point is (10, 0) on the R = 10 m circle, alpha =
-    # pi/2, and every law starts from psi_d = alpha + atan(-y_e / Delta) (Delta = 2 m).
+    # pi/2, and every law starts from psi_d = alpha + atan(-y_e / Delta) (Delta the FMU's
+    # default, the recommended 5 m: the cross-check runs the FMU at its defaults)
+    import auh_guidance_model as guidance
+    lookahead = guidance.DEFAULT_PARAMETERS["Delta"]
     x0, y0 = inputs["x"][0], inputs["y"][0]
     y_e = -math.sin(math.pi / 2) * (x0 - 10.0) + math.cos(math.pi / 2) * y0
     assert abs(reference["y_e"][0] - y_e) < 1e-12
-    assert abs(reference["psi_d"][0] - (math.pi / 2 + math.atan(-y_e / 2.0))) < 1e-12
+    assert abs(reference["psi_d"][0] - (math.pi / 2 + math.atan(-y_e / lookahead))) < 1e-12
     assert np.ptp(reference["w_path"]) > 0.5

@@ -17,7 +17,8 @@ from orchestrator.studies import mode_fit, stability
 from orchestrator.studies.reproduce import analysis
 
 LINE = "guidance.path=line(0, 0, 1000, 0)"   # northwards through the circle's start point
-SPEED, LOOKAHEAD = 0.5, 2.0                   # the recommended sets' U_ref and Delta
+SPEED, LOOKAHEAD = 0.5, 5.0                   # the recommended sets' U_ref and Delta
+DELTA = f"guidance.Delta={LOOKAHEAD!r}"       # given, so the tests do not hang on the set's
 
 
 # ------------------------------------------------------------------ the fit alone
@@ -70,13 +71,13 @@ def predicted(project, k_eso, eso_heading, bandwidth=0.0):
 
 @pytest.fixture(scope="module")
 def circle_map(built, tmp_path_factory):
-    """IELOS on a straight path: k = 0.05, 0.1 (stable) and 0.5 (unstable), ESO on psi_d and
-    on psi. At k = 0.05 on psi the loop has a real mode at -0.0484 1/s beside a complex pair at
-    -0.0520 that carries most of y_e: the dominant mode is the real one."""
+    """IELOS on a straight path, Delta = 5 m: k = 0.05, 0.1 (stable) and 0.5 (unstable), ESO on
+    psi_d and on psi (loop_matrix: -0.038, -0.020, +0.043 1/s on psi_d; -0.036, -0.019, +0.018
+    on psi)."""
     return stability.stability(
         built["ssp"]["circle"], [stability.parse_grid("guidance.k_eso=0.05,0.1,0.5"),
                                  stability.parse_grid("guidance.eso_heading=0,1")],
-        output_dir=tmp_path_factory.mktemp("map"), parameter_set="ielos", overrides=[LINE],
+        output_dir=tmp_path_factory.mktemp("map"), parameter_set="ielos", overrides=[LINE, DELTA],
         stop_time=60.0, log=lambda _m: None)
 
 
@@ -98,12 +99,12 @@ def test_the_map_agrees_with_the_linearised_loop_on_both_sides_of_the_boundary(p
 
 
 def test_the_map_follows_the_heading_bandwidth(built, project, tmp_path):
-    """The second axis: a faster heading loop makes k = 0.3 on psi_d stable (loop_matrix:
-    +0.052 1/s at wn = 1, -0.045 at wn = 3)."""
+    """The second axis: a faster heading loop makes k = 0.3 on psi_d stable (loop_matrix at
+    Delta = 5 m: +0.019 1/s at wn = 1, -0.025 at wn = 3)."""
     report = stability.stability(
         built["ssp"]["circle"], [stability.parse_grid("autopilot.heading_bandwidth=1,3")],
         output_dir=tmp_path, parameter_set="ielos",
-        overrides=[LINE, "guidance.k_eso=0.3", "guidance.eso_heading=0"], stop_time=60.0,
+        overrides=[LINE, DELTA, "guidance.k_eso=0.3", "guidance.eso_heading=0"], stop_time=60.0,
         log=lambda _m: None)
     for point in report["points"]:
         mode = predicted(project, 0.3, 0, point["coordinates"][0])
@@ -125,7 +126,8 @@ def test_the_c_plant_gives_the_python_plants_map(built, circle_map, tmp_path):
     knows which plant runs."""
     report = stability.stability(
         built["ssp"]["circle_c"], [stability.parse_grid("guidance.k_eso=0.5")],
-        output_dir=tmp_path, parameter_set="ielos", overrides=[LINE, "guidance.eso_heading=0"],
+        output_dir=tmp_path, parameter_set="ielos",
+        overrides=[LINE, DELTA, "guidance.eso_heading=0"],
         stop_time=60.0, log=lambda _m: None)
     python = next(p for p in circle_map["points"] if p["coordinates"] == [0.5, 0.0])
     assert report["points"][0]["growth_rate_1_s"] == pytest.approx(python["growth_rate_1_s"],
@@ -192,24 +194,27 @@ def test_the_demand_check_matches_the_torque_a_known_error_asks_by_hand(built, t
     psi_d = -atan(1 m / Delta) and the heading PID (r = 0, integral 0) demands
     Kp atan(1/Delta), Kp = Iz (wn^2 + 2 zeta wn p) = 1.2 Iz wn^2 at zeta = 1, p = wn/10; after
     t = 0 the error falls and the derivative term opposes, so that is the peak. The limit is
-    2 arm_y T_max_h, read from the run: with T_max_h = 150 N it is 180 N.m, not 240."""
+    2 arm_y T_max_h, read from the run: with T_max_h = 150 N it is 180 N.m, not 240. Delta is
+    the paper's 2 m here."""
+    lookahead = 2.0
     import auh_autopilot_model as ap
     inertia = ap.DEFAULT_PARAMETERS["heading_design_inertia"]
     report = stability.stability(
         built["ssp"]["circle"], [stability.parse_grid("autopilot.heading_bandwidth=0.8,1.3")],
-        output_dir=tmp_path, parameter_set="los", overrides=[LINE, "autopilot.T_max_h=150"],
+        output_dir=tmp_path, parameter_set="los",
+        overrides=[LINE, f"guidance.Delta={lookahead!r}", "autopilot.T_max_h=150"],
         stop_time=30.0, log=lambda _m: None,
         demand=stability.parse_demand_check(LIMIT, ["vehicle.y0=1"]))
     assert report["demand_check"]["start"] == ["vehicle.y0=1"]
     for point, bandwidth in zip(report["points"], (0.8, 1.3)):
-        by_hand = 1.2 * inertia * bandwidth ** 2 * np.arctan(1.0 / LOOKAHEAD)
+        by_hand = 1.2 * inertia * bandwidth ** 2 * np.arctan(1.0 / lookahead)
         demand = point["demand"]
         assert demand["limit"] == pytest.approx(2 * 0.6 * 150.0, rel=1e-12)
         assert demand["peak"] == pytest.approx(by_hand, rel=1e-6), point
         assert demand["at_s"] == 0.0
         assert demand["ratio"] == pytest.approx(by_hand / 180.0, rel=1e-6)
         assert demand["within_limit"] == (by_hand <= 180.0)
-    # 103 N.m at 0.8 rad/s is within, 301 N.m at 1.3 beyond: the table says which
+    # 119 N.m at 0.8 rad/s is within, 314 N.m at 1.3 beyond: the table says which
     assert [p["demand"]["within_limit"] for p in report["points"]] == [True, False]
     assert "(beyond)" in stability.format_table(report)
     assert (tmp_path / "stability.png").stat().st_size > 1000   # drawn with the beyond marks
