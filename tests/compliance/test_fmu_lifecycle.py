@@ -185,8 +185,9 @@ def test_a_fixed_parameter_set_after_initialization_is_refused_and_ignored(built
     instance.slave.setInteger([instance.vr["law"]], [GuidanceLaw.LOS])  # default: IELOS
     assert instance.slave.getInteger([instance.vr["law"]]) == before
     assert any("law is fixed" in m for _status, m in instance.log)
+    delta = instance.slave.getReal([instance.vr["Delta"]])
     instance.slave.setReal([instance.vr["Delta"]], [-1.0])  # tunable, but out of range
-    assert instance.slave.getReal([instance.vr["Delta"]]) == [2.0]
+    assert instance.slave.getReal([instance.vr["Delta"]]) == delta
     assert any("Delta" in m and "ignored" in m for _status, m in instance.log)
     instance.run(0.0, 2)  # and it still runs
     instance.free(terminate=True)

@@ -187,13 +187,13 @@ COMPENSATED_BOUND_M = 0.2
 def alos_settling_time(built):
     """ALOS's slow mode: with y_e at its quasi-steady value -Delta (tan theta + beta_hat) (theta
     the LOS lag angle above), eq. 31 gives beta_hat_dot = -l U Delta cos(theta) (tan theta +
-    beta_hat): time constant tau = 1/(l U Delta cos theta), 207 s at the defaults. The run lasts
-    the approach (30 s) + 2 tau (the initial compensation error down to e^-2 = 14 %) + the
-    window."""
+    beta_hat): time constant tau = 1/(l U Delta cos theta), 80 s at the defaults (Delta = 5 m).
+    The run lasts the approach (30 s) + 3 tau (the initial compensation error down to e^-3 =
+    5 %; at e^-2 = 14 % the larger offset of Delta = 5 m leaves 0.23 m) + the window."""
     offset, guidance, _plant = lag_offset(built)
     theta = math.atan(offset / guidance["Delta"])
     tau = 1.0 / (guidance["l_alos"] * guidance["U_ref"] * guidance["Delta"] * math.cos(theta))
-    return tau, math.ceil((30.0 + 2.0 * tau + WINDOW_S) / 10.0) * 10.0
+    return tau, math.ceil((30.0 + 3.0 * tau + WINDOW_S) / 10.0) * 10.0
 
 
 # ELOS and IELOS with the ESO fed psi_d (as printed in the paper's eq. 8) integrate the course

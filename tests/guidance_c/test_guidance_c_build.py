@@ -75,7 +75,7 @@ def test_the_header_carries_every_variable_of_the_table(fmu):
 
 
 def test_a_default_changed_in_the_python_table_reaches_the_c_fmu(tmp_path):
-    """A copy of the blocks with the lookahead's default changed from 2 m to 2.5 m in the
+    """A copy of the blocks with the lookahead's default changed from 5 m to 2.5 m in the
     Python table only: the rebuilt C FMU starts with Delta = 2.5 and computes with it,
     psi_d(0) = alpha(w0) + atan(-y_e(0)/Delta) (auh_guidance_model.start)."""
     fmus = tmp_path / "fmus"
@@ -83,9 +83,9 @@ def test_a_default_changed_in_the_python_table_reaches_the_c_fmu(tmp_path):
         shutil.copytree(ROOT / "fmus" / name, fmus / name)
     shutil.copy(ROOT / "fmus" / "table_slave.py", fmus / "table_slave.py")
     table = fmus / "guidance" / "auh_guidance_interface.py"
-    original = 'Variable("Delta", "Real", "parameter", "tunable", 2.0,'
+    original = 'Variable("Delta", "Real", "parameter", "tunable", 5.0,'
     assert original in table.read_text()
-    table.write_text(table.read_text().replace(original, original.replace("2.0", "2.5")))
+    table.write_text(table.read_text().replace(original, original.replace("5.0", "2.5")))
     rebuilt = cbuild.build_fmu(fmus / "guidance_c", tmp_path / "guidance_c.fmu")
     starts = {v.name: v.start for v in read_model_description(str(rebuilt)).modelVariables}
     assert starts["Delta"] == "2.5"

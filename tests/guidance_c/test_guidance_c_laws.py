@@ -38,7 +38,9 @@ PATHS = {
 }
 CURRENTS = {"no current": (0.0, 0.0), "current": (0.1, 2.2)}  # V_c [m/s], beta_c [rad]
 # ALOS with the paper's l = 0.005 barely moves in 150 s (tests/guidance); 0.1 adapts visibly
-LAW_PARAMETERS = {law.name: {"law": int(law), "l_alos": 0.1 if law.name == "ALOS" else 0.005}
+# Delta = 2 m, the paper's (the FMU default is the recommended 5 m): ALOS's l = 0.1 is for it
+LAW_PARAMETERS = {law.name: {"law": int(law), "l_alos": 0.1 if law.name == "ALOS" else 0.005,
+                             "Delta": 2.0}
                   for law in python_guidance.GuidanceLaw}
 # The options: the measured heading in the ESO, a TD that sub-steps the internal step, a
 # tunable parameter changed during the run.
