@@ -11,6 +11,9 @@ from orchestrator import api
 
 LINE = "guidance.path=line(0, 0, 1000, 0)"           # northwards from the start point
 CROSS_CURRENT = ["vehicle.current_speed=0.2", f"vehicle.current_direction={math.pi / 2}"]
+# case 1 sets no sigma_ilos: the FMU's default 0.2 m/s is unstable on the one-body plant at
+# Delta = 2 m (+0.012 1/s, README "Recommended gains"); 0.05 decays at 0.027 1/s there
+ILOS_SIGMA = "guidance.sigma_ilos=0.05"
 # LOS's slowest mode on the default plant decays at 0.039 1/s (loop_matrix, 26 s): measured
 # after 200 s it is within e^-7.7 = 5e-4 of its steady state; 300 s in all
 STOP_S, SETTLING_S = 300, 200
@@ -39,7 +42,7 @@ def cross_current(built, tmp_path_factory):
     arguments = [str(built["ssp"]["circle"]), "-p", "case1", "--laws", "los,ilos",
                  "--stop-time", str(STOP_S), "--settling-time", str(SETTLING_S), "-o",
                  str(folder)]
-    for override in (LINE, *CROSS_CURRENT):
+    for override in (LINE, *CROSS_CURRENT, ILOS_SIGMA):
         arguments += ["--set", override]
     run = compare(*arguments)
     assert run.returncode == 0, run.stderr
@@ -60,7 +63,7 @@ def test_los_keeps_the_analytic_offset_and_ilos_removes_it(cross_current):
 def test_each_law_is_the_run_simulate_makes(cross_current, built, tmp_path):
     folder, run, report = cross_current
     direct = api.simulate(built["ssp"]["circle"], "case1", stop_time=STOP_S,
-                          overrides=[LINE, *CROSS_CURRENT, "guidance.law=2"],
+                          overrides=[LINE, *CROSS_CURRENT, ILOS_SIGMA, "guidance.law=2"],
                           output_dir=tmp_path, make_plots=False, settling_time=SETTLING_S,
                           log=lambda _m: None)
     ilos = report["laws"]["ilos"]["summary"]

@@ -244,7 +244,7 @@ def test_a_demand_of_no_component_is_bad_input_before_any_run(built, tmp_path):
 def test_a_marked_set_is_placed_at_its_own_values(built):
     """Each case has its own SSD in the archive (one binding per component): a mark is placed
     where its own set puts it (ssp/circle/resources/guidance_case6.ssv: k = 2 on psi_d;
-    guidance_ielos.ssv: 0.1 on psi), not at the default set's values."""
+    guidance_ielos.ssv: 0.05 on psi), not at the default set's values."""
     layout = stability.plan(
         built["ssp"]["circle"], [stability.parse_grid("guidance.k_eso=0.5"),
                                  stability.parse_grid("guidance.eso_heading=0,1")],
@@ -252,7 +252,7 @@ def test_a_marked_set_is_placed_at_its_own_values(built):
         perturbation=stability.DEFAULT_PERTURBATION, observed="y_e",
         settings={"stop_time": None, "step_size": None, "algorithm": "gauss-seidel"},
         fit_from_s=5.0)
-    assert [m.coordinates for m in layout.marks] == [(2.0, 0.0), (10.0, 0.0), (0.1, 1.0)]
+    assert [m.coordinates for m in layout.marks] == [(2.0, 0.0), (10.0, 0.0), (0.05, 1.0)]
     assert [p.coordinates for p in layout.points] == [(0.5, 0.0), (0.5, 1.0)]
 
 

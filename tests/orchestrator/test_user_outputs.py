@@ -119,8 +119,9 @@ def test_the_summary_says_what_was_run_and_its_command_reruns_it(built, tmp_path
     assert ("guidance", "ielos") in applied and ("vehicle", "ielos") in applied
     assert summary["overrides"] == ["guidance.Delta=3"]
     assert summary["parameters_in_effect"]["guidance"]["Delta"] == 3.0
-    # the default set's value, not the FMU's start value (0.005)
-    assert summary["parameters_in_effect"]["guidance"]["l_alos"] == 0.05
+    # the default set's value (ssp/circle/resources/guidance_ielos.ssv), not the FMU's start
+    # value (0.005)
+    assert summary["parameters_in_effect"]["guidance"]["l_alos"] == 0.01
     values = [v for v in summary["parameter_values"] if v["name"] == "guidance.Delta"]
     assert values[-1] == {"name": "guidance.Delta", "value": "3", "origin": "--set"}
     assert summary["archive_sha256"] == hashlib.sha256(Path(circle).read_bytes()).hexdigest()
@@ -329,7 +330,7 @@ def test_inspect_lists_what_set_can_set_with_default_unit_and_range(built):
     assert shown.returncode == 0, shown.stderr
     section = shown.stdout.split("Parameters (--set COMPONENT.NAME=VALUE):")[1]
     delta = next(line for line in section.splitlines() if line.split()[:1] == ["Delta"])
-    assert "Real" in delta and "= 2.0" in delta and "[m]" in delta and "in [0.0, ]" in delta
+    assert "Real" in delta and "= 5.0" in delta and "[m]" in delta and "in [0.0, ]" in delta
     assert any(line.split()[:1] == ["current_speed"] for line in section.splitlines())
     assert any(line.split()[:1] == ["path"] for line in section.splitlines())
 
