@@ -73,12 +73,12 @@ CASE_GUIDANCE = {1: ("los", 2.0, 10.0), 2: ("alos", 2.0, 10.0), 3: ("elos", 10.0
 # The circle's recommended sets by name (they belong to issue 15; the numbers come from the
 # runs): each paper case compared with the recommended set of its law.
 RECOMMENDED_SET_OF_CASE = {1: "los", 2: "alos", 3: "elos", 4: "elos", 5: "ielos", 6: "ielos"}
-# The pool's paper-gain sets, in one place: issue 15 renames them to paper_<law> and puts its
-# recommended sets under the plain names; then this mapping changes and POOL_RECOMMENDED_SETS
-# gets {"LOS": "los", ...}.
-POOL_PAPER_SETS = {"LOS": "los", "ALOS": "alos", "ELOS": "elos", "IELOS": "ielos",
-                   "ILOS": "ilos"}
-POOL_RECOMMENDED_SETS: dict[str, str] = {}
+# The pool's sets, in one place: the paper's gains (paper_<law>) and the recommended ones
+# (README, "Recommended gains"; the plain names).
+POOL_PAPER_SETS = {"LOS": "paper_los", "ALOS": "paper_alos", "ELOS": "paper_elos",
+                   "IELOS": "paper_ielos", "ILOS": "paper_ilos"}
+POOL_RECOMMENDED_SETS = {"LOS": "los", "ALOS": "alos", "ELOS": "elos", "IELOS": "ielos",
+                         "ILOS": "ilos"}
 # x_e under step refinement (case 1, LOS): the SSD's h times these factors; h and h/2 are the
 # cases and the halving themselves. At and below h/2 = 0.005 s the guidance takes one internal
 # step per communication step, so the sampling offset is U h, first order in h alone (above,
