@@ -42,7 +42,8 @@ from .parameters import did_you_mean
 COMPLETE_NAME = "results.csv"
 INCOMPLETE_NAME = "results.incomplete.csv"
 SUMMARY_NAME = "summary.json"
-_READ_CHUNK_ROWS = 4096  # rows converted at a time by read_csv
+_READ_CHUNK_ROWS = 512   # rows converted at a time by read_csv: their text, as Python strings,
+                         # is some 60 bytes a value, 8 times their float64
 _COUNT_CHUNK_BYTES = 1 << 20
 
 

@@ -253,7 +253,12 @@ def contender_main(name: str, archive: str, case: str, stop_time: float) -> None
         options = {"gs": {}, "gs-here": {"supervise": False}, "jacobi": {"algorithm": "jacobi"},
                    "isolated": {"isolate": "all"}, "native": {}, "fleet": {},
                    "scaling": {"output_interval": SCALING_OUTPUT_INTERVAL_S}}[name]
-        print(json.dumps(orchestrator_run(archive, case, stop_time, **options)))
+        run = orchestrator_run(archive, case, stop_time, **options)
+        if name == "scaling":   # the run's own process (the master's) apart from this one's
+            import resource
+            run["master_peak_mib"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+            run["command_peak_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        print(json.dumps(run))
 
 
 # -- the parent: contenders in fresh processes, in turns --------------------------------------
@@ -389,23 +394,29 @@ def scaling(circle: Path, steps_list=SCALING_STEPS) -> dict:
                         SETS[0], repr(steps * STEP_S)])
         if run["ok"] and run.get("step_s"):
             found[steps] = {"wall_s": run["wall_s"], "us_per_step": 1e6 * run["step_s"],
-                            "peak_mib": run["peak_mib"]}
+                            "master_peak_mib": run["master_peak_mib"],
+                            "command_peak_mib": run["command_peak_mib"]}
     first = found.get(steps_list[0])
     for row in found.values():
         if first:
             row["x_step_cost"] = row["us_per_step"] / first["us_per_step"]
-            row["x_peak_memory"] = row["peak_mib"] / first["peak_mib"]
+            row["x_master_memory"] = row["master_peak_mib"] / first["master_peak_mib"]
+            row["x_command_memory"] = row["command_peak_mib"] / first["command_peak_mib"]
     return found
 
 
 def print_scaling(found: dict) -> None:
-    print(f"\nrun length (Gauss-Seidel, supervised, a row every {SCALING_OUTPUT_INTERVAL_S:g} s):")
-    print(f"  {'steps':>9} {'wall s':>8} {'us/step':>9} {'x cost':>7} {'peak MiB':>9} "
-          f"{'x memory':>9}")
+    print(f"\nrun length (Gauss-Seidel, supervised, a row every {SCALING_OUTPUT_INTERVAL_S:g} s; "
+          f"peak memory of the run's process, the master's, and of the command's, which reads "
+          f"the rows back for the summary):")
+    print(f"  {'steps':>9} {'wall s':>8} {'us/step':>9} {'x cost':>7} {'master MiB':>11} "
+          f"{'x':>6} {'command MiB':>12} {'x':>6}")
+    nan = float("nan")
     for steps, row in found.items():
         print(f"  {steps:>9} {row['wall_s']:8.1f} {row['us_per_step']:9.1f} "
-              f"{row.get('x_step_cost', float('nan')):7.2f} {row['peak_mib']:9.1f} "
-              f"{row.get('x_peak_memory', float('nan')):9.3f}")
+              f"{row.get('x_step_cost', nan):7.2f} {row['master_peak_mib']:11.1f} "
+              f"{row.get('x_master_memory', nan):6.3f} {row['command_peak_mib']:12.1f} "
+              f"{row.get('x_command_memory', nan):6.3f}")
 
 
 def main() -> None:
