@@ -478,6 +478,17 @@ def find_column(columns: dict, variable: str, preferred: tuple[str, ...] = ()) -
     return matches[0] if matches else None
 
 
+def make_output_folder(folder) -> Path:
+    """The output folder, made with its parents if need be; an OutputError naming it if it
+    cannot be (a file of that name, no permission, a full disk)."""
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise OutputError(f"cannot create the output folder: {error}", file=folder) from None
+    return folder
+
+
 def write_summary(folder: Path, summary: dict) -> Path:
     """summary.json, written whole or not at all (a temporary file renamed over it)."""
     path = Path(folder) / SUMMARY_NAME

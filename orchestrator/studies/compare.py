@@ -16,7 +16,7 @@ import json
 from pathlib import Path
 from typing import NamedTuple
 
-from ..core import campaign, checks, parameters, ssp
+from ..core import campaign, checks, parameters, results, ssp
 from ..core.modeldescription import model_description
 from ..core.run import experiment_settings
 from ..core.scratch import scratch_folder
@@ -159,12 +159,7 @@ def compare(ssp_path, laws=None, *, parameter_set=None, overrides=(), output_dir
         "stop_time": stop_time, "step_size": step_size, "algorithm": algorithm}, log=log)
     laws = list(guidance.law_codes) if laws is None else list(laws)
     check_laws(laws, guidance.law_codes)
-    folder = Path(output_dir)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise OrchestratorError(f"cannot create the output folder: {error}", file=folder) \
-            from None
+    folder = results.make_output_folder(output_dir)
     log(f"comparing {', '.join(laws)} on {ssp_path} "
         f"({scheduler or f'{workers} local worker processes'})")
     runs = law_plan(archive, laws, guidance, folder, parameter_set=parameter_set,

@@ -397,12 +397,7 @@ def stability(ssp_path, axes: list[GridAxis], *, output_dir, parameter_set=None,
     layout = plan(archive, axes, parameter_set=parameter_set, overrides=tuple(overrides),
                   marks=tuple(marks), perturbation=perturbation, observed=observed,
                   settings=settings, fit_from_s=fit_from_s, demand=demand)
-    folder = Path(output_dir)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise OrchestratorError(f"cannot create the output folder: {error}", file=folder) \
-            from None
+    folder = results.make_output_folder(output_dir)
     everything = layout.points + layout.marks
     log(f"stability map of {ssp_path}: {len(layout.points)} points and {len(layout.marks)} "
         f"marked sets, {'two' if demand is None else 'three'} runs each "

@@ -13,7 +13,7 @@ import csv
 from pathlib import Path
 from typing import NamedTuple
 
-from ..core import campaign, campaign_spec, checks, parameters, ssp
+from ..core import campaign, campaign_spec, checks, parameters, results, ssp
 from ..core.errors import (InitializationRefused, OrchestratorError, OutputError,
                            ParameterError, RunInterrupted, SimulationError)
 from ..core.run import experiment_settings
@@ -123,11 +123,7 @@ def sweep(request: SweepRequest, output_dir, *, cluster: campaign.Cluster, log=p
                              value=len(points))
     archive = ensure_built(Path(request.ssp), project, log=log)
     check_points(archive, request, points)
-    folder = Path(output_dir)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise OutputError(f"cannot create the output folder: {error}", file=folder) from None
+    folder = results.make_output_folder(output_dir)
     where = cluster.scheduler or f"{cluster.workers} local worker processes"
     log(f"sweep of {len(points)} runs of {request.ssp} on {where}")
     outcome = campaign.run_campaign(plan(archive, request, points, folder), run_one,
