@@ -116,13 +116,12 @@ class FmuInstance:
         try:
             return function()
         except FMICallException as error:
-            self.worst_status = max(self.worst_status, error.status)
-            status = STATUS_NAMES[error.status] if 0 <= error.status < 6 else str(error.status)
-            raise self.failure(f"{what} returned {status}", time) from None
+            status = error.status
         except OSError as error:  # a crash reported by ctypes (access violation)
             raise self.failure(f"{what} failed: {error}", time) from None
         finally:
             marker.end()
+        self._refused(what, status, time)   # fmpy raised: Discard, Error or Fatal
 
     def failure(self, text: str, time: float | None = None) -> SimulationError:
         """A SimulationError naming this component, the time and the FMU's own messages."""
