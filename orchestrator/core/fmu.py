@@ -5,6 +5,7 @@ Values are got and set in one batched call per FMU, type and step, through ctype
 prepared once. Every message the FMU logs is kept (with its status), so that a failure can be
 reported with the FMU's own words.
 """
+import ctypes
 from pathlib import Path
 from typing import NamedTuple
 
@@ -100,7 +101,7 @@ class FmuInstance:
 
     @property
     def watchdog(self):
-        """The CallWatchdog or supervisor.CallRecord told of every FMI call, or None."""
+        """The CallWatchdog or CallRecord (core/watchdog.py) told of every FMI call, or None."""
         return self._watchdog
 
     @watchdog.setter
@@ -172,6 +173,18 @@ class FmuInstance:
             wrapped(*arguments)
             return 0
         return through_fmpy
+
+    def native_function(self, name: str) -> int | None:
+        """The address of the FMU's C function `name` (fmi2GetReal, ...), for the step loop
+        in C (core/native_loop.py); None when fmpy does not hold it as a ctypes function."""
+        function = getattr(self.slave, "_functions", {}).get(name)
+        if not isinstance(function, ctypes._CFuncPtr):
+            return None
+        return ctypes.cast(function, ctypes.c_void_p).value
+
+    def call_id(self, name: str):
+        """What the watchdog calls this FMU's call `name` (its `call_id`)."""
+        return self._marker.call_id(name, self.name)
 
     def _caller(self, plan: "CallPlan"):
         """`call(time)`: the plan's call, the watchdog told, its status checked (the

@@ -33,6 +33,7 @@ from .errors import InitializationRefused, ParameterError, RunInterrupted, Simul
 from .fmu import Batch, FmuInstance
 from .isolation import IsolatedFmu
 from .modeldescription import variable_unit
+from .native_loop import Call, native_loop
 from .parameters import coerce_value
 from .scratch import scratch_folder
 from .system import ParameterValue, System
@@ -206,13 +207,9 @@ class JacobiStep:
     name = "jacobi"
 
     @staticmethod
-    def step(order: list[str], wirings: dict[str, _Wiring], t: float, t_next: float) -> None:
-        for name in order:
-            wirings[name].step(t, t_next - t)
-        for name in order:
-            wirings[name].read_outputs(t_next)
-        for name in order:
-            wirings[name].write_inputs(t_next)
+    def calls(order: list[str]) -> list[Call]:
+        return [Call("step", n, False) for n in order] + \
+            [Call("get", n, True) for n in order] + [Call("set", n, True) for n in order]
 
 
 class GaussSeidelStep:
@@ -222,19 +219,34 @@ class GaussSeidelStep:
     name = "gauss-seidel"
 
     @staticmethod
-    def step(order: list[str], wirings: dict[str, _Wiring], t: float, t_next: float) -> None:
-        for name in order:
-            wiring = wirings[name]
-            wiring.write_inputs(t)
-            wiring.step(t, t_next - t)
-            wiring.read_outputs(t_next)
+    def calls(order: list[str]) -> list[Call]:
+        return [Call(action, n, action == "get") for n in order
+                for action in ("set", "step", "get")]
 
 
-# The master's algorithms: one step strategy each, `step(order, wirings, t, t_next)` on the
-# integer-counted grid (t_next is the grid's own time, not t + h); a new one
-# (say, with extrapolated inputs) is one more class here.
+# The master's algorithms: one step strategy each, `calls(order)` the FMI calls of a step in
+# their order (core/native_loop.Call: set a component's inputs from the table, step it from
+# t to t_next, get its outputs into the table), on the integer-counted grid (t_next is the
+# grid's own time, not t + h). Both loops (Python's, python_step, and C's, core/native_loop)
+# run that sequence; a new algorithm is one more class here.
 STEP_STRATEGIES = {strategy.name: strategy for strategy in (GaussSeidelStep, JacobiStep)}
 ALGORITHMS = tuple(STEP_STRATEGIES)
+
+
+def python_step(calls: list[Call], wirings: dict[str, _Wiring]):
+    """`step(t, t_next)`: the calls of a step, made from Python."""
+    def bound(call: Call):
+        wiring = wirings[call.component]
+        if call.action == "step":
+            return lambda t, t_next: wiring.step(t, t_next - t)
+        act = wiring.write_inputs if call.action == "set" else wiring.read_outputs
+        return (lambda _t, t_next: act(t_next)) if call.at_next else (lambda t, _t_next: act(t))
+    actions = [bound(call) for call in calls]
+
+    def step(t: float, t_next: float) -> None:
+        for action in actions:
+            action(t, t_next)
+    return step
 
 
 def run(system: System, values: list[ParameterValue], settings: Settings, writer,
@@ -244,16 +256,19 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
     (`writer.due(k)`, a results.Recorder; a writer without `due` gets every point): the run's
     table of values (core/value_table.py), a float64 array valid during the call only, after
     `writer.start(columns, units, kinds)`. Returns
-    the steps done; `progress(steps_done, total_steps, time_s)` is called after each step.
+    the steps done; `progress(steps_done, total_steps, time_s)` is called after each step
+    (the C loop of core/native_loop: after each chunk of steps, some milliseconds apart).
     The components named in `isolated` run in processes of their own (core/isolation.py).
 
     Every FMU is terminated and freed and the temporary folder removed, whatever happens;
-    a `stop_request` that has been set ends the run after the current step (RunInterrupted).
+    a `stop_request` that has been set ends the run after the current step or chunk
+    (RunInterrupted).
     """
     settings.check()
     order = gauss_seidel_order(system)
     instances: dict[str, FmuInstance] = {}
     steps_done = 0
+    stepping = None   # the loop that steps: _PythonLoop or native_loop.NativeLoop
     with scratch_folder("fmus") as unzip_root:
         try:
             for name in order:
@@ -274,27 +289,47 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
                     f"refused at initialization, before any step: {error.message}",
                     file=error.file, element=error.element) from None
             writer.row(settings.time(0), table.values)
-            total = settings.step_count()
-            step = STEP_STRATEGIES[settings.algorithm].step
-            t_next = settings.time(0)
-            for k in range(total):
-                t, t_next = t_next, settings.time(k + 1)
-                step(order, wirings, t, t_next)
-                steps_done = k + 1
-                if due(steps_done):
-                    writer.row(t_next, table.values)
-                if progress is not None:
-                    progress(steps_done, total, t_next)
-                if stop_request is not None and stop_request.signal_name:
-                    raise RunInterrupted(f"interrupted by {stop_request.signal_name} after "
-                                         f"{steps_done} steps (t = {t_next:.9g} s)")
+            calls = STEP_STRATEGIES[settings.algorithm].calls(order)
+            stepping = native_loop(calls, wirings, table, settings, writer, watchdog) or \
+                _PythonLoop(python_step(calls, wirings), due, table.values)
+            stepping.run(settings, writer, progress, stop_request)
+            steps_done = stepping.done
+            if stop_request is not None and stop_request.signal_name:
+                raise RunInterrupted(f"interrupted by {stop_request.signal_name} after "
+                                     f"{steps_done} steps (t = {settings.time(steps_done):.9g} s)")
         except KeyboardInterrupt:
+            steps_done = stepping.done if stepping is not None else 0
             raise RunInterrupted(f"interrupted after {steps_done} steps "
                                  f"(t = {settings.time(steps_done):.9g} s)") from None
         finally:
             for instance in instances.values():
                 instance.free()
     return steps_done
+
+
+class _PythonLoop:
+    """The steps made from Python (when the C loop of core/native_loop cannot run): after each
+    step, the row if it is due, progress, and a stop request acted on."""
+
+    def __init__(self, step, due, values):
+        self.step = step
+        self.due = due
+        self.values = values   # the run's table of values (a row of results)
+        self.done = 0
+
+    def run(self, settings: Settings, writer, progress, stop_request) -> None:
+        total, step, due = settings.step_count(), self.step, self.due
+        t_next = settings.time(0)
+        for k in range(total):
+            t, t_next = t_next, settings.time(k + 1)
+            step(t, t_next)
+            self.done = k + 1
+            if due(self.done):
+                writer.row(t_next, self.values)
+            if progress is not None:
+                progress(self.done, total, t_next)
+            if stop_request is not None and stop_request.signal_name:
+                return
 
 
 def _initialize(order, instances, wirings, values, settings) -> None:

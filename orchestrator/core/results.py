@@ -292,11 +292,27 @@ class Recorder:
         """Whether the row after `step` steps is recorded (step 0: the start)."""
         return step % self._stride == 0 or step == self._total
 
+    @property
+    def row_stride(self) -> int:
+        """`due` as a number, for the C loop (core/native_loop.py): every `row_stride` steps,
+        and after the last."""
+        return self._stride
+
     def row(self, time: float, values) -> None:
         """A row of every column (a list, or the master's float64 array)."""
         if self._indices is not None:
             values = np.asarray(values)[self._indices]
         self.sink.row(time, values)
+
+    @property
+    def selected(self) -> np.ndarray | None:
+        """The master's columns a row records, in order (None: every one)."""
+        return self._indices
+
+    def rows_selected(self, block: np.ndarray) -> None:
+        """Rows at once, each the time then the `selected` columns (the C loop's)."""
+        for row in block:
+            self.sink.row(float(row[0]), row[1:])
 
     def close(self, complete: bool):
         return self.sink.close(complete)

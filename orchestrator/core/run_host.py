@@ -57,6 +57,12 @@ class RowPipe:
         self.rows += 1
         self.last_time = time_s
 
+    def published(self, count: int, last_time: float) -> None:
+        """`count` rows were put into the ring straight (the step loop in C,
+        core/native_loop.py), the last at `last_time` [s]."""
+        self.rows += count
+        self.last_time = last_time
+
     def close(self, complete: bool) -> None:
         return None
 

@@ -15,7 +15,7 @@ core/watchdog.py polls an in-process run, with the same step timeout and signal 
 this process receives (Ctrl-C, SIGTERM, SIGHUP) is passed on to the child, whose master stops
 between two steps as it would in this process. Progress comes back as messages.
 """
-import math
+import ctypes
 import mmap
 import os
 import shutil
@@ -31,9 +31,8 @@ from . import scratch
 from .children import end_child, how_it_ended, start_child
 from .errors import (InitializationRefused, OrchestratorError, OutputError, ParameterError,
                      RunInterrupted, SimulationError, SspError)
-from .watchdog import POLL_S, expiry
+from .watchdog import POLL_S, CallRecord, expiry
 
-RECORD_BYTES = 1 << 16
 RING_BYTES = 1 << 20   # 1 MiB: some 2 000 rows of 61 numbers, far more than a
                        # run makes between two takes; mapped in both processes, it is in
                        # both resident sets once the ring has gone round
@@ -43,99 +42,6 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 ERROR_CLASSES = {cls.__name__: cls for cls in (
     InitializationRefused, OrchestratorError, OutputError, ParameterError, RunInterrupted,
     SimulationError, SspError)}
-
-
-class CallRecord:
-    """The FMI call under way, (what, component, simulated time, start) or None, in a mapped
-    file: told by the child of every call as core/watchdog.CallWatchdog is (`call_id` once
-    per kind of call, then `begin` and `end`; core/fmu.py), read by the supervisor at any
-    moment, even after the child died.
-
-    Four native 8-byte numbers, each read and written whole, then a table of the calls'
-    names ("what<TAB>component" lines, numbered in order): a count of calls begun and ended,
-    odd while a call is under way; the number of that call; its simulated time; the table's
-    length. `begin` writes the call and its time, then the count: the reader takes them as
-    a whole when the count is the same before and after. A call costs the child four
-    stores and no clock: the start of a call is when the reader first saw its count (it
-    looks every POLL_S, so a call's duration is known to within that)."""
-
-    _HEADER = 32
-
-    def __init__(self, path: Path, create: bool = False):
-        with open(path, "w+b" if create else "r+b") as file:
-            if create:
-                file.truncate(RECORD_BYTES)
-            self._map = mmap.mmap(file.fileno(), RECORD_BYTES)
-        header = memoryview(self._map)[:self._HEADER]
-        self._count_view = header[0:8].cast("Q")
-        self._call_view = header[8:16].cast("q")
-        self._time_view = header[16:24].cast("d")
-        self._used_view = header[24:32].cast("Q")
-        self._calls: dict[tuple[str, str], int] = {}
-        self._count = 0
-        self._seen = (None, 0.0)   # the reader's: a count, and when it first saw it
-
-    # -- the child's side ------------------------------------------------------------------
-    def call_id(self, what: str, component: str) -> int:
-        number = self._calls.get((what, component))
-        if number is None:
-            line = "\t".join(" ".join(text.split()) for text in (what, component)) + "\n"
-            data = line.encode("utf-8", "replace")
-            start = self._HEADER + self._used_view[0]
-            if start + len(data) > RECORD_BYTES:
-                return -1   # the table is full: named "?"
-            self._map[start:start + len(data)] = data
-            self._used_view[0] += len(data)
-            number = self._calls[(what, component)] = len(self._calls)
-        return number
-
-    def begin(self, call_id: int, time_s: float | None) -> None:
-        self._call_view[0] = call_id
-        self._time_view[0] = math.nan if time_s is None else time_s
-        self._count += 1 + (self._count & 1)   # the next odd count: a call under way
-        self._count_view[0] = self._count
-
-    def end(self) -> None:
-        self._count += self._count & 1         # even: no call (once, however often told)
-        self._count_view[0] = self._count
-
-    @property
-    def call(self):
-        return self.read()
-
-    @call.setter
-    def call(self, value) -> None:   # as CallWatchdog.call is set (core/isolation.py)
-        if value is None:
-            self.end()
-        else:
-            self.begin(self.call_id(value[0], value[1]), value[2])
-
-    # -- the supervisor's side -------------------------------------------------------------
-    def read(self, whole_only: bool = True):
-        """The call under way, or None; with `whole_only`, also None when no whole record
-        could be read (the child is writing it)."""
-        for _attempt in range(64):
-            count = self._count_view[0]
-            number, time_s, used = self._call_view[0], self._time_view[0], self._used_view[0]
-            if self._count_view[0] == count:
-                break
-        else:
-            if whole_only:
-                return None
-        if count % 2 == 0:
-            return None
-        if self._seen[0] != count:
-            self._seen = (count, time.monotonic())
-        table = bytes(self._map[self._HEADER:self._HEADER + min(used, RECORD_BYTES)])
-        lines = table.decode("utf-8", "replace").split("\n")
-        names = lines[number].split("\t") if 0 <= number < len(lines) - 1 else []
-        what, component = names if len(names) == 2 else ("?", "?")
-        return what, component, None if math.isnan(time_s) else time_s, self._seen[1]
-
-    def close(self) -> None:
-        for view in (self._count_view, self._call_view, self._time_view, self._used_view):
-            view.release()
-        self._map.close()
 
 
 class RowRing:
@@ -161,6 +67,7 @@ class RowRing:
         self._capacity = 0
         self._written = 0    # the writer's own count
         self._room_seen = 0  # the writer's last look at the reader's count
+        self._header = None  # the counts as a ctypes array, for the C loop
 
     def set_width(self, width: int) -> None:
         self._capacity = (RING_BYTES - self._COUNTS_BYTES) // (8 * width)
@@ -169,15 +76,34 @@ class RowRing:
 
     def put(self, time_s: float, values) -> None:
         """Write one row: the time, then `values` (the writer's side)."""
-        while self._written - self._room_seen >= self._capacity:
-            self._room_seen = self._counts[1]
-            if self._written - self._room_seen >= self._capacity:
-                time.sleep(0.001)   # the reader is behind: wait for room
+        self._wait_for_room()
         row = self._rows[self._written % self._capacity]
         row[0] = time_s
         row[1:] = values
         self._written += 1
         self._counts[0] = self._written   # published once the row is whole
+
+    def _wait_for_room(self) -> None:
+        """Wait while the ring is full (the reader is behind)."""
+        while self._written - self._room_seen >= self._capacity:
+            self._room_seen = self._counts[1]
+            if self._written - self._room_seen >= self._capacity:
+                time.sleep(0.001)
+
+    def native_view(self) -> tuple[int, int, int, int]:
+        """(address of the two counts, address of the rows, capacity, width), for the step
+        loop in C, which writes rows as `put` does (core/step_loop.c); `resume` after it."""
+        if self._header is None:
+            self._header = (ctypes.c_uint64 * 2).from_buffer(self._map)
+        counts = ctypes.addressof(self._header)
+        return counts, counts + self._COUNTS_BYTES, self._capacity, self._rows.shape[1]
+
+    def resume(self) -> tuple[int, float | None]:
+        """Go on from the rows the C loop wrote: how many it wrote, and the last one's time."""
+        written = self._counts[0]
+        added, self._written = written - self._written, written
+        last = float(self._rows[(written - 1) % self._capacity][0]) if added else None
+        return added, last
 
     def take(self) -> list[list[float]]:
         """Every row written since the last take (the reader's side)."""
@@ -190,6 +116,7 @@ class RowRing:
 
     def close(self) -> None:
         self._rows = None   # the map cannot close while an array uses it
+        self._header = None
         self._counts.release()
         self._map.close()
 

@@ -13,12 +13,21 @@ of its largest process (wait4's ru_maxrss, which includes the few MB this small 
 when it started the child); and both times as ratios to the plain models of the same round. The contenders:
   plain        the three plain-Python models stepped directly (no FMI): the cost of the
                physics and the guidance themselves, the baseline;
-  gs, gs-here  the orchestrator, Gauss-Seidel, supervised (the default) and --in-process;
+  gs, gs-here  the orchestrator, Gauss-Seidel, supervised (the default) and --in-process,
+               stepped by its C loop (core/native_loop.py);
+  gs-python, gs-here-python   the same, stepped by its Python loop (ORCHESTRATOR_STEP_LOOP=
+               python), the loop that runs where the C loop cannot;
   jacobi       the orchestrator, Jacobi;
   isolated     the orchestrator with every FMU in a process of its own (--isolate all);
   native       the orchestrator on circle_native (the C guidance and C plant);
   libcosim, ecos, omsimulator   the same archive in libcosimpy, ecospy and OMSimulator's
-               command line (libpython preloaded, its result file on), where installed.
+               command line (libpython preloaded, its result file on), where installed;
+  *-1cpu       the same, its process and children held to one CPU: libcosim and Ecos step
+               FMUs from threads of a pool, and pythonfmu FMUs in one interpreter make those
+               threads wait for each other's hold on Python's GIL, so on this 2-CPU machine
+               both run several times faster on one CPU. Each host is judged by its better
+               figure; gs-1cpu is the orchestrator so held (its supervisor writes the CSV
+               beside the run's process, on the other CPU when there is one).
 Then a breakdown of the stepping's time (inside each FMU's calls, in result writing, in the
 master's own code), as the run's child process does it and in one process; the fleets: N
 AUHs in one system (tests/benchmarks/fleet.py), cost per vehicle and step for N = 1, 2, 4, 8,
@@ -144,21 +153,51 @@ class PartTimers:
 
 
 def _timing_fmu_calls(timers: PartTimers):
-    """Wrap every FMI function an FmuInstance calls (its prepared calls and the others) in a
-    timer of its component: the FMU's own work and the ctypes call, nothing of the master's."""
-    from orchestrator.core import fmu
+    """Wrap every FMI function an FmuInstance calls from Python (its prepared calls and the
+    others) in a timer of its component: the FMU's own work and the ctypes call, nothing of
+    the master's. The C loop (core/native_loop.py) times its calls itself, with the clock
+    (about 0.1 us a call); `sync_c_loop_timers` copies its sums into `timers`."""
+    from orchestrator.core import fmu, native_loop
     function, call = fmu.FmuInstance._function, fmu.FmuInstance.call
     fmu.FmuInstance._function = lambda self, name: timers.timed(
         f"inside {self.name}'s FMI calls", function(self, name))
     fmu.FmuInstance.call = lambda self, what, f, time_s=None: call(
         self, what, timers.timed(f"inside {self.name}'s FMI calls", f), time_s)
+    made = native_loop.NativeLoop.__init__
+
+    def timing_loop(loop, *arguments, **keywords):
+        made(loop, *arguments, **keywords)
+        loop.time_fmu_calls()
+        timers.c_loops.append(loop)
+    native_loop.NativeLoop.__init__ = timing_loop
+    timers.c_loops = []
+
+
+def sync_c_loop_timers(timers: PartTimers) -> None:
+    """Add the C loop's own sums (since the last sync) to the timers of the components."""
+    for loop in getattr(timers, "c_loops", []):
+        seen = getattr(loop, "synced_s", None)
+        seen = [0.0] * len(loop.components) if seen is None else seen
+        for index, component in enumerate(loop.components):
+            part = f"inside {component}'s FMI calls"
+            timers.spent[part] = timers.spent.get(part, 0.0) + loop.spent_s[index] - seen[index]
+        loop.synced_s = loop.spent_s.tolist()
 
 
 def _no_op_fmu_calls():
     """Every FMI function an FmuInstance calls returns OK at once (its outputs stay at their
-    initial values): what is left of a run's time is the master's own."""
-    from orchestrator.core import fmu
+    initial values): what is left of a run's time is the master's own. The C loop is given
+    the no-op C functions of its own library."""
+    import ctypes
+    from orchestrator.core import fmu, native_loop
     fmu.FmuInstance._function = lambda self, name: (lambda *arguments: 0)
+    compiled = native_loop.library()
+    if compiled is None:
+        return
+    no_op = {kind: ctypes.cast(getattr(compiled, f"no_op_{kind}"), ctypes.c_void_p).value
+             for kind in ("values", "step")}
+    fmu.FmuInstance.native_function = lambda self, name: \
+        no_op["step" if name.endswith("DoStep") else "values"]
 
 
 def breakdown(archive: str, case: str, stop_time: float, supervised: bool,
@@ -179,9 +218,12 @@ def breakdown(archive: str, case: str, stop_time: float, supervised: bool,
     else:
         _timing_fmu_calls(timers)
     results.Recorder.row = timers.timed("(result writing)", results.Recorder.row)
+    results.Recorder.rows_selected = timers.timed("(result writing)",
+                                                results.Recorder.rows_selected)
     marks = []   # (wall time, steps done, the timers then)
 
     def progress(done, _total, _time_s):
+        sync_c_loop_timers(timers)
         marks[1:] = [(time.perf_counter(), done, dict(timers.spent))]
         if len(marks) == 1:
             marks.append(marks[0])
@@ -250,7 +292,10 @@ def contender_main(name: str, archive: str, case: str, stop_time: float) -> None
         print(json.dumps(breakdown(archive, case, stop_time, supervised=name != "breakdown-here",
                                    no_op_fmus=name == "master-alone")))
     else:
+        if name in ("gs-python", "gs-here-python"):   # the Python step loop (core/master.py)
+            os.environ["ORCHESTRATOR_STEP_LOOP"] = "python"
         options = {"gs": {}, "gs-here": {"supervise": False}, "jacobi": {"algorithm": "jacobi"},
+                   "gs-python": {}, "gs-here-python": {"supervise": False}, "gs-1cpu": {},
                    "isolated": {"isolate": "all"}, "native": {}, "fleet": {},
                    "scaling": {"output_interval": SCALING_OUTPUT_INTERVAL_S}}[name]
         run = orchestrator_run(archive, case, stop_time, **options)
@@ -284,13 +329,17 @@ def host_command(name: str, archive: Path, case: str, stop_time: float, tmp: Pat
     return None
 
 
-def measured(command: list[str], env=None, cwd=None) -> dict:
-    """Run a command; its wall time, peak memory and (if it printed one) its own JSON."""
+def measured(command: list[str], env=None, cwd=None, one_cpu=False) -> dict:
+    """Run a command; its wall time, peak memory and (if it printed one) its own JSON.
+    `one_cpu`: the command and its children run on one CPU (sched_setaffinity)."""
     # the output goes to files, not pipes: a host that prints its rows would fill a pipe and
     # wait for a reader while this process waits for it (wait4, for its memory)
     with tempfile.TemporaryFile("w+") as stdout, tempfile.TemporaryFile("w+") as stderr:
         started = time.perf_counter()
-        process = subprocess.Popen(command, stdout=stdout, stderr=stderr, env=env, cwd=cwd)
+        pin = (lambda: os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})) if one_cpu \
+            else None
+        process = subprocess.Popen(command, stdout=stdout, stderr=stderr, env=env, cwd=cwd,
+                                   preexec_fn=pin)
         _pid, status, usage = os.wait4(process.pid, 0)
         wall = time.perf_counter() - started
         process.returncode = os.waitstatus_to_exitcode(status)
@@ -313,14 +362,16 @@ def one_round(archives: dict, case: str, stop_time: float, tmp: Path, contenders
     found = {}
     for name in contenders:
         archive = archives["circle_native" if name == "native" else "circle"]
-        if name in ("libcosim", "ecos", "omsimulator"):
-            host = host_command(name, archive, case, stop_time, tmp)
+        one_cpu = name.endswith("-1cpu")
+        host_name = name.removesuffix("-1cpu")
+        if host_name in ("libcosim", "ecos", "omsimulator"):
+            host = host_command(host_name, archive, case, stop_time, tmp)
             if host is None:
                 continue
-            found[name] = measured(host[0], env=host[1], cwd=tmp)
+            found[name] = measured(host[0], env=host[1], cwd=tmp, one_cpu=one_cpu)
         else:
             found[name] = measured([sys.executable, __file__, "--contender", name,
-                                    str(archive), case, str(stop_time)])
+                                    str(archive), case, str(stop_time)], one_cpu=one_cpu)
     return found
 
 
@@ -439,8 +490,9 @@ def main() -> None:
     from orchestrator import api
     stop = 3.0 if args.quick else args.stop_time
     repeats = 1 if args.quick else args.repeats
-    contenders = ["plain", "gs", "gs-here", "jacobi", "isolated", "native"] + \
-        ([] if args.quick else ["libcosim", "ecos", "omsimulator"])
+    contenders = ["plain", "gs", "gs-1cpu", "gs-python", "gs-here", "gs-here-python", "jacobi",
+                  "isolated", "native"] + \
+        ([] if args.quick else ["libcosim", "libcosim-1cpu", "ecos", "ecos-1cpu", "omsimulator"])
     archives = {n: api.ensure_built(ROOT / "ssp" / f"{n}.ssp", log=lambda _m: None)
                 for n in ("circle", "circle_native")}
     report = {"date": time.strftime("%Y-%m-%d %H:%M"), "machine": machine(),

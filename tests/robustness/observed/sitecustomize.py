@@ -9,8 +9,9 @@ hosts). Each records
 - every fmi2Instantiate, fmi2Terminate and fmi2FreeInstance made through fmpy's FMU2Slave, as
   [instance name, call] pairs in call order;
 and, with ROBUST_DRIVER_INJECT = "COMPONENT:STATUS:TIME", fails that component's fmi2DoStep
-with STATUS (2 Discard, 3 Error, 4 Fatal) from the first step that starts at or after TIME [s],
-the way fmpy reports a failing FMI call (pythonfmu FMUs turn every Python exception into Fatal
+with STATUS (2 Discard, 3 Error, 4 Fatal) from the first step that starts at or after TIME [s]
+(in the master's Python loop, the way fmpy reports a failing FMI call; in its C loop, as the
+function's status) (pythonfmu FMUs turn every Python exception into Fatal
 and cannot return Error, so Error is exercised this way). Each process writes its record to
 `<record file>.<pid>` when it exits; robust_support.finish merges them.
 """
@@ -96,6 +97,35 @@ def _injecting(FmuInstance, component: str, status: int, from_time: float):
     return stepper
 
 
+_KEPT = []   # the C functions made below live as long as the process
+
+
+def _injecting_native(FmuInstance, component: str, status: int, from_time: float):
+    """FmuInstance.native_function, whose fmi2DoStep of `component` (the function the step
+    loop in C calls, core/native_loop.py) returns `status` from `from_time` on: a C function
+    made with ctypes around the FMU's own."""
+    import ctypes
+    original = FmuInstance.native_function
+    signature = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double,
+                                 ctypes.c_double, ctypes.c_int)
+
+    def native_function(self, name):
+        address = original(self, name)
+        if self.name != component or name != "fmi2DoStep" or address is None:
+            return address
+        step = signature(address)
+
+        def injected(instance, time, step_size, no_prior_state):
+            if time >= from_time - 1e-12:
+                return status
+            return step(instance, time, step_size, no_prior_state)
+        made = signature(injected)
+        _KEPT.append(made)
+        return ctypes.cast(made, ctypes.c_void_p).value
+
+    return native_function
+
+
 def _write_record(path: str) -> None:
     global _closed
     _closed = True
@@ -114,6 +144,8 @@ def observe(log_path: str, inject: str) -> None:
         component, status, from_time = inject.split(":")
         fmu.FmuInstance.stepper = _injecting(fmu.FmuInstance, component, int(status),
                                              float(from_time))
+        fmu.FmuInstance.native_function = _injecting_native(fmu.FmuInstance, component,
+                                                            int(status), float(from_time))
     atexit.register(_write_record, log_path)   # cli.exit_after and run_host run these
 
 

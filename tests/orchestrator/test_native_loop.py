@@ -1,0 +1,222 @@
+"""The master's step loop in C (core/native_loop.py, core/step_loop.c) against its Python loop
+(core/master.py), the second implementation of the same sequence of FMI calls: every run gives
+the same values bit for bit, every failure the same error and the same rows."""
+import shutil
+import signal
+
+import numpy as np
+import pytest
+
+from orchestrator.core import master, native_loop
+from orchestrator.core.errors import RunInterrupted, SimulationError
+from orchestrator.core.run import run_archive
+
+pytestmark = pytest.mark.skipif(shutil.which(native_loop.COMPILER) is None,
+                                reason="no C compiler: the Python loop is the only one")
+
+
+class LoopSpy:
+    """Counts the runs of the C loop (so that a comparison cannot pass by running the
+    Python loop twice)."""
+
+    def __init__(self, monkeypatch):
+        self.runs = 0
+        run = native_loop.NativeLoop.run
+
+        def counted(loop, *arguments, **keywords):
+            self.runs += 1
+            return run(loop, *arguments, **keywords)
+        monkeypatch.setattr(native_loop.NativeLoop, "run", counted)
+
+
+def both_loops(monkeypatch, archive, **options):
+    """The Results of the Python loop and of the C loop, in this process."""
+    spy = LoopSpy(monkeypatch)
+    monkeypatch.setenv(native_loop.ENVIRONMENT, "python")
+    python = run_archive(archive, log=lambda _m: None, supervise=False, **options)
+    assert spy.runs == 0
+    monkeypatch.delenv(native_loop.ENVIRONMENT)
+    native = run_archive(archive, log=lambda _m: None, supervise=False, **options)
+    assert spy.runs == 1, "the C loop did not run"
+    return python, native
+
+
+def assert_same(python, native):
+    assert list(python.columns) == list(native.columns)
+    for name in python.columns:
+        assert np.array_equal(python[name], native[name]), name
+
+
+CONFIGURATIONS = {
+    "circle, recommended, Gauss-Seidel": ("circle", {"parameter_set": "ielos"}),
+    "circle, case 6, Jacobi": ("circle", {"parameter_set": "case6", "algorithm": "jacobi"}),
+    "circle, a row every 0.5 s of some columns": (
+        "circle", {"output_interval": 0.5, "output_variables": ["vehicle.*", "guidance.y_e"]}),
+    "pool": ("pool", {}),
+    "kinematic circle": ("circle_kinematic", {}),
+    "C guidance and C plant": ("circle_native", {}),
+    "FMI 3.0 blocks": ("circle_fmi3", {"algorithm": "jacobi"}),
+    "a step that does not divide the span": ("circle", {"step_size": 0.03, "stop_time": 4.0}),
+}
+
+
+@pytest.mark.parametrize("name", CONFIGURATIONS)
+def test_the_c_loop_gives_the_python_loops_values_bit_for_bit(built, monkeypatch, name):
+    archive, options = CONFIGURATIONS[name]
+    options = {"stop_time": 6.0, **options}
+    python, native = both_loops(monkeypatch, built["ssp"][archive], **options)
+    assert len(python["time"]) > 10
+    assert_same(python, native)
+
+
+def test_the_same_csv_bytes_in_a_supervised_run(built, monkeypatch, tmp_path):
+    """The default run (the master in a child process, rows through the ring)."""
+    texts = []
+    for loop in ("python", "auto"):
+        monkeypatch.setenv(native_loop.ENVIRONMENT, loop)
+        run = run_archive(built["ssp"]["circle"], output_dir=tmp_path / loop, stop_time=8.0,
+                          log=lambda _m: None)
+        texts.append(run.csv_path.read_bytes())
+    assert texts[0] == texts[1]
+    assert texts[0].count(b"\n") == 1 + 801
+
+
+def failure_of(monkeypatch, loop, run):
+    monkeypatch.setenv(native_loop.ENVIRONMENT, loop)
+    with pytest.raises(SimulationError) as failed:
+        run()
+    return failed.value
+
+
+def test_a_refused_step_stops_both_loops_with_the_same_error_and_rows(built, monkeypatch):
+    """A plant whose step is refused at t = 2 s (an FMI function wrapped in a C function
+    that returns Error from then on, as a third-party FMU might)."""
+    import ctypes
+    from orchestrator.core import fmu
+    signature = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double,
+                                 ctypes.c_double, ctypes.c_int)
+    kept = []
+    native_function, function = fmu.FmuInstance.native_function, fmu.FmuInstance._function
+
+    def refusing(step):
+        def refused_from_2_s(instance, time, step_size, no_prior_state):
+            if time >= 2.0 - 1e-12:
+                return 3   # fmi2Error
+            return step(instance, time, step_size, no_prior_state)
+        made = signature(refused_from_2_s)
+        kept.append(made)
+        return made
+
+    def wrapped_native(self, name):
+        address = native_function(self, name)
+        if self.name == "vehicle" and name == "fmi2DoStep":
+            return ctypes.cast(refusing(signature(address)), ctypes.c_void_p).value
+        return address
+
+    def wrapped_function(self, name):
+        if self.name == "vehicle" and name == "fmi2DoStep":
+            return refusing(signature(native_function(self, name)))
+        return function(self, name)
+    monkeypatch.setattr(fmu.FmuInstance, "native_function", wrapped_native)
+    monkeypatch.setattr(fmu.FmuInstance, "_function", wrapped_function)
+
+    def run():
+        return run_archive(built["ssp"]["circle"], stop_time=5.0, log=lambda _m: None,
+                           supervise=False)
+    python, native = (failure_of(monkeypatch, loop, run) for loop in ("python", "auto"))
+    assert "at t = 2 s: fmi2DoStep returned Error" in python.message
+    assert (python.message, python.file, python.element) == \
+        (native.message, native.file, native.element)
+    assert_same(python.results, native.results)
+    assert python.results["time"][-1] == pytest.approx(2.0)
+
+
+def test_a_non_finite_output_stops_both_loops_with_the_same_error_and_rows(built, monkeypatch):
+    """The master's own check: a getter whose value turns to NaN at t = 1.5 s, the FMU saying
+    OK (as a third-party FMU without a check of its own might)."""
+    import ctypes
+    from orchestrator.core import fmu
+    signature = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint),
+                                 ctypes.c_size_t, ctypes.POINTER(ctypes.c_double))
+    kept, calls = [], {"n": 0}
+    native_function, function = fmu.FmuInstance.native_function, fmu.FmuInstance._function
+
+    def spoiling(get):
+        def nan_after_150_steps(instance, refs, count, values):
+            status = get(instance, refs, count, values)
+            calls["n"] += 1
+            if calls["n"] > 151:   # the initial gets, then one a step: the 150th step's on
+                values[2] = float("nan")
+            return status
+        made = signature(nan_after_150_steps)
+        kept.append(made)
+        return made
+
+    def wrapped_native(self, name):
+        address = native_function(self, name)
+        if self.name == "guidance" and name == "fmi2GetReal":
+            return ctypes.cast(spoiling(signature(address)), ctypes.c_void_p).value
+        return address
+
+    def wrapped_function(self, name):
+        if self.name == "guidance" and name == "fmi2GetReal":
+            return spoiling(signature(native_function(self, name)))
+        return function(self, name)
+    monkeypatch.setattr(fmu.FmuInstance, "native_function", wrapped_native)
+    monkeypatch.setattr(fmu.FmuInstance, "_function", wrapped_function)
+
+    def run():
+        calls["n"] = 0
+        return run_archive(built["ssp"]["circle"], stop_time=5.0, log=lambda _m: None,
+                           supervise=False)
+    python, native = (failure_of(monkeypatch, loop, run) for loop in ("python", "auto"))
+    assert "is not finite (nan)" in python.message and python.element.startswith("guidance.")
+    assert (python.message, python.file, python.element) == \
+        (native.message, native.file, native.element)
+    assert_same(python.results, native.results)
+    assert 1.0 < python.results["time"][-1] < 2.0
+
+
+def test_a_stop_request_ends_the_c_loop_within_a_chunk(built, monkeypatch):
+    """A signal's request, set during the run, is acted on at the end of the chunk under way
+    (some milliseconds of steps), with every row up to there kept."""
+    stop = master.StopRequest()
+
+    def progress(done, _total, _time_s):
+        if done >= 200 and stop.signal_name is None:
+            stop(signal.SIGTERM)
+    spy = LoopSpy(monkeypatch)
+    with pytest.raises(RunInterrupted) as stopped:
+        run_archive(built["ssp"]["circle"], stop_time=100.0, log=lambda _m: None,
+                    supervise=False, stop_request=stop, progress=progress)
+    assert spy.runs == 1
+    assert "interrupted by SIGTERM after" in stopped.value.message
+    rows = stopped.value.results["time"]
+    steps = round(rows[-1] / 0.01)
+    assert 200 <= steps < 200 + native_loop.MAX_CHUNK_STEPS
+    assert steps < 10000 - 1   # far from the end: it did stop
+
+
+def test_without_a_compiler_the_python_loop_runs(built, monkeypatch, tmp_path):
+    monkeypatch.setattr(native_loop, "_library", None)
+    monkeypatch.setattr(native_loop, "COMPILER", str(tmp_path / "no-such-compiler"))
+    monkeypatch.setattr(native_loop, "_cache_folders", lambda: [tmp_path / "cache"])
+    spy = LoopSpy(monkeypatch)
+    run = run_archive(built["ssp"]["circle"], stop_time=1.0, log=lambda _m: None,
+                      supervise=False)
+    assert spy.runs == 0 and native_loop.library() is None
+    assert len(run["time"]) == 101
+    monkeypatch.setattr(native_loop, "_library", None)   # for the tests after this one
+
+
+def test_the_compiled_loop_is_kept_and_reused(monkeypatch, tmp_path):
+    monkeypatch.setattr(native_loop, "_library", None)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert native_loop.library() is not None
+    made = list((tmp_path / "orchestrator").glob("step_loop-*.so"))
+    assert len(made) == 1 and not list((tmp_path / "orchestrator").glob(".*"))
+    stamp = made[0].stat().st_mtime_ns
+    monkeypatch.setattr(native_loop, "_library", None)
+    assert native_loop.library() is not None
+    assert made[0].stat().st_mtime_ns == stamp   # loaded, not compiled again
+    monkeypatch.setattr(native_loop, "_library", None)
