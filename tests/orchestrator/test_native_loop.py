@@ -3,6 +3,7 @@
 the same values bit for bit, every failure the same error and the same rows."""
 import shutil
 import signal
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -220,3 +221,79 @@ def test_the_compiled_loop_is_kept_and_reused(monkeypatch, tmp_path):
     assert native_loop.library() is not None
     assert made[0].stat().st_mtime_ns == stamp   # loaded, not compiled again
     monkeypatch.setattr(native_loop, "_library", None)
+
+
+COUNTER_BLOCK = Path(__file__).parent / "blocks" / "counter"
+COUNTER_CONNECTORS = """
+        <ssd:Connectors>
+          <ssd:Connector name="count_in" kind="input"><ssc:Integer/></ssd:Connector>
+          <ssd:Connector name="odd_in" kind="input"><ssc:Boolean/></ssd:Connector>
+          <ssd:Connector name="level_in" kind="input"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="count" kind="output"><ssc:Integer/></ssd:Connector>
+          <ssd:Connector name="odd" kind="output"><ssc:Boolean/></ssd:Connector>
+          <ssd:Connector name="level" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>"""
+COUNTER_SSD = f"""<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations" name="counters" version="1.0">
+  <ssd:System name="counters">
+    <ssd:Elements>
+      <ssd:Component name="a" source="resources/counter.fmu">{COUNTER_CONNECTORS}
+      </ssd:Component>
+      <ssd:Component name="b" source="resources/counter.fmu">{COUNTER_CONNECTORS}
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+""" + "".join(
+    f'      <ssd:Connection startElement="{s}" startConnector="{c}" endElement="{e}" '
+    f'endConnector="{c}_in"/>\n'
+    for s, e in (("a", "b"), ("b", "a")) for c in ("count", "odd", "level")) + """    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="1">
+    <ssd:Annotations>
+      <ssc:Annotation type="com.opensimulationplatform">
+        <osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="0.125"/></osp:Algorithm>
+      </ssc:Annotation>
+    </ssd:Annotations>
+  </ssd:DefaultExperiment>
+</ssd:SystemStructureDescription>
+"""
+
+
+@pytest.fixture(scope="module")
+def counters_ssp(built, project, tmp_path_factory):
+    """Two counters in a loop (a -> b -> a), Integer, Boolean and Real connections."""
+    import zipfile
+    from orchestrator.builder import fmubuild
+    folder = tmp_path_factory.mktemp("counters")
+    fmu = fmubuild.build_fmu(COUNTER_BLOCK, folder / "counter.fmu",
+                             slave_base=fmubuild.slave_base_of(project.fmus_dir / "guidance"))
+    archive = folder / "counters.ssp"
+    with zipfile.ZipFile(archive, "w") as members:
+        members.writestr("SystemStructure.ssd", COUNTER_SSD)
+        members.write(fmu, "resources/counter.fmu")
+    return archive
+
+
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_integer_and_boolean_values_through_both_loops(counters_ssp, monkeypatch, algorithm):
+    """The truth by hand, step k = 1..8 (h = 0.125 s), every output 0 at the start.
+    Gauss-Seidel (order a, b; the loop's delay on b -> a): a.count = b.count(k-1) + 1 and
+    b.count = a.count(k) + 1, so a.count = 2k - 1, b.count = 2k; Jacobi: both k. odd follows
+    count; odd_seen is the other's odd of the step before (Gauss-Seidel: b sees a's new one);
+    level is count h, as count is, with h for 1."""
+    python, native = both_loops(monkeypatch, counters_ssp, algorithm=algorithm)
+    assert_same(python, native)
+    k = np.arange(9)
+    if algorithm == "gauss-seidel":
+        a, b = np.maximum(2 * k - 1, 0), 2 * k
+    else:
+        a = b = k
+    assert np.array_equal(native["a.count"], a) and np.array_equal(native["b.count"], b)
+    assert np.array_equal(native["a.odd"], a % 2) and np.array_equal(native["b.odd"], b % 2)
+    seen_by_b = native["a.odd"] if algorithm == "gauss-seidel" else \
+        np.concatenate(([0], native["a.odd"][:-1]))
+    assert np.array_equal(native["b.odd_seen"][1:], seen_by_b[1:])
+    assert np.array_equal(native["a.level"], a * 0.125)
+    assert native.units["a.count"] is None and python["b.count_in"][-1] == a[-1]
