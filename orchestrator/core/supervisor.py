@@ -37,6 +37,7 @@ RING_BYTES = 1 << 20   # 1 MiB: some 2 000 rows of 61 numbers, far more than a
                        # run makes between two takes; mapped in both processes, it is in
                        # both resident sets once the ring has gone round
 DRAIN_S = 0.02         # how often the supervisor takes the rows written
+TAKE_ROWS = 512        # and how many at a time
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 # The error classes a child's failure can be rebuilt as (by name; anything else: a run error).
 ERROR_CLASSES = {cls.__name__: cls for cls in (
@@ -105,14 +106,20 @@ class RowRing:
         last = float(self._rows[(written - 1) % self._capacity][0]) if added else None
         return added, last
 
-    def take(self) -> list[list[float]]:
-        """Every row written since the last take (the reader's side)."""
+    def take(self, max_rows: int | None = None) -> list[list[float]]:
+        """The rows written since the last take, at most `max_rows` (the reader's side)."""
         if self._rows is None:
             return []
         written, read = self._counts[0], self._counts[1]
+        if max_rows is not None:
+            written = min(written, read + max_rows)
         rows = self._rows[np.arange(read, written) % self._capacity].tolist()
         self._counts[1] = written   # the reader writes only its own count
         return rows
+
+    def pending(self) -> int:
+        """Rows written and not yet taken."""
+        return 0 if self._rows is None else self._counts[0] - self._counts[1]
 
     def close(self) -> None:
         self._rows = None   # the map cannot close while an array uses it
@@ -225,8 +232,15 @@ class _Rows:
         return None
 
     def drain(self) -> None:
-        for row in self.ring.take():
-            self.sink.row(row[0], row[1:])
+        """Write the rows the ring holds now, TAKE_ROWS at a time (as numbers, a row of 61
+        columns is 1.5 kB of Python floats: a fast child that filled the ring would
+        otherwise cost this process tens of MB at once)."""
+        left = self.ring.pending()
+        while left > 0:
+            rows = self.ring.take(min(left, TAKE_ROWS))
+            left -= len(rows)
+            for row in rows:
+                self.sink.row(row[0], row[1:])
 
 
 def _supervise(child: _Child, sink, progress, stop_request, step_timeout):
