@@ -11,7 +11,8 @@ every `row_stride` steps (results.Recorder) or every step, and gcc can compile t
 
 The compiled loop is kept in the user's cache folder ($XDG_CACHE_HOME or ~/.cache,
 orchestrator/), named by a hash of its source and flags, so it is compiled once per machine
-(about 0.3 s); where that folder cannot be written, into the temporary folder.
+(about 0.3 s); where that folder cannot be written, into the temporary folder
+(orchestrator-<uid>/). A folder that another user can write to is not used.
 
 Python hands the loop a chunk of steps at a time, sized to take about CHUNK_S of wall time,
 and in between takes the rows the loop recorded, reports progress and checks for a stop
@@ -26,6 +27,7 @@ each chunk.
 import ctypes
 import hashlib
 import os
+import platform
 import subprocess
 import tempfile
 import time
@@ -100,9 +102,16 @@ def library():
 
 
 def _load():
-    source = SOURCE.read_bytes()
-    key = hashlib.sha256(source + " ".join((COMPILER, *FLAGS)).encode()).hexdigest()[:16]
+    try:
+        source = SOURCE.read_bytes()
+    except OSError:   # an installation without it
+        return None
+    # the machine's architecture too: a home folder may be shared by several machines
+    made_by = " ".join((platform.machine(), platform.system(), COMPILER, *FLAGS))
+    key = hashlib.sha256(source + made_by.encode()).hexdigest()[:16]
     for folder in _cache_folders():
+        if not _own_folder(folder):
+            continue
         binary = folder / f"step_loop-{key}.so"
         if not binary.is_file() and not _compile(binary):
             continue
@@ -121,11 +130,21 @@ def _cache_folders() -> list[Path]:
     return [Path(base) / "orchestrator", Path(tempfile.gettempdir()) / f"orchestrator-{os.getuid()}"]
 
 
+def _own_folder(folder: Path) -> bool:
+    """Whether `folder` is (made) this user's and writable by no one else: a library loaded
+    from a folder another user can write to would run their code."""
+    try:
+        folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+        status = folder.stat()
+    except OSError:
+        return False
+    return status.st_uid == os.getuid() and not status.st_mode & 0o022
+
+
 def _compile(binary: Path) -> bool:
     """Compile into `binary` (through a file of this process's own, renamed into place, so
     that two processes compiling at once do not read a half-written library)."""
     try:
-        binary.parent.mkdir(parents=True, exist_ok=True)
         partial = binary.with_name(f".{binary.name}.{os.getpid()}")
         subprocess.run([COMPILER, *FLAGS, "-o", str(partial), str(SOURCE), "-lm"],
                        check=True, capture_output=True, timeout=120)

@@ -297,3 +297,17 @@ def test_integer_and_boolean_values_through_both_loops(counters_ssp, monkeypatch
     assert np.array_equal(native["b.odd_seen"][1:], seen_by_b[1:])
     assert np.array_equal(native["a.level"], a * 0.125)
     assert native.units["a.count"] is None and python["b.count_in"][-1] == a[-1]
+
+
+def test_a_cache_folder_others_can_write_to_is_not_used(monkeypatch, tmp_path):
+    """A library there could be anyone's code: the loop is compiled elsewhere, or not at all."""
+    shared = tmp_path / "shared"
+    shared.mkdir()
+    shared.chmod(0o777)
+    own = tmp_path / "own"
+    monkeypatch.setattr(native_loop, "_library", None)
+    monkeypatch.setattr(native_loop, "_cache_folders", lambda: [shared, own])
+    assert native_loop.library() is not None
+    assert not list(shared.iterdir()) and len(list(own.glob("step_loop-*.so"))) == 1
+    assert own.stat().st_mode & 0o777 == 0o700
+    monkeypatch.setattr(native_loop, "_library", None)
