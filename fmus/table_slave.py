@@ -29,24 +29,62 @@ What this base does, and why:
   initialization is logged and answered with fmi2Discard;
 - internal states are registered as local variables, so FMU state get/set and serialization
   restore the model exactly;
-- a non-finite output or a model failure in do_step is logged (time, variable, value) and the
-  step returns fmi2Discard, so that the master stops cleanly;
-- once initialised, get_real/integer/boolean and set_real/... of inputs answer through a plan
-  made once per list of value references (where each value lives), not pythonfmu's generic
-  loop of a type check and two closures per value: the master asks for the same lists every
-  step. Anything else (initialization mode, parameters being set, a wrong type) takes
-  pythonfmu's own path, with its checks and errors.
+- a non-finite input or output, a value that is no number, or a model failure in do_step is
+  logged (time, variable, value) and the step returns fmi2Discard, so that the master stops
+  cleanly. The check of every step is one sum over the inputs and outputs: a sum is NaN or
+  infinite if any term is, and fails (TypeError) on a term that is no number; only then, or
+  when finite values overflow the sum, are the values looked at one by one;
+- get_real/integer/boolean and set_real/... answer through a plan made once per list of value
+  references, not pythonfmu's generic loop of a type check and two closures per value: the
+  master asks for the same lists every step, so the plan last used for Real reads, and the one
+  for Real writes, is kept with its list, and a call with an equal list is one list comparison
+  and one precompiled operation (an `operator.itemgetter` over the dict that holds the values,
+  or one dict update of the inputs); other lists find their plan by their tuple. Reads
+  are planned once initialised (before, outputs are previews); writes of inputs always. Anything
+  else (a read in initialization mode, a parameter or a local being set, a reference of another
+  type or unknown) takes pythonfmu's own path, with its checks and errors;
+- what a planned call hands pythonfmu, and why no value is converted on the hot paths: the
+  values of Real inputs are stored as set_real receives them (pythonfmu builds each with
+  Py_BuildValue("d"), a float); Real outputs are answered as the model holds them, and
+  pythonfmu reads each with PyFloat_AsDouble, which converts an int or a bool exactly as
+  float() does; a value that is no number (None, a string) cannot reach it: the check when
+  initialization ends and after every step (above) fails on it, and a restored state's values
+  are converted. Integer and Boolean values, locals (not checked each step) and reads that mix
+  sources are converted (int, bool, float), as pythonfmu's path converts;
 """
-import math
+from math import isfinite
+from operator import itemgetter
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
 _VARIABLE_CLASS = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CONVERT = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
-# Where a variable's value lives once the model exists, by causality (see _read_plan).
-_OUTPUTS, _STATES, _PARAMS, _INPUTS = range(4)
-_SOURCE = {"output": _OUTPUTS, "local": _STATES, "parameter": _PARAMS, "input": _INPUTS}
+# pythonfmu's own paths, which answer whatever no plan answers.
+_GENERIC_GET = {"Real": Fmi2Slave.get_real, "Integer": Fmi2Slave.get_integer,
+                "Boolean": Fmi2Slave.get_boolean}
+_GENERIC_SET = {"Real": Fmi2Slave.set_real, "Integer": Fmi2Slave.set_integer,
+                "Boolean": Fmi2Slave.set_boolean}
+
+
+class _LastPlan:
+    """The plan last used for one direction of Real calls, the master's every step: the value
+    references it answers, in order, and the plan (read() for reads, the input names for
+    writes)."""
+
+    __slots__ = ("refs", "plan")
+
+    def __init__(self):
+        self.refs = None   # equal to no list of references
+        self.plan = None
+
+
+def _tuple_getter(names):
+    """A function of a dict giving the tuple of its values at `names`, in order."""
+    if len(names) == 1:   # itemgetter of one key gives the value, not a tuple
+        name, = names
+        return lambda values: (values[name],)
+    return itemgetter(*names)
 
 
 class TableSlave(Fmi2Slave):
@@ -63,103 +101,150 @@ class TableSlave(Fmi2Slave):
         self._inputs = {}
         self._start = {}
         self._fixed = set()
+        self._strings = set()   # String variables: no number to check
         self._model = None
         self._preview = None  # outputs computed during initialization mode
         self._restoring = False
         self._rows = {}         # value reference -> Variable row
-        self._read_plans = {}   # (type, value references) -> [(source, name)] or None
-        self._write_plans = {}  # (type, value references) -> [input name] or None
+        self._read_plans = {}   # (type, value references) -> read() or None (pythonfmu's path)
+        self._write_plans = {}  # (type, value references) -> input names or None (pythonfmu's)
+        self._real_read, self._real_write = _LastPlan(), _LastPlan()
+        self._input_values = self._inputs.values()   # a live view, for the check of a step
         for variable in self.variables:   # each row a block's Variable record
-            name, causality = variable.name, variable.causality
-            convert = _CONVERT[variable.type]
-            start = convert(variable.start)
-            self._start[name] = start
-            if causality == "parameter":
-                self._params[name] = start
-                if variable.variability == "fixed":
-                    self._fixed.add(name)
-                getter = self._params.__getitem__
-                setter = self._parameter_setter(name, convert)
-            elif causality == "input":
-                self._inputs[name] = start
-                getter = self._inputs.__getitem__
-                setter = self._input_setter(name, convert)
-            elif causality == "output":
-                getter = self._output_getter(name)
-                setter = self._model_setter("outputs", name)
-            else:  # local: an internal state of the model
-                getter = self._state_getter(name)
-                setter = self._model_setter("states", name)
-            self._rows[len(self.vars)] = variable   # the reference register_variable gives
-            self.register_variable(_VARIABLE_CLASS[variable.type](
-                name,
-                causality=getattr(Fmi2Causality, causality),
-                variability=getattr(Fmi2Variability, variable.variability),
-                description=variable.description,
-                getter=lambda get=getter, key=name: get(key),
-                setter=setter,
-            ))
+            self._register(variable)
+
+    def _register(self, variable):
+        name, causality = variable.name, variable.causality
+        convert = _CONVERT[variable.type]
+        start = convert(variable.start)
+        self._start[name] = start
+        if variable.type == "String":
+            self._strings.add(name)
+        if causality == "parameter":
+            self._params[name] = start
+            if variable.variability == "fixed":
+                self._fixed.add(name)
+            getter = self._params.__getitem__
+            setter = self._parameter_setter(name, convert)
+        elif causality == "input":
+            self._inputs[name] = start
+            getter = self._inputs.__getitem__
+            setter = self._input_setter(name, convert)
+        elif causality == "output":
+            getter = self._output_getter(name)
+            setter = self._model_setter("outputs", name, convert)
+        else:  # local: an internal state of the model
+            getter = self._state_getter(name)
+            setter = self._model_setter("states", name, convert)
+        self._rows[len(self.vars)] = variable   # the reference register_variable gives
+        self.register_variable(_VARIABLE_CLASS[variable.type](
+            name,
+            causality=getattr(Fmi2Causality, causality),
+            variability=getattr(Fmi2Variability, variable.variability),
+            description=variable.description,
+            getter=lambda get=getter, key=name: get(key),
+            setter=setter,
+        ))
 
     # -- variable access -------------------------------------------------------------------
-    def _read_plan(self, vtype, vrs):
-        """[(source, name)] for a read of `vrs` of type `vtype`, or None (pythonfmu's path)."""
-        key = (vtype, tuple(vrs))
-        if key not in self._read_plans:
-            rows = [self._rows.get(vr) for vr in vrs]
-            ok = all(row is not None and row.type == vtype for row in rows)
-            self._read_plans[key] = [(_SOURCE[r.causality], r.name) for r in rows] if ok \
-                else None
-        return self._read_plans[key]
-
-    def _fast_get(self, vtype, vrs):
-        """The values, or None when pythonfmu's generic path must answer."""
-        model = self._model
-        plan = None if model is None else self._read_plan(vtype, vrs)
-        if plan is None:
-            return None
-        sources = (model.outputs, model.states, self._params, self._inputs)
-        convert = _CONVERT[vtype]
-        return [convert(sources[source][name]) for source, name in plan]
-
-    def _fast_set(self, vtype, vrs, values):
-        """Set inputs; False when pythonfmu's generic path must (a parameter, a wrong type)."""
-        key = (vtype, tuple(vrs))
-        if key not in self._write_plans:
-            rows = [self._rows.get(vr) for vr in vrs]
-            ok = all(r is not None and r.type == vtype and r.causality == "input" for r in rows)
-            self._write_plans[key] = [r.name for r in rows] if ok else None
-        names = self._write_plans[key]
-        if names is None:
-            return False
-        convert, inputs = _CONVERT[vtype], self._inputs
-        for name, value in zip(names, values):
-            inputs[name] = convert(value)
-        self._preview = None
-        return True
-
+    # A Real call compares its references with the last plan's and runs it; any other list,
+    # and every Integer or Boolean call, goes through _read or _write, which find (or make)
+    # the list's plan.
     def get_real(self, vrs):
-        values = self._fast_get("Real", vrs)
-        return super().get_real(vrs) if values is None else values
+        last = self._real_read
+        return last.plan() if vrs == last.refs else self._read("Real", vrs, last)
 
     def get_integer(self, vrs):
-        values = self._fast_get("Integer", vrs)
-        return super().get_integer(vrs) if values is None else values
+        return self._read("Integer", vrs)
 
     def get_boolean(self, vrs):
-        values = self._fast_get("Boolean", vrs)
-        return super().get_boolean(vrs) if values is None else values
+        return self._read("Boolean", vrs)
 
     def set_real(self, vrs, values):
-        if not self._fast_set("Real", vrs, values):
-            super().set_real(vrs, values)
+        last = self._real_write
+        if vrs == last.refs:   # pythonfmu's values are floats (module docstring)
+            self._inputs.update(zip(last.plan, values))
+            self._preview = None
+        else:
+            self._write("Real", vrs, values, last)
 
     def set_integer(self, vrs, values):
-        if not self._fast_set("Integer", vrs, values):
-            super().set_integer(vrs, values)
+        self._write("Integer", vrs, values)
 
     def set_boolean(self, vrs, values):
-        if not self._fast_set("Boolean", vrs, values):
-            super().set_boolean(vrs, values)
+        self._write("Boolean", vrs, values)
+
+    def _read(self, vtype, vrs, last=None):
+        """Values of `vrs` through their plan (kept in `last`), or pythonfmu's path when there
+        is none (before initialization ends, a reference of another type or unknown)."""
+        read = None
+        if self._model is not None:
+            key = (vtype, tuple(vrs))
+            if key not in self._read_plans:
+                self._read_plans[key] = self._read_plan(vtype, vrs)
+            read = self._read_plans[key]
+        if read is None:
+            return _GENERIC_GET[vtype](self, vrs)
+        if last is not None:
+            last.refs, last.plan = list(vrs), read
+        return read()
+
+    def _write(self, vtype, vrs, values, last=None):
+        """Set `vrs` when all are inputs of type `vtype` (their names kept in `last`), else
+        through pythonfmu's path (a parameter or a local among them, another type, unknown)."""
+        key = (vtype, tuple(vrs))
+        if key not in self._write_plans:
+            self._write_plans[key] = self._input_names(vtype, vrs)
+        names = self._write_plans[key]
+        if names is None:
+            _GENERIC_SET[vtype](self, vrs, values)
+            return
+        if vtype != "Real":
+            values = map(_CONVERT[vtype], values)
+        self._inputs.update(zip(names, values))
+        self._preview = None
+        if last is not None:
+            last.refs, last.plan = list(vrs), names
+
+    def _read_plan(self, vtype, vrs):
+        """read() answering `vrs` once the model exists, or None (pythonfmu's path)."""
+        rows = [self._rows.get(vr) for vr in vrs]
+        if not rows or not all(row is not None and row.type == vtype for row in rows):
+            return None
+        causalities = {row.causality for row in rows}
+        if len(causalities) > 1:
+            return self._mixed_read_plan(vtype, rows)
+        causality, = causalities
+        get, model = _tuple_getter([row.name for row in rows]), self._model
+        # Real outputs are checked every step, Real parameters converted when set and Real
+        # inputs floats from pythonfmu; locals and other types are converted (module docstring).
+        convert = None if vtype == "Real" and causality != "local" else _CONVERT[vtype]
+        if causality in ("parameter", "input"):
+            values = self._params if causality == "parameter" else self._inputs
+            if convert is None:
+                return lambda: [*get(values)]
+            return lambda: [*map(convert, get(values))]
+        if causality == "local":
+            return lambda: [*map(convert, get(model.states))]
+        if convert is None:
+            return lambda: [*get(model.outputs)]
+        return lambda: [*map(convert, get(model.outputs))]
+
+    def _mixed_read_plan(self, vtype, rows):
+        """read() of references held in several places, each value converted."""
+        model, convert = self._model, _CONVERT[vtype]
+        holders = {"output": lambda: model.outputs, "local": lambda: model.states,
+                   "parameter": lambda: self._params, "input": lambda: self._inputs}
+        places = [(holders[row.causality], row.name) for row in rows]
+        return lambda: [convert(holder()[name]) for holder, name in places]
+
+    def _input_names(self, vtype, vrs):
+        """The names of `vrs` when every one is an input of type `vtype`, else None."""
+        rows = [self._rows.get(vr) for vr in vrs]
+        if not rows or not all(row is not None and row.type == vtype and
+                               row.causality == "input" for row in rows):
+            return None
+        return tuple(row.name for row in rows)
 
     def _parameter_setter(self, name, convert):
         def set_parameter(value):
@@ -204,10 +289,12 @@ class TableSlave(Fmi2Slave):
             return self._model.states[name]
         return get_state
 
-    def _model_setter(self, part, name):
+    def _model_setter(self, part, name, convert):
+        # Used when a state is restored (and by pythonfmu's set_real of an output or local):
+        # converted, so that a restored output is a number as a step leaves it (get_real).
         def set_value(value):
             if self._model is not None:
-                getattr(self._model, part)[name] = value
+                getattr(self._model, part)[name] = convert(value)
         return set_value
 
     def _set_fmu_state(self, state):
@@ -231,36 +318,47 @@ class TableSlave(Fmi2Slave):
             self._fail(f"{self.instance_name}: cannot initialise: {error}")
         self._model = model
         self._preview = None
-        problem = self._non_finite()
+        self._read_plans.clear()   # read plans hold the model they read
+        self._real_read.refs = self._real_read.plan = None
+        problem = self._first_bad_value()
         if problem:
             self._fail(f"{self.instance_name}: at initialization: {problem}")
 
     def do_step(self, current_time, step_size):
-        if self._model is None:
+        model = self._model
+        if model is None:
             self.log(f"{self.instance_name}: fmi2DoStep called before initialization",
                      Fmi2Status.error)
             return False
         try:
-            self._model.step(self._inputs, step_size)
+            model.step(self._inputs, step_size)
         except (ValueError, ArithmeticError) as error:
             self.log(f"{self.instance_name}: t = {current_time + step_size:.9g} s: step "
                      f"failed: {error}", Fmi2Status.error)
             return False
-        problem = self._non_finite()
+        try:   # the common case: every input and output finite (module docstring)
+            if isfinite(sum(model.outputs.values(), sum(self._input_values))):
+                return True
+        except (TypeError, OverflowError):   # no number, or an int too large for a float
+            pass
+        problem = self._first_bad_value()
         if problem:
             self.log(f"{self.instance_name}: t = {current_time + step_size:.9g} s: {problem}",
                      Fmi2Status.error)
             return False
-        return True
+        return True   # finite values whose sum overflowed
 
-    def _non_finite(self):
-        """The first non-finite input or output, described, or None. A sum is NaN or
-        infinite if any term is, so one sum per dict clears the common case."""
-        inputs, outputs = self._inputs, self._model.outputs
-        if math.isfinite(sum(inputs.values())) and math.isfinite(sum(outputs.values())):
-            return None
-        for kind, values in (("input", inputs), ("output", outputs)):
+    def _first_bad_value(self):
+        """The first input or output (in that order) that is not a finite number, described,
+        or None."""
+        for kind, values in (("input", self._inputs), ("output", self._model.outputs)):
             for name, value in values.items():
-                if not math.isfinite(value):
+                if name in self._strings:
+                    continue
+                try:
+                    finite = isfinite(value)
+                except (TypeError, OverflowError):
+                    return f"{kind} {name} = {value!r} is not a number a float can hold"
+                if not finite:
                     return f"{kind} {name} = {value} is not finite"
         return None
