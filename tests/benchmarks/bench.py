@@ -17,6 +17,8 @@ when it started the child); and both times as ratios to the plain models of the 
                stepped by its C loop (core/native_loop.py);
   gs-python, gs-here-python   the same, stepped by its Python loop (ORCHESTRATOR_STEP_LOOP=
                python), the loop that runs where the C loop cannot;
+  gs-xy        the default run recording vehicle.x and vehicle.y only, what the host runners
+               below keep of each step (the others write all 61 columns to the CSV);
   jacobi       the orchestrator, Jacobi;
   isolated     the orchestrator with every FMU in a process of its own (--isolate all);
   native       the orchestrator on circle_native (the C guidance and C plant);
@@ -54,6 +56,7 @@ RUNNERS = ROOT / "tests" / "orchestrator"
 STEP_S = 0.01
 SETS = ("ielos", "case6")
 FLEET_SIZES = (1, 2, 4, 8, 16)
+HOST_VARIABLES = ["vehicle.x", "vehicle.y"]   # what the host runners keep of each step
 SCALING_STEPS = (10 ** 4, 10 ** 6)   # the issue's two run lengths
 SCALING_OUTPUT_INTERVAL_S = 1.0      # a row a simulated second: memory, not the disk
 OMSIMULATOR = Path(os.environ.get("OMSIMULATOR", ROOT.parent / "shared" / "tools" / "omsimulator"))
@@ -125,14 +128,16 @@ class StepClock:
 
 
 def orchestrator_run(archive: str, case: str, stop_time: float, algorithm="gauss-seidel",
-                     isolate="auto", supervise=True, output_interval=None) -> dict:
+                     isolate="auto", supervise=True, output_interval=None,
+                     output_variables=None) -> dict:
     from orchestrator import api
     clock = StepClock()
     with tempfile.TemporaryDirectory() as out:
         started = time.perf_counter()
         api.simulate(archive, case, stop_time=stop_time, algorithm=algorithm, output_dir=out,
                      make_plots=False, log=lambda _m: None, isolate=isolate,
-                     supervise=supervise, progress=clock, output_interval=output_interval)
+                     supervise=supervise, progress=clock, output_interval=output_interval,
+                     output_variables=output_variables)
         return {"run_s": time.perf_counter() - started, "step_s": clock.seconds_per_step()}
 
 
@@ -296,6 +301,8 @@ def contender_main(name: str, archive: str, case: str, stop_time: float) -> None
             os.environ["ORCHESTRATOR_STEP_LOOP"] = "python"
         options = {"gs": {}, "gs-here": {"supervise": False}, "jacobi": {"algorithm": "jacobi"},
                    "gs-python": {}, "gs-here-python": {"supervise": False}, "gs-1cpu": {},
+                   "gs-xy": {"output_variables": HOST_VARIABLES},
+                   "gs-xy-1cpu": {"output_variables": HOST_VARIABLES},
                    "isolated": {"isolate": "all"}, "native": {}, "fleet": {},
                    "scaling": {"output_interval": SCALING_OUTPUT_INTERVAL_S}}[name]
         run = orchestrator_run(archive, case, stop_time, **options)
@@ -310,7 +317,7 @@ def contender_main(name: str, archive: str, case: str, stop_time: float) -> None
 
 def host_command(name: str, archive: Path, case: str, stop_time: float, tmp: Path):
     """The command and environment of a third-party host, or None if it is not here."""
-    variables = ["vehicle.x", "vehicle.y"]
+    variables = HOST_VARIABLES
     if name == "libcosim":   # a case other than the default is its own SSD in the archive
         chosen = [] if case == SETS[0] else ["--case", case]
         return [sys.executable, str(RUNNERS / "libcosim_run.py"), *chosen, str(archive),
@@ -402,18 +409,18 @@ def summarize(rounds: list[dict], stop_time: float) -> dict:
 
 def print_table(title: str, table: dict) -> None:
     print(f"\n{title}")
-    print(f"{'contender':<12} {'wall [s]':>9} {'us/step':>9} {'RTF':>8} {'peak MiB':>9} "
+    print(f"{'contender':<15} {'wall [s]':>9} {'us/step':>9} {'RTF':>8} {'peak MiB':>9} "
           f"{'x plain':>9} {'x plain':>9}")
-    print(f"{'':<12} {'(all)':>9} {'(steps)':>9} {'(steps)':>8} {'':>9} {'(steps)':>9} "
+    print(f"{'':<15} {'(all)':>9} {'(steps)':>9} {'(steps)':>8} {'':>9} {'(steps)':>9} "
           f"{'(wall)':>9}")
 
     def cell(value, width, form):
         return f"{value:{width}{form}}" if value is not None else f"{'-':>{width}}"
     for name, row in table.items():
         if "error" in row:
-            print(f"{name:<12} failed: {row['error']}")
+            print(f"{name:<15} failed: {row['error']}")
             continue
-        print(f"{name:<12} {row['wall_s']:9.3f} {cell(row['us_per_step'], 9, '.1f')} "
+        print(f"{name:<15} {row['wall_s']:9.3f} {cell(row['us_per_step'], 9, '.1f')} "
               f"{cell(row['real_time_factor'], 8, '.1f')} {row['peak_mib']:9.1f} "
               f"{cell(row['x_plain_per_step'], 9, '.2f')} {cell(row['x_plain_wall'], 9, '.2f')}")
 
@@ -490,8 +497,8 @@ def main() -> None:
     from orchestrator import api
     stop = 3.0 if args.quick else args.stop_time
     repeats = 1 if args.quick else args.repeats
-    contenders = ["plain", "gs", "gs-1cpu", "gs-python", "gs-here", "gs-here-python", "jacobi",
-                  "isolated", "native"] + \
+    contenders = ["plain", "gs", "gs-1cpu", "gs-xy", "gs-xy-1cpu", "gs-python", "gs-here",
+                  "gs-here-python", "jacobi", "isolated", "native"] + \
         ([] if args.quick else ["libcosim", "libcosim-1cpu", "ecos", "ecos-1cpu", "omsimulator"])
     archives = {n: api.ensure_built(ROOT / "ssp" / f"{n}.ssp", log=lambda _m: None)
                 for n in ("circle", "circle_native")}
