@@ -3,8 +3,9 @@ each row to its supervisor, which writes them, while it watches.
 
 `python -m orchestrator.core.run_host REQUESTS REPLIES LIFELINE RECORD RING`: three inherited
 file descriptors, the call record's file and the rows' ring's file. It receives one job (system, parameter values,
-settings, recording, isolated components), runs it, sends its rows and progress, replies
-("done", error or None) and ends. Ctrl-C, SIGTERM and SIGHUP ask its master to stop between steps;
+settings, recording, isolated components), opens the two files, runs it, sends its rows and
+progress, replies ("done", error or None) and ends; it ends at once if its requests end before
+a job comes (a child started early that no run took). Ctrl-C, SIGTERM and SIGHUP ask its master to stop between steps;
 when the supervisor is gone the lifeline reads end-of-file and this process ends at once.
 """
 import signal
@@ -14,7 +15,7 @@ from multiprocessing.connection import Connection
 from pathlib import Path
 
 from . import master, results
-from .children import exit_child, portable, watch_lifeline
+from .children import ORPHANED_EXIT, exit_child, portable, watch_lifeline
 from .errors import OrchestratorError, SimulationError
 from .supervisor import CallRecord, RowRing
 
@@ -89,8 +90,11 @@ def main(argv: list[str]) -> int:
     watch_lifeline(lifeline_fd)
     requests = Connection(requests_fd, writable=False)
     replies = Connection(replies_fd, readable=False)
+    try:   # started before its run (supervisor.start_early): the files come with the job
+        job = requests.recv()
+    except EOFError:   # no run took this process
+        return ORPHANED_EXIT
     record = CallRecord(Path(argv[4]))
-    job = requests.recv()
     replies.send(("done", run_job(job, record, RowRing(Path(argv[5])), replies, stop_request)))
     return 0
 

@@ -15,6 +15,7 @@ core/watchdog.py polls an in-process run, with the same step timeout and signal 
 this process receives (Ctrl-C, SIGTERM, SIGHUP) is passed on to the child, whose master stops
 between two steps as it would in this process. Progress comes back as messages.
 """
+import atexit
 import math
 import mmap
 import os
@@ -201,50 +202,87 @@ class Outcome(NamedTuple):
 
 
 class _Child:
-    """The child process, its pipes and its call record."""
+    """The child process, its pipes, its call record and its rows' ring (in a folder of
+    their own). The child opens the two files once it has its job, so that it can start
+    before they exist (start_early)."""
 
-    def __init__(self, record_path: Path, ring_path: Path):
-        self.record = CallRecord(record_path, create=True)
-        self.ring = RowRing(ring_path, create=True)
+    def __init__(self):
+        self.folder = Path(tempfile.mkdtemp(prefix=f"{scratch.PREFIX}record_{os.getpid()}_"))
+        self.record = self.ring = None
+        self.ended = False
         # Signals wait until the child has its handlers (it unblocks them): one that came
         # while it imports would end it with a traceback, not stop it between steps.
         blocked = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
         try:
-            child = start_child("orchestrator.core.run_host", str(record_path), str(ring_path))
+            child = start_child("orchestrator.core.run_host", str(self.folder / "call"),
+                                str(self.folder / "rows"))
         except OSError as error:
+            shutil.rmtree(self.folder, ignore_errors=True)
             raise SimulationError(f"cannot start the run's process: {error}") from None
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
         self.process, self.requests, self.replies, self.lifeline = child
 
+    def open_files(self) -> None:
+        """Make the call record and the ring, before the job is sent."""
+        self.record = CallRecord(self.folder / "call", create=True)
+        self.ring = RowRing(self.folder / "rows", create=True)
+
     def end(self) -> int:
         """Close everything; the child ends at once if it is still there. Its exit status."""
+        self.ended = True
         for connection in (self.requests, self.replies):
             connection.close()
         code = end_child(self.process, self.lifeline)
         scratch.remove_of(self.process.pid)
-        self.record.close()
-        self.ring.close()
+        for mapped in (self.record, self.ring):
+            if mapped is not None:
+                mapped.close()
+        shutil.rmtree(self.folder, ignore_errors=True)
         return code
+
+    def discard(self) -> None:
+        """End a child that no run took (it holds no FMU: it is killed), if it is not ended."""
+        if not self.ended:
+            self.process.kill()
+            self.end()
+
+
+_spare: list[_Child] = []   # a child started before the command's imports (start_spare)
+
+
+def start_early() -> _Child:
+    """A run's child started before its run, so that its start-up (a fresh Python importing
+    numpy and fmpy, some 0.2 s) overlaps what this process does first (reading and checking
+    the archive): give it to run_supervised, and `discard()` it if no run takes it. The
+    command's spare (start_spare), if there is one, is this child."""
+    return _spare.pop() if _spare else _Child()
+
+
+def start_spare() -> None:
+    """For a command that will make one supervised run (`orchestrator simulate`): start its
+    child now, before this process imports what the run needs, so that the two start-ups
+    overlap; the first start_early takes it, and this process's end discards it if none
+    did."""
+    child = _Child()
+    _spare.append(child)
+    atexit.register(child.discard)
 
 
 def run_supervised(system, values, settings, sink, *, recording, isolated=(), progress=None,
-                   stop_request=None, step_timeout=None) -> Outcome:
-    """Run the master in a child process; the rows it sends are written to `sink` (a
-    results.CsvWriter in a folder the caller has locked, or a MemoryTable) here, while the child
-    computes the next ones. See the module docstring."""
-    record_dir = Path(tempfile.mkdtemp(prefix=f"{scratch.PREFIX}record_{os.getpid()}_"))
+                   stop_request=None, step_timeout=None, child=None) -> Outcome:
+    """Run the master in a child process (`child`, from start_early, or a new one); the rows
+    it sends are written to `sink` (a results.CsvWriter in a folder the caller has locked, or
+    a MemoryTable) here, while the child computes the next ones. See the module docstring."""
     failure = None
+    child = child or _Child()
     try:
-        child = _Child(record_dir / "call", record_dir / "rows")
-        try:
-            child.requests.send((system, values, settings, recording, sorted(isolated)))
-            reply, failure = _supervise(child, sink, progress, stop_request, step_timeout)
-            last_call = child.record.read(whole_only=False)
-        finally:
-            code = child.end()
+        child.open_files()
+        child.requests.send((system, values, settings, recording, sorted(isolated)))
+        reply, failure = _supervise(child, sink, progress, stop_request, step_timeout)
+        last_call = child.record.read(whole_only=False)
     finally:
-        shutil.rmtree(record_dir, ignore_errors=True)
+        code = child.end()
     if reply is not None:
         failure = _failure_of(reply)
     elif failure is None:
