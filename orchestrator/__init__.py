@@ -6,22 +6,27 @@
     orchestrator.api       the Python API (simulate, inspect, validate, build_all)
 
 The names below are loaded on first use, so that importing `orchestrator.core` loads the
-core alone (docs/architecture.md).
+core alone (docs/architecture.md); so is `__version__` (importlib.metadata costs some 25 ms,
+which a run's child process, core/run_host.py, does not need).
 """
-from importlib import metadata as _metadata
-
-try:
-    __version__ = _metadata.version("auh-cosim")
-except _metadata.PackageNotFoundError:   # run from a checkout that is not installed
-    __version__ = "0.0.0+unknown"
-
 _API = {"simulate": "api", "inspect": "api", "validate": "api", "build_all": "builder.build",
         "OrchestratorError": "core.errors", "ParameterError": "core.errors",
         "SimulationError": "core.errors", "SspError": "core.errors"}
 __all__ = sorted(_API)
 
 
+def _version() -> str:
+    from importlib import metadata
+    try:
+        return metadata.version("auh-cosim")
+    except metadata.PackageNotFoundError:   # run from a checkout that is not installed
+        return "0.0.0+unknown"
+
+
 def __getattr__(name: str):
+    if name == "__version__":
+        globals()["__version__"] = version = _version()
+        return version
     if name not in _API:
         raise AttributeError(f"module 'orchestrator' has no attribute {name!r}")
     import importlib
