@@ -21,15 +21,21 @@ columns by their bare names and `read_units` the units, so every reader of the p
 
 Reading a results file back (`read_csv`) costs the memory of its numbers as float64 and little
 more: rows are converted in chunks into one preallocated array, so that a long run (10^6 rows)
-is not held as Python strings.
+is not held as Python strings. A run's own reading is lazier still: what it measures is kept
+while the rows are written (`KeepingSink`, the measured columns only), and the Results of a
+run into a folder read the file only when a column is asked for (`CsvColumns`), so that the
+command's memory does not grow with the length of the run.
 """
 import csv
 import fnmatch
+import io
 import itertools
 import json
 import math
 import os
 import time as clock
+import weakref
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -181,22 +187,29 @@ def split_header_cell(cell: str) -> tuple[str, str | None]:
 
 class MemoryTable:
     """A sink that keeps the rows in memory, in blocks of float64 rows (no file): the run of
-    a notebook. `close` gives no path; `table()` the columns."""
+    a notebook. `close` gives no path; `table()` the columns. With `wanted` (a test on a
+    column's name), only the columns it accepts are kept, and time."""
 
     BLOCK_ROWS = 4096
 
-    def __init__(self):
+    def __init__(self, wanted=None):
         self.columns: list[str] = []
         self.units: list[str | None] = []
         self.rows = 0
         self.last_time = None   # [s] of the last row kept
         self.path = None
         self._blocks: list[np.ndarray] = []
+        self._wanted = wanted
+        self._picked: list[int] | None = None   # the indices of the kept values; None: all
 
     def start(self, columns: list[str], units: list[str | None] | None = None,
               _kinds=None) -> None:
-        self.columns = ["time", *columns]
-        self.units = ["s", *(units or [None] * len(columns))]
+        units = units or [None] * len(columns)
+        picked = [i for i, name in enumerate(columns)
+                  if self._wanted is None or self._wanted(name)]
+        self._picked = None if len(picked) == len(columns) else picked
+        self.columns = ["time", *(columns[i] for i in picked)]
+        self.units = ["s", *(units[i] for i in picked)]
 
     def row(self, time: float, values) -> None:
         filled = self.rows % self.BLOCK_ROWS
@@ -204,7 +217,8 @@ class MemoryTable:
             self._blocks.append(np.empty((self.BLOCK_ROWS, len(self.columns))))
         block = self._blocks[-1]
         block[filled, 0] = time
-        block[filled, 1:] = values
+        block[filled, 1:] = values if self._picked is None else \
+            [values[i] for i in self._picked]
         self.rows += 1
         self.last_time = time
 
@@ -218,6 +232,52 @@ class MemoryTable:
             np.empty((0, len(self.columns)))
         data = np.asfortranarray(data[:self.rows])
         return {name: data[:, i] for i, name in enumerate(self.columns)}
+
+
+class KeepingSink:
+    """A sink that passes every row to `sink` (a CsvWriter) and keeps time and the columns
+    `wanted` accepts in a MemoryTable: what the caller measures, from the very numbers the
+    file is written from (repr of a float64 reads back as the same float64), without reading
+    the file back. Only up to LIMIT_BYTES: a longer run keeps nothing (`kept_table()` is
+    None) and its measured columns are read back from the file (read_csv's `wanted`), so that
+    nothing per row stays in memory while a long run goes on."""
+
+    LIMIT_BYTES = 2 * 1024 * 1024   # the circle's 150 s at every step keeps 1 MB
+
+    def __init__(self, sink, wanted):
+        self.sink = sink
+        self.kept = MemoryTable(wanted)
+
+    def start(self, columns: list[str], units: list[str | None] | None = None,
+              kinds: list[type] | None = None) -> None:
+        self.kept.start(columns, units, kinds)
+        self.sink.start(columns, units, kinds)
+
+    def row(self, time: float, values) -> None:
+        self.sink.row(time, values)   # the file first: a row it refuses is not measured
+        if self.kept is not None:
+            self.kept.row(time, values)
+            if 8 * self.kept.rows * len(self.kept.columns) > self.LIMIT_BYTES:
+                self.kept = None   # a long run: read back from the file at the end
+
+    def kept_table(self) -> dict[str, np.ndarray] | None:
+        """The kept columns, or None if the run was too long to keep them."""
+        return None if self.kept is None else self.kept.table()
+
+    def close(self, complete: bool) -> Path | None:
+        return self.sink.close(complete)
+
+    @property
+    def rows(self) -> int:
+        return self.sink.rows
+
+    @property
+    def last_time(self):
+        return self.sink.last_time
+
+    @property
+    def columns(self) -> list[str]:
+        return self.sink.columns
 
 
 @dataclass(frozen=True)
@@ -365,9 +425,10 @@ class Results:
 
     `run["plant.x"]` is one column; `run.data` all of them as a numpy structured array
     (field names as the columns, as fmpy.simulate_fmu returns); `run.dataframe()` a pandas
-    DataFrame (pandas must be installed)."""
+    DataFrame (pandas must be installed). The columns of a run written into a folder are
+    read from its results file on first use (`CsvColumns`)."""
 
-    columns: dict[str, np.ndarray]
+    columns: Mapping[str, np.ndarray]
     summary: dict = field(default_factory=dict)
     csv_path: Path | None = None
     folder: Path | None = None   # where results.csv and summary.json are; None: in memory only
@@ -398,17 +459,18 @@ class Results:
         except ImportError:
             raise ImportError("Results.dataframe() needs pandas: pip install pandas; "
                               "Results.data is the same table as a numpy array") from None
-        frame = pandas.DataFrame(self.columns)
+        frame = pandas.DataFrame(dict(self.columns))
         frame.attrs["units"] = dict(self.units)
         return frame
 
 
-def _complete_lines(path: Path) -> int:
-    """Number of lines of a file that end with a newline, read in chunks."""
+def _complete_lines(handle) -> int:
+    """Number of lines of an open binary file that end with a newline, read in chunks from
+    its start."""
     lines = 0
-    with open(path, "rb") as handle:
-        while chunk := handle.read(_COUNT_CHUNK_BYTES):
-            lines += chunk.count(b"\n")
+    handle.seek(0)
+    while chunk := handle.read(_COUNT_CHUNK_BYTES):
+        lines += chunk.count(b"\n")
     return lines
 
 
@@ -426,20 +488,31 @@ def _parsed_rows(rows: list[list[str]]) -> np.ndarray:
         return np.array(good, dtype=float).reshape(len(good), len(rows[0]))
 
 
-def read_csv(path: Path) -> dict[str, np.ndarray]:
+def read_csv(path: Path, wanted=None) -> dict[str, np.ndarray]:
     """Read a results CSV (complete or not) into columns; a header alone gives empty columns.
+    With `wanted` (a test on a column's name), only time and the columns it accepts.
 
     Only lines that end with a newline are read: a last line cut short by an interruption is
     dropped, and so is a row whose field count differs from the header's or that does not
     parse. Memory: one float64 array of the rows (column-major, so each column is
     contiguous), filled a chunk of rows at a time."""
-    complete = _complete_lines(path)
+    with open(path, "rb") as handle:
+        return _read_csv(handle, wanted)
+
+
+def _read_csv(handle, wanted=None) -> dict[str, np.ndarray]:
+    """read_csv of an open binary file, from its start (the file stays open)."""
+    complete = _complete_lines(handle)
     if complete == 0:
         return {}
-    with open(path, newline="") as handle:
-        reader = csv.reader(handle)
+    handle.seek(0)
+    text = io.TextIOWrapper(handle, newline="")   # the locale's encoding, as CsvWriter's
+    try:
+        reader = csv.reader(text)
         header = next(reader)
-        data = np.empty((complete - 1, len(header)), order="F")
+        picked = [i for i, cell in enumerate(header)
+                  if i == 0 or wanted is None or wanted(split_header_cell(cell)[0])]
+        data = np.empty((complete - 1, len(picked)), order="F")
         filled = 0
         chunk: list[list[str]] = []
 
@@ -453,13 +526,67 @@ def read_csv(path: Path) -> dict[str, np.ndarray]:
         for row in itertools.islice(reader, complete - 1):
             if len(row) != len(header):
                 continue
-            chunk.append(row)
+            chunk.append(row if wanted is None else [row[i] for i in picked])
             if len(chunk) == _READ_CHUNK_ROWS:
                 store()
         if chunk:
             store()
+    finally:
+        text.detach()   # the caller's file stays open
     data = data[:filled]
-    return {split_header_cell(cell)[0]: data[:, i] for i, cell in enumerate(header)}
+    return {split_header_cell(header[column])[0]: data[:, i] for i, column in enumerate(picked)}
+
+
+def _header_names(handle) -> list[str]:
+    """The column names of an open results file's header; none if its first line is not
+    whole (as read_csv, which then reads nothing)."""
+    handle.seek(0)
+    first = handle.readline()
+    if not first.endswith(b"\n"):
+        return []
+    text = io.TextIOWrapper(io.BytesIO(first), newline="")   # decoded as _read_csv does
+    return [split_header_cell(cell)[0] for cell in next(csv.reader(text))]
+
+
+class CsvColumns(Mapping):
+    """The columns of a run's results file, read from it on first use: a long run's numbers
+    are not held in memory by a caller that only wanted its summary. The names are known at
+    once (from the header); the first value asked for reads every column (read_csv).
+
+    The file is opened here and held open until it is read, so that what is read is this
+    run's own file even after its folder was removed or a later run wrote new results there
+    (each run writes a new file; the old one lives on while it is open). Pickled, it is the
+    columns themselves."""
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        self._handle = open(self.path, "rb")
+        self._closer = weakref.finalize(self, self._handle.close)
+        self._names = _header_names(self._handle)
+        self._columns: dict[str, np.ndarray] | None = None
+
+    def _loaded(self) -> dict[str, np.ndarray]:
+        if self._columns is None:
+            self._columns = _read_csv(self._handle)
+            self._closer()   # read: the file is no longer needed
+        return self._columns
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self._names:
+            raise KeyError(name)
+        return self._loaded()[name]
+
+    def __iter__(self):
+        return iter(self._names)
+
+    def __len__(self) -> int:
+        return len(self._names)
+
+    def __contains__(self, name) -> bool:
+        return name in self._names
+
+    def __reduce__(self):
+        return dict, (dict(self._loaded()),)
 
 
 def read_units(path: Path) -> dict[str, str | None]:

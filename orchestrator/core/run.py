@@ -79,7 +79,8 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
                 stop_time=None, step_size=None, algorithm="gauss-seidel", overrides=(),
                 measures=None, progress=None, log=print, stop_request=None,
                 step_timeout=None, output_interval=None, output_variables=None,
-                stale_files=(), isolate="auto", supervise=True) -> results.Results:
+                stale_files=(), isolate="auto", supervise=True,
+                measured_columns=None) -> results.Results:
     """Run `archive`; write results.csv (results.incomplete.csv if the run did not reach its
     stop time) and summary.json into `output_dir`, or keep the results in memory only when
     `output_dir` is None; return the Results.
@@ -90,7 +91,11 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
     SSD's output annotation, else every column at every step. `stale_files`: the names of
     the caller's own files (plots) to remove from the folder with the previous results.
 
-    `measures(columns) -> dict` adds the caller's measures to the summary. Raises
+    `measures(columns) -> dict` adds the caller's measures to the summary;
+    `measured_columns(name) -> bool` says which columns it reads (every column of a
+    variable it may look for), which are then kept as the rows are written instead of read
+    back from the file (None: it gets every column, read back). The Results' columns of a
+    run into a folder are read from its file on first use (results.CsvColumns). Raises
     OrchestratorError for bad input; a run that fails raises SimulationError (or
     InitializationRefused, RunInterrupted) with `error.results` holding what it computed.
 
@@ -111,26 +116,33 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
     archive = Path(archive)
     overrides = override_texts(overrides)
     scratch.remove_stale()   # what killed runs left behind
-    with scratch.scratch_folder("ssp") as workdir:
-        system = ssp.load_ssp(archive, Path(workdir), case=parameter_set)
-        values = parameters.resolve_parameters(system, parameter_set, overrides)
-        findings = checks.check_system(system, values, isolate)
-        for warning in findings.warnings:
-            log(f"warning: {warning}")
-        for note in findings.notes:
-            log(f"note: {note}")
-        isolated = isolation.isolation_plan(system, isolate)
-        settings = experiment_settings(system, start_time=start_time, stop_time=stop_time,
-                                       step_size=step_size, algorithm=algorithm)
-        recording = recording_for(system, output_interval, output_variables)
-        recording.stride(settings.step_size)   # a bad interval is refused before any FMU loads
-        run = _RunSpec(archive, system, values, settings, parameter_set, overrides, recording,
-                       tuple(stale_files), tuple(sorted(isolated)), supervise)
-        if output_dir is None:
-            return _run(run, None, measures, progress, stop_request, step_timeout)
-        folder = Path(output_dir).absolute()   # an FMU may change the working folder
-        with results.FolderLock(folder):
-            return _run(run, folder, measures, progress, stop_request, step_timeout)
+    # the child starts now: its start-up overlaps the reading and checking below
+    child = supervisor.start_early() if supervise else None
+    try:
+        with scratch.scratch_folder("ssp") as workdir:
+            system = ssp.load_ssp(archive, Path(workdir), case=parameter_set)
+            values = parameters.resolve_parameters(system, parameter_set, overrides)
+            findings = checks.check_system(system, values, isolate)
+            for warning in findings.warnings:
+                log(f"warning: {warning}")
+            for note in findings.notes:
+                log(f"note: {note}")
+            isolated = isolation.isolation_plan(system, isolate)
+            settings = experiment_settings(system, start_time=start_time, stop_time=stop_time,
+                                           step_size=step_size, algorithm=algorithm)
+            recording = recording_for(system, output_interval, output_variables)
+            recording.stride(settings.step_size)   # a bad interval is refused before any FMU
+            run = _RunSpec(archive, system, values, settings, parameter_set, overrides,
+                           recording, tuple(stale_files), tuple(sorted(isolated)), supervise,
+                           measured_columns)
+            if output_dir is None:
+                return _run(run, None, measures, progress, stop_request, step_timeout, child)
+            folder = Path(output_dir).absolute()   # an FMU may change the working folder
+            with results.FolderLock(folder):
+                return _run(run, folder, measures, progress, stop_request, step_timeout, child)
+    finally:
+        if child is not None:
+            child.discard()   # no run took it (bad input): it ends
 
 
 def _distribution_version(name: str) -> str | None:
@@ -232,18 +244,48 @@ def _emergency_stop(writer, folder: Path, summary: dict, started: float, reason:
     os._exit(exit_code)
 
 
-def _read_back(path: Path | None) -> tuple[dict, dict]:
-    """(columns, units) of a results file; empty for none."""
-    if path is None:
-        return {}, {}
-    return results.read_csv(path), results.read_units(path)
+class _Ended(NamedTuple):
+    """What a run left: its failure (None: it reached the stop time), its results file,
+    its columns and their units, the columns its measures read, and its times [s]."""
+    failure: OrchestratorError | None
+    path: Path | None
+    columns: Mapping
+    units: dict
+    measured: Mapping
+    time: object   # numpy array, or None for a run that recorded nothing
+
+
+def _sink(run, folder: Path | None):
+    """Where the rows go: a MemoryTable without a folder; else the folder's CsvWriter, with
+    time and the measured columns kept beside it (results.KeepingSink)."""
+    if folder is None:
+        return results.MemoryTable()
+    return results.KeepingSink(results.CsvWriter(folder, stale_files=run.stale_files),
+                               run.kept_columns)
+
+
+def _ended(run, sink, failure, path: Path | None) -> _Ended:
+    """The run's columns: in memory (a MemoryTable), or from its file, read when first used;
+    the measured ones as kept while the file was written (after a run too long to keep them,
+    those alone read back from the file), or all the file's when the measures did not say
+    which they read."""
+    if isinstance(sink, results.MemoryTable):
+        table = sink.table()
+        return _Ended(failure, None, table, dict(zip(sink.columns, sink.units)), table,
+                      table.get("time"))
+    columns, units = ({}, {}) if path is None else \
+        (results.CsvColumns(path), results.read_units(path))
+    kept = sink.kept_table()
+    if kept is None:   # a long run: its measured columns from the file
+        kept = {} if path is None else results.read_csv(path, run.kept_columns)
+    return _Ended(failure, path, columns, units,
+                  kept if run.measured_columns is not None else columns, kept.get("time"))
 
 
 def _run_here(run, folder, summary, started, progress, stop_request, step_timeout):
-    """The master in this process: (failure or None, results path, columns, units). A hung
-    FMU ends the process through the watchdog (_emergency_stop)."""
-    sink = results.MemoryTable() if folder is None else results.CsvWriter(
-        folder, stale_files=run.stale_files)
+    """The master in this process (an _Ended). A hung FMU ends the process through the
+    watchdog (_emergency_stop)."""
+    sink = _sink(run, folder)
     settings = run.settings
     writer = results.Recorder(sink, run.recording, settings.step_size, settings.step_count())
     failure, reached_stop = None, False
@@ -263,23 +305,18 @@ def _run_here(run, folder, summary, started, progress, stop_request, step_timeou
         if watchdog is not None:
             watchdog.close()
         path = writer.close(complete=reached_stop)
-    if folder is None:
-        return failure, None, sink.table(), dict(zip(writer.columns, writer.units))
-    return (failure, path, *_read_back(path))
+    return _ended(run, sink, failure, path)
 
 
-def _run_supervised(run, folder, progress, stop_request, step_timeout):
-    """The master in a watched child (core/supervisor.py), its rows written here: (failure or
-    None, results path, columns, units)."""
-    sink = results.MemoryTable() if folder is None else results.CsvWriter(
-        folder, stale_files=run.stale_files)
+def _run_supervised(run, folder, progress, stop_request, step_timeout, child):
+    """The master in a watched child (core/supervisor.py; `child`, started early, or a new
+    one), its rows written here (an _Ended)."""
+    sink = _sink(run, folder)
     outcome = supervisor.run_supervised(
         run.system, run.values, run.settings, sink, recording=run.recording,
         isolated=run.isolated, progress=progress, stop_request=stop_request,
-        step_timeout=step_timeout)
-    if folder is None:
-        return outcome.failure, None, sink.table(), dict(zip(sink.columns, sink.units))
-    return (outcome.failure, outcome.path, *_read_back(outcome.path))
+        step_timeout=step_timeout, child=child)
+    return _ended(run, sink, outcome.failure, outcome.path)
 
 
 class _RunSpec(NamedTuple):
@@ -294,10 +331,15 @@ class _RunSpec(NamedTuple):
     stale_files: tuple[str, ...]
     isolated: tuple[str, ...] = ()   # components in processes of their own
     supervise: bool = True           # the master in a watched child process
+    measured_columns: object = None  # which columns the measures read (see run_archive)
+
+    def kept_columns(self, name: str) -> bool:
+        """Whether a column is kept beside the file (time always is)."""
+        return self.measured_columns is not None and self.measured_columns(name)
 
 
 def _run(run: _RunSpec, folder: Path | None, measures, progress, stop_request,
-         step_timeout=None) -> results.Results:
+         step_timeout=None, child=None) -> results.Results:
     """The run itself, in its locked output folder, or in memory when `folder` is None (see
     run_archive)."""
     archive, settings = run.archive, run.settings
@@ -310,15 +352,14 @@ def _run(run: _RunSpec, folder: Path | None, measures, progress, stop_request,
                "command": reproducing_command(run)}
     started = clock.monotonic()
     if run.supervise:
-        failure, path, columns, units = _run_supervised(run, folder, progress, stop_request,
-                                                        step_timeout)
+        ended = _run_supervised(run, folder, progress, stop_request, step_timeout, child)
     else:
-        failure, path, columns, units = _run_here(run, folder, summary, started, progress,
-                                                  stop_request, step_timeout)
+        ended = _run_here(run, folder, summary, started, progress, stop_request, step_timeout)
+    failure, path = ended.failure, ended.path
     summary["wall_time_s"] = clock.monotonic() - started
     if measures is not None:
-        summary.update(measures(columns))
-    t = columns.get("time")
+        summary.update(measures(ended.measured))
+    t = ended.time
     summary["simulated_time_s"] = 0.0 if t is None or len(t) == 0 else \
         float(t[-1] - t[0])
     summary["complete"] = failure is None
@@ -327,8 +368,8 @@ def _run(run: _RunSpec, folder: Path | None, measures, progress, stop_request,
         summary["error"] = str(failure)
     if folder is not None:
         results.write_summary(folder, summary)
-    outcome = results.Results(columns=columns, summary=summary, csv_path=path,
-                              folder=folder, units=units)
+    outcome = results.Results(columns=ended.columns, summary=summary, csv_path=path,
+                              folder=folder, units=ended.units)
     if failure is not None:
         failure.results = outcome   # what the run computed, up to the failure
         raise failure

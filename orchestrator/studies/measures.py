@@ -201,6 +201,17 @@ def downsampled(columns: dict, series: dict[str, Column], stride: int) -> dict:
 # The summary of `simulate`
 # ----------------------------------------------------------------------------------------------
 
+# The variables summarize reads: a run keeps their columns (of any component: find_column may
+# take another component's) as its rows are written, and does not read its file back.
+SUMMARIZED = (X_E, Y_E, YAW_RATE, TAU_N, PATH_ANGLE)
+_SUMMARIZED_VARIABLES = frozenset(column.variable for column in SUMMARIZED)
+
+
+def summarized_column(name: str) -> bool:
+    """Whether summarize may read the column `name` (component.variable)."""
+    return name.split(".", 1)[-1] in _SUMMARIZED_VARIABLES
+
+
 def summarize(columns: dict, settling_time: float) -> dict:
     """MAE of x_e and y_e over the run and after `settling_time` [s], max |y_e| after settling,
     mean |tau_N| (paper section 4.2: MAE = mean of |e| over samples on a uniform time grid)."""

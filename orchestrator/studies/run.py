@@ -58,6 +58,7 @@ def simulate(ssp_path, parameter_set=None, *, stop_time=None, step_size=None,
         log=log, stop_request=stop_request, step_timeout=step_timeout,
         output_interval=output_interval, output_variables=output_variables,
         measures=lambda columns: measures.summarize(columns, settling_time),
+        measured_columns=measures.summarized_column,
         stale_files=RUN_FILES, isolate=isolate, supervise=supervise)
     return _simulate(run, None if output_dir is None else Path(output_dir), make_plots,
                      html_report)
