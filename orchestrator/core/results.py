@@ -242,7 +242,7 @@ class KeepingSink:
     None) and its measured columns are read back from the file (read_csv's `wanted`), so that
     nothing per row stays in memory while a long run goes on."""
 
-    LIMIT_BYTES = 2 * 1024 * 1024   # the circle's 150 s at every step keeps 1 MB
+    LIMIT_BYTES = 2 * 1024 * 1024   # 8 columns of 15 000 rows (150 s at 10 ms) are 1 MB
 
     def __init__(self, sink, wanted):
         self.sink = sink
