@@ -10,6 +10,9 @@ all, bytes counted as they are decompressed), so that an FMU that is a zip bomb 
 before the master unpacks it. An FMU made by pythonfmu (generationTool "PythonFMU ...") must
 carry resources/slavemodule.txt and the script it names: without them pythonfmu's binary
 crashes the whole host process (segmentation fault) in fmi2Instantiate.
+
+A supervised run's child process is handed the descriptions its parent read and checked
+(`described`, `take_described`): the same files are not read and checked twice.
 """
 import hashlib
 import lzma
@@ -154,6 +157,30 @@ def _name_types_as_fmi2(md) -> None:
         variable.type = _FMI2_TYPE_NAMES.get(variable.type, variable.type)
 
 
+# Descriptions read and checked by the parent process, by (path, mtime_ns, size): a file of
+# the same path, modification time and size is not read again (take_described).
+_handed: dict[tuple[str, int, int], object] = {}
+
+
+def described(fmu_paths) -> dict[tuple[str, int, int], object]:
+    """The descriptions of these FMU files, read and checked here (or already cached), by
+    (path, modification time, size): what a child process that loads the same files is
+    given (take_described)."""
+    found = {}
+    for fmu_path in fmu_paths:
+        path = str(Path(fmu_path).resolve())
+        status = os.stat(path)
+        key = (path, status.st_mtime_ns, status.st_size)
+        found[key] = _handed.get(key) or _cached_model_description(*key)
+    return found
+
+
+def take_described(descriptions: dict[tuple[str, int, int], object]) -> None:
+    """Use the descriptions a parent process read and checked (`described`) for the files
+    that have not changed since."""
+    _handed.update(descriptions)
+
+
 def model_description(fmu_path: Path, label: str | None = None):
     """fmpy's ModelDescription of an FMU, cached per file (path, modification time and size,
     whatever `label` the caller's errors name the FMU by: the checks and the master read it
@@ -165,6 +192,9 @@ def model_description(fmu_path: Path, label: str | None = None):
         status = os.stat(fmu_path)
     except OSError:
         raise SspError("FMU not found", file=label) from None
+    handed = _handed.get((path, status.st_mtime_ns, status.st_size))
+    if handed is not None:
+        return handed
     try:
         return _cached_model_description(path, status.st_mtime_ns, status.st_size)
     except SspError as error:   # the same error, naming the FMU as the caller does

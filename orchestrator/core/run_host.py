@@ -17,6 +17,7 @@ from pathlib import Path
 from . import master, results
 from .children import ORPHANED_EXIT, exit_child, portable, watch_lifeline
 from .errors import OrchestratorError, SimulationError
+from .modeldescription import take_described
 from .supervisor import CallRecord, RowRing
 
 PROGRESS_INTERVAL_S = 0.1   # at most this often a progress message
@@ -65,7 +66,8 @@ class RowPipe:
 def run_job(job, record: CallRecord, ring: RowRing, replies: Connection,
             stop_request) -> tuple | None:
     """Run the master, recording as the job says; the error's fields, or None."""
-    system, values, settings, recording, isolated = job
+    system, values, settings, recording, isolated, descriptions = job
+    take_described(descriptions)   # read and checked by the supervisor: not read again
     try:
         writer = results.Recorder(RowPipe(replies, ring), recording, settings.step_size,
                                   settings.step_count())

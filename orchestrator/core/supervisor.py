@@ -32,6 +32,7 @@ from . import scratch
 from .children import end_child, how_it_ended, start_child
 from .errors import (InitializationRefused, OrchestratorError, OutputError, ParameterError,
                      RunInterrupted, SimulationError, SspError)
+from .modeldescription import described
 from .watchdog import POLL_S, expiry
 
 RECORD_BYTES = 1 << 16
@@ -278,7 +279,8 @@ def run_supervised(system, values, settings, sink, *, recording, isolated=(), pr
     child = child or _Child()
     try:
         child.open_files()
-        child.requests.send((system, values, settings, recording, sorted(isolated)))
+        child.requests.send((system, values, settings, recording, sorted(isolated),
+                             described(c.fmu_path for c in system.components.values())))
         reply, failure = _supervise(child, sink, progress, stop_request, step_timeout)
         last_call = child.record.read(whole_only=False)
     finally:
