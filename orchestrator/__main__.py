@@ -1,3 +1,6 @@
-from .cli import exit_after, main
+from . import launch
 
-exit_after(main())
+code = launch.main()   # first: a supervised run's child starts before the command's imports
+from .cli import exit_after  # noqa: E402 - after the child's start, on purpose
+
+exit_after(code)
