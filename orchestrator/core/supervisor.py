@@ -279,9 +279,14 @@ def run_supervised(system, values, settings, sink, *, recording, isolated=(), pr
     child = child or _Child()
     try:
         child.open_files()
-        child.requests.send((system, values, settings, recording, sorted(isolated),
-                             described(c.fmu_path for c in system.components.values())))
-        reply, failure = _supervise(child, sink, progress, stop_request, step_timeout)
+        job = (system, values, settings, recording, sorted(isolated),
+               described(c.fmu_path for c in system.components.values()))
+        try:
+            child.requests.send(job)
+        except OSError:   # it died before its job (it started early): told as a crash
+            reply = None
+        else:
+            reply, failure = _supervise(child, sink, progress, stop_request, step_timeout)
         last_call = child.record.read(whole_only=False)
     finally:
         code = child.end()

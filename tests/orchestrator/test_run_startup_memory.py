@@ -13,7 +13,7 @@ import pytest
 import orchestrator
 from orchestrator import launch
 from orchestrator.core import results, supervisor
-from orchestrator.core.errors import ParameterError
+from orchestrator.core.errors import ParameterError, SimulationError
 from orchestrator.core.run import run_archive
 from orchestrator.studies import measures
 from orchestrator.studies.run import DEFAULT_SETTLING_TIME
@@ -124,6 +124,23 @@ def test_the_commands_spare_child_is_the_one_the_run_takes(built, monkeypatch):
                                 **QUIET)
     assert run.summary["complete"] and len(started) == 1 and started[0].ended
     assert supervisor._spare == []
+
+
+def test_an_early_child_that_died_before_its_job_is_a_failed_run(built, monkeypatch):
+    """A child that was started early and died before the run sent its job (killed, say)
+    ends the run as a crash of the run's process (exit code 3), not as an internal error."""
+    start_early = supervisor.start_early
+
+    def killed_early():
+        child = start_early()
+        child.process.kill()
+        child.process.wait()
+        return child
+    monkeypatch.setattr(supervisor, "start_early", killed_early)
+    with pytest.raises(SimulationError, match="ended unexpectedly .killed by SIGKILL") as error:
+        orchestrator.simulate(built["ssp"]["circle"], stop_time=0.1, make_plots=False,
+                              **QUIET)
+    assert error.value.exit_code == 3
 
 
 @pytest.mark.parametrize("argv, supervised", [
