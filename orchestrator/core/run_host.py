@@ -5,8 +5,9 @@ each row to its supervisor, which writes them, while it watches.
 file descriptors, the call record's file and the rows' ring's file. It receives one job (system, parameter values,
 settings, recording, isolated components), opens the two files, runs it, sends its rows and
 progress, replies ("done", error or None) and ends; it ends at once if its requests end before
-a job comes (a child started early that no run took). Ctrl-C, SIGTERM and SIGHUP ask its master to stop between steps;
-when the supervisor is gone the lifeline reads end-of-file and this process ends at once.
+a job comes (a child started early that no run took). Ctrl-C, SIGTERM and SIGHUP ask its
+master to stop between steps; when the supervisor is gone the lifeline reads end-of-file and
+this process ends at once.
 """
 import signal
 import sys
