@@ -3,9 +3,11 @@ each row to its supervisor, which writes them, while it watches.
 
 `python -m orchestrator.core.run_host REQUESTS REPLIES LIFELINE RECORD RING`: three inherited
 file descriptors, the call record's file and the rows' ring's file. It receives one job (system, parameter values,
-settings, recording, isolated components), runs it, sends its rows and progress, replies
-("done", error or None) and ends. Ctrl-C, SIGTERM and SIGHUP ask its master to stop between steps;
-when the supervisor is gone the lifeline reads end-of-file and this process ends at once.
+settings, recording, isolated components), opens the two files, runs it, sends its rows and
+progress, replies ("done", error or None) and ends; it ends at once if its requests end before
+a job comes (a child started early that no run took). Ctrl-C, SIGTERM and SIGHUP ask its
+master to stop between steps; when the supervisor is gone the lifeline reads end-of-file and
+this process ends at once.
 """
 import signal
 import sys
@@ -14,9 +16,11 @@ from multiprocessing.connection import Connection
 from pathlib import Path
 
 from . import master, results
-from .children import exit_child, portable, watch_lifeline
+from .children import ORPHANED_EXIT, exit_child, portable, watch_lifeline
 from .errors import OrchestratorError, SimulationError
-from .supervisor import CallRecord, RowRing
+from .modeldescription import take_described
+from .supervisor import RowRing
+from .watchdog import CallRecord
 
 PROGRESS_INTERVAL_S = 0.1   # at most this often a progress message
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
@@ -70,7 +74,8 @@ class RowPipe:
 def run_job(job, record: CallRecord, ring: RowRing, replies: Connection,
             stop_request) -> tuple | None:
     """Run the master, recording as the job says; the error's fields, or None."""
-    system, values, settings, recording, isolated = job
+    system, values, settings, recording, isolated, descriptions = job
+    take_described(descriptions)   # read and checked by the supervisor: not read again
     try:
         writer = results.Recorder(RowPipe(replies, ring), recording, settings.step_size,
                                   settings.step_count())
@@ -95,8 +100,11 @@ def main(argv: list[str]) -> int:
     watch_lifeline(lifeline_fd)
     requests = Connection(requests_fd, writable=False)
     replies = Connection(replies_fd, readable=False)
+    try:   # started before its run (supervisor.start_early): the files come with the job
+        job = requests.recv()
+    except EOFError:   # no run took this process
+        return ORPHANED_EXIT
     record = CallRecord(Path(argv[4]))
-    job = requests.recv()
     replies.send(("done", run_job(job, record, RowRing(Path(argv[5])), replies, stop_request)))
     return 0
 
