@@ -215,7 +215,9 @@ def breakdown(archive: str, case: str, stop_time: float, supervised: bool,
     apart and is not part of the child's time. Else in one process (--in-process), the CSV
     formatted and written there. The timers cost about a microsecond a call, counted in the
     FMUs' share. With `no_op_fmus`, every FMI function returns at once and is not timed: the
-    master's own cost measured directly, without the timers' overhead."""
+    master's own cost measured directly, without the timers' overhead. The C loop
+    (core/native_loop.py) copies its rows into the ring itself, in the master's own share;
+    "result writing" is then what Python does with rows (in process: the CSV text)."""
     from orchestrator.core import results
     timers = PartTimers()
     if no_op_fmus:
@@ -249,14 +251,18 @@ def breakdown(archive: str, case: str, stop_time: float, supervised: bool,
 
 
 SUPERVISOR_PART = "(the supervisor: taking rows, writing the CSV)"
+CHILD_FORM_CHUNK_STEPS = 500   # the ring holds 2148 rows of the circle's 61 columns
 
 
 def child_form_run(archive: str, case: str, stop_time: float, out: Path, progress,
                    timers: PartTimers) -> None:
     """The master as the run's child process runs it (core/run_host.run_job): rows into a
     RowRing, the CallRecord told of every FMI call. This process also plays the supervisor,
-    taking the rows every 100 steps and writing them, timed as SUPERVISOR_PART."""
-    from orchestrator.core import master, parameters, results, ssp
+    taking the rows every 100 steps (the C loop: at the end of each chunk of steps) and
+    writing them, timed as SUPERVISOR_PART. The C loop waits for room in a full ring, which
+    here only this same process can make: its chunks are kept to CHILD_FORM_CHUNK_STEPS, fewer
+    than the ring's rows, so that a chunk never fills it."""
+    from orchestrator.core import master, native_loop, parameters, results, ssp
     from orchestrator.core.run import experiment_settings
     from orchestrator.core.run_host import RowPipe
     from orchestrator.core.supervisor import CallRecord, RowRing
@@ -277,10 +283,14 @@ def child_form_run(archive: str, case: str, stop_time: float, out: Path, progres
             csv.row(row[0], list(row[1:]))
     supervise = timers.timed(SUPERVISOR_PART, supervise)
 
+    taken = [0]   # the steps done when the rows were last taken
+
     def progress_and_take(done, total, time_s):
-        if done % 100 == 0 or done == total:
+        if done - taken[0] >= 100 or done == total:
+            taken[0] = done
             supervise()
         progress(done, total, time_s)
+    native_loop.MAX_CHUNK_STEPS = CHILD_FORM_CHUNK_STEPS
     writer = results.Recorder(RowPipe(Replies(), ring), results.Recording(),
                               settings.step_size, settings.step_count())
     master.run(system, values, settings, writer, progress=progress_and_take, watchdog=record)
@@ -465,8 +475,8 @@ def scaling(circle: Path, steps_list=SCALING_STEPS) -> dict:
 
 def print_scaling(found: dict) -> None:
     print(f"\nrun length (Gauss-Seidel, supervised, a row every {SCALING_OUTPUT_INTERVAL_S:g} s; "
-          f"peak memory of the run's process, the master's, and of the command's, which reads "
-          f"the rows back for the summary):")
+          f"peak memory of the run's process, the master's, and of the command's, which keeps "
+          f"the summarized columns as the rows are written):")
     print(f"  {'steps':>9} {'wall s':>8} {'us/step':>9} {'x cost':>7} {'master MiB':>11} "
           f"{'x':>6} {'command MiB':>12} {'x':>6}")
     nan = float("nan")
