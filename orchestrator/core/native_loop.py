@@ -7,7 +7,8 @@ It runs when every component is an FmuInstance in this process whose FMI functio
 C functions (not an FMU isolated in a process of its own), the watchdog is none or one with a
 call record (watchdog.CallRecord, of a supervised run's child or of watchdog.CallWatchdog in
 process: the C loop tells it of each call as the Python loop does), the writer records
-every `row_stride` steps (results.Recorder) or every step, and gcc can compile the loop. Else, or with ORCHESTRATOR_STEP_LOOP=python, the Python loop runs.
+every `row_stride` steps (results.Recorder) or every step, and gcc can compile the loop.
+Else, or with ORCHESTRATOR_STEP_LOOP=python, the Python loop runs.
 
 The compiled loop is kept in the user's cache folder ($XDG_CACHE_HOME or ~/.cache,
 orchestrator/), named by a hash of its source and flags, so it is compiled once per machine
@@ -127,7 +128,8 @@ def _load():
 
 def _cache_folders() -> list[Path]:
     base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return [Path(base) / "orchestrator", Path(tempfile.gettempdir()) / f"orchestrator-{os.getuid()}"]
+    return [Path(base) / "orchestrator",
+            Path(tempfile.gettempdir()) / f"orchestrator-{os.getuid()}"]
 
 
 def _own_folder(folder: Path) -> bool:

@@ -3,12 +3,13 @@ cannot be interrupted from Python, and would otherwise ignore Ctrl-C and SIGTERM
 
 Each FMI call is told to a CallRecord (what, component, simulated time; core/fmu.py, through
 `begin` and `end`, or the step loop in C) while it runs; a thread reads it every `POLL_S`
-(the start of a call is when the thread first saw it, so a duration is known to POLL_S). When one call has
-lasted longer than the step timeout, or a stop was asked (a signal) and the call has not
-returned `SIGNAL_GRACE_S` later, the watchdog ends the run from its own thread: the main thread
-is then inside the FMU, not in the master's code, so the results file can be closed under its
-incomplete name, summary.json written with the component, the time and the reason, and the
-process ended (`on_expire`). Nothing of the FMU's is touched.
+(the start of a call is when the thread first saw it, so a duration is known to POLL_S).
+When one call has lasted longer than the step timeout, or a stop was asked (a signal) and the
+call has not returned `SIGNAL_GRACE_S` later, the watchdog ends the run from its own thread:
+the main thread is then inside the FMU, not in the master's code, so the results file can be
+closed under its incomplete name, summary.json written with the component, the time and the
+reason, and the process ended (`on_expire`). Nothing of the FMU's is touched. The call record
+itself (`CallRecord`) is shared with a supervised run's supervisor (core/supervisor.py).
 """
 import ctypes
 import math

@@ -248,7 +248,8 @@ COUNTER_SSD = f"""<?xml version="1.0" encoding="UTF-8"?>
 """ + "".join(
     f'      <ssd:Connection startElement="{s}" startConnector="{c}" endElement="{e}" '
     f'endConnector="{c}_in"/>\n'
-    for s, e in (("a", "b"), ("b", "a")) for c in ("count", "odd", "level")) + """    </ssd:Connections>
+    for s, e in (("a", "b"), ("b", "a")) for c in ("count", "odd", "level")) + \
+    """    </ssd:Connections>
   </ssd:System>
   <ssd:DefaultExperiment startTime="0" stopTime="1">
     <ssd:Annotations>
