@@ -89,58 +89,72 @@ def failure_of(monkeypatch, loop, run):
     return failed.value
 
 
-def test_a_refused_step_stops_both_loops_with_the_same_error_and_rows(built, monkeypatch):
-    """A plant whose step is refused at t = 2 s (an FMI function wrapped in a C function
-    that returns Error from then on, as a third-party FMU might)."""
+def replace_fmi_function(monkeypatch, component: str, name: str, signature, replacing):
+    """Both loops call `replacing(original)` instead of `component`'s FMI function `name`:
+    a C function made with ctypes (`signature`) around the FMU's own, given to the C loop as
+    an address (FmuInstance.native_function) and to the Python loop as a ctypes function
+    (FmuInstance._function), as a third-party FMU that misbehaves would be."""
     import ctypes
     from orchestrator.core import fmu
-    signature = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double,
-                                 ctypes.c_double, ctypes.c_int)
-    kept = []
+    kept = []   # the C functions live as long as the test
     native_function, function = fmu.FmuInstance.native_function, fmu.FmuInstance._function
+
+    def replaced(instance):
+        made = signature(replacing(signature(native_function(instance, name))))
+        kept.append(made)
+        return made
+
+    def wrapped_native(self, called):
+        if self.name == component and called == name:
+            return ctypes.cast(replaced(self), ctypes.c_void_p).value
+        return native_function(self, called)
+
+    def wrapped_function(self, called):
+        if self.name == component and called == name:
+            return replaced(self)
+        return function(self, called)
+    monkeypatch.setattr(fmu.FmuInstance, "native_function", wrapped_native)
+    monkeypatch.setattr(fmu.FmuInstance, "_function", wrapped_function)
+
+
+def same_failure_in_both_loops(monkeypatch, run):
+    """The SimulationError of `run()` in the Python loop, checked equal (message, file,
+    element, rows) to the C loop's."""
+    python, native = (failure_of(monkeypatch, loop, run) for loop in ("python", "auto"))
+    assert (python.message, python.file, python.element) == \
+        (native.message, native.file, native.element)
+    assert_same(python.results, native.results)
+    return python
+
+
+def test_a_refused_step_stops_both_loops_with_the_same_error_and_rows(built, monkeypatch):
+    """A plant whose step is refused at t = 2 s (its fmi2DoStep returns Error from then on,
+    as a third-party FMU's might)."""
+    import ctypes
 
     def refusing(step):
         def refused_from_2_s(instance, time, step_size, no_prior_state):
             if time >= 2.0 - 1e-12:
                 return 3   # fmi2Error
             return step(instance, time, step_size, no_prior_state)
-        made = signature(refused_from_2_s)
-        kept.append(made)
-        return made
-
-    def wrapped_native(self, name):
-        address = native_function(self, name)
-        if self.name == "vehicle" and name == "fmi2DoStep":
-            return ctypes.cast(refusing(signature(address)), ctypes.c_void_p).value
-        return address
-
-    def wrapped_function(self, name):
-        if self.name == "vehicle" and name == "fmi2DoStep":
-            return refusing(signature(native_function(self, name)))
-        return function(self, name)
-    monkeypatch.setattr(fmu.FmuInstance, "native_function", wrapped_native)
-    monkeypatch.setattr(fmu.FmuInstance, "_function", wrapped_function)
+        return refused_from_2_s
+    replace_fmi_function(monkeypatch, "vehicle", "fmi2DoStep",
+                         ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double,
+                                          ctypes.c_double, ctypes.c_int), refusing)
 
     def run():
         return run_archive(built["ssp"]["circle"], stop_time=5.0, log=lambda _m: None,
                            supervise=False)
-    python, native = (failure_of(monkeypatch, loop, run) for loop in ("python", "auto"))
-    assert "at t = 2 s: fmi2DoStep returned Error" in python.message
-    assert (python.message, python.file, python.element) == \
-        (native.message, native.file, native.element)
-    assert_same(python.results, native.results)
-    assert python.results["time"][-1] == pytest.approx(2.0)
+    failure = same_failure_in_both_loops(monkeypatch, run)
+    assert "at t = 2 s: fmi2DoStep returned Error" in failure.message
+    assert failure.results["time"][-1] == pytest.approx(2.0)
 
 
 def test_a_non_finite_output_stops_both_loops_with_the_same_error_and_rows(built, monkeypatch):
     """The master's own check: a getter whose value turns to NaN at t = 1.5 s, the FMU saying
     OK (as a third-party FMU without a check of its own might)."""
     import ctypes
-    from orchestrator.core import fmu
-    signature = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint),
-                                 ctypes.c_size_t, ctypes.POINTER(ctypes.c_double))
-    kept, calls = [], {"n": 0}
-    native_function, function = fmu.FmuInstance.native_function, fmu.FmuInstance._function
+    calls = {"n": 0}
 
     def spoiling(get):
         def nan_after_150_steps(instance, refs, count, values):
@@ -149,33 +163,19 @@ def test_a_non_finite_output_stops_both_loops_with_the_same_error_and_rows(built
             if calls["n"] > 151:   # the initial gets, then one a step: the 150th step's on
                 values[2] = float("nan")
             return status
-        made = signature(nan_after_150_steps)
-        kept.append(made)
-        return made
-
-    def wrapped_native(self, name):
-        address = native_function(self, name)
-        if self.name == "guidance" and name == "fmi2GetReal":
-            return ctypes.cast(spoiling(signature(address)), ctypes.c_void_p).value
-        return address
-
-    def wrapped_function(self, name):
-        if self.name == "guidance" and name == "fmi2GetReal":
-            return spoiling(signature(native_function(self, name)))
-        return function(self, name)
-    monkeypatch.setattr(fmu.FmuInstance, "native_function", wrapped_native)
-    monkeypatch.setattr(fmu.FmuInstance, "_function", wrapped_function)
+        return nan_after_150_steps
+    replace_fmi_function(monkeypatch, "guidance", "fmi2GetReal",
+                         ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p,
+                                          ctypes.POINTER(ctypes.c_uint), ctypes.c_size_t,
+                                          ctypes.POINTER(ctypes.c_double)), spoiling)
 
     def run():
         calls["n"] = 0
         return run_archive(built["ssp"]["circle"], stop_time=5.0, log=lambda _m: None,
                            supervise=False)
-    python, native = (failure_of(monkeypatch, loop, run) for loop in ("python", "auto"))
-    assert "is not finite (nan)" in python.message and python.element.startswith("guidance.")
-    assert (python.message, python.file, python.element) == \
-        (native.message, native.file, native.element)
-    assert_same(python.results, native.results)
-    assert 1.0 < python.results["time"][-1] < 2.0
+    failure = same_failure_in_both_loops(monkeypatch, run)
+    assert "is not finite (nan)" in failure.message and failure.element.startswith("guidance.")
+    assert 1.0 < failure.results["time"][-1] < 2.0
 
 
 def test_a_stop_request_ends_the_c_loop_within_a_chunk(built, monkeypatch):
