@@ -163,8 +163,12 @@ class FmuInstance:
                         self.standard.values_arguments(self.slave, batch),
                         self._marker.call_id(name, self.name))
 
+    def _ctypes_function(self, name: str):
+        """fmpy's ctypes function `name` of this FMU, or None (an fmpy without `_functions`)."""
+        return getattr(self.slave, "_functions", {}).get(name)
+
     def _function(self, name: str):
-        function = getattr(self.slave, "_functions", {}).get(name)
+        function = self._ctypes_function(name)
         if function is not None:
             return function
         wrapped = getattr(self.slave, name)
@@ -177,7 +181,7 @@ class FmuInstance:
     def native_function(self, name: str) -> int | None:
         """The address of the FMU's C function `name` (fmi2GetReal, ...), for the step loop
         in C (core/native_loop.py); None when fmpy does not hold it as a ctypes function."""
-        function = getattr(self.slave, "_functions", {}).get(name)
+        function = self._ctypes_function(name)
         if not isinstance(function, ctypes._CFuncPtr):
             return None
         return ctypes.cast(function, ctypes.c_void_p).value
