@@ -88,7 +88,7 @@ def start(args, case: Path, *, inject: str | None = None, driver: bool = True):
         env["PYTHONPATH"] = os.pathsep.join([str(OBSERVER), env["PYTHONPATH"]])
         env["ROBUST_DRIVER_LOG"] = str(case / DRIVER_LOG)
         env["ROBUST_DRIVER_INJECT"] = inject or "-"
-    for old in case.glob(f"{DRIVER_LOG}.*"):
+    for old in _driver_files(case):
         old.unlink()
     stdout = open(case / "stdout.txt", "w")
     stderr = open(case / "stderr.txt", "w")
@@ -130,6 +130,12 @@ def finish(process, case: Path, started: float, timeout: float = 300.0,
     return Run(process.returncode, (case / "stdout.txt").read_text(),
                (case / "stderr.txt").read_text(), peak,
                time.monotonic() - started, record["writes"], record["calls"])
+
+
+def _driver_files(case: Path) -> list[Path]:
+    """The observed processes' records, and any a killed process left half-written (under
+    the name observed/sitecustomize.py writes them before renaming them)."""
+    return [*case.glob(f"{DRIVER_LOG}.*"), *case.glob(f".partial-{DRIVER_LOG}.*")]
 
 
 def merged_record(case: Path, process) -> dict:
@@ -180,7 +186,7 @@ def snapshot(case: Path, output: Path) -> dict[str, tuple[int, int]]:
     """Files of the case folder (but its output folder and the driver's own files), with size
     and modification time, and the names of the repository's top-level entries."""
     output = output.resolve()
-    own = {case / "stdout.txt", case / "stderr.txt", *case.glob(f"{DRIVER_LOG}.*")}
+    own = {case / "stdout.txt", case / "stderr.txt", *_driver_files(case)}
 
     def skip_case(path: Path, _is_dir: bool) -> bool:
         return path.resolve() == output or path in own

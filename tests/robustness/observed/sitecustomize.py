@@ -13,7 +13,8 @@ with STATUS (2 Discard, 3 Error, 4 Fatal) from the first step that starts at or 
 (in the master's Python loop, the way fmpy reports a failing FMI call; in its C loop, as the
 function's status) (pythonfmu FMUs turn every Python exception into Fatal
 and cannot return Error, so Error is exercised this way). Each process writes its record to
-`<record file>.<pid>` when it exits; robust_support.finish merges them.
+`<record file>.<pid>` when it exits (whole: written aside, then renamed); robust_support.finish
+merges them.
 """
 import atexit
 import json
@@ -127,10 +128,16 @@ def _injecting_native(FmuInstance, component: str, status: int, from_time: float
 
 
 def _write_record(path: str) -> None:
+    """The record, whole or not at all: written under a name robust_support does not read
+    (".partial-..."), then renamed, so that a process killed while it writes (an isolated
+    FMU's host ended with its hung FMU) leaves no half-written record to be read."""
     global _closed
     _closed = True
-    with open(f"{path}.{os.getpid()}", "w") as log:
+    folder, name = os.path.split(f"{path}.{os.getpid()}")
+    partial = os.path.join(folder, f".partial-{name}")
+    with open(partial, "w") as log:
         json.dump({"writes": writes, "calls": calls}, log)
+    os.replace(partial, os.path.join(folder, name))
 
 
 def observe(log_path: str, inject: str) -> None:
