@@ -1,7 +1,9 @@
 """The `orchestrator` command's entry point. For a supervised `simulate` it first starts the
-run's child process (core/supervisor.start_spare), so that the child's start-up (a fresh Python
-importing numpy and fmpy) overlaps this process's own import of the command's modules; then
-it runs the command line (cli.main). Any other command goes straight to cli.main."""
+run's child process (core/run_child.start_spare, which imports neither numpy nor fmpy), so
+that the child's start-up (a fresh Python importing them) overlaps this process's own
+imports; then it runs the command line (cli.main). Any other command goes straight to
+cli.main."""
+import gc
 import sys
 
 # What makes `simulate` run in this process, or not run at all: then no child is started.
@@ -16,7 +18,13 @@ def makes_supervised_run(argv: list[str]) -> bool:
 def main() -> int:
     argv = sys.argv[1:]
     if makes_supervised_run(argv):
-        from .core import supervisor
-        supervisor.start_spare()
+        from .core import run_child
+        run_child.start_spare()
     from .cli import main as command_line
-    return command_line(argv)
+    code = command_line(argv)
+    # The command is done: what is left is Python's shutdown, whose last collections of
+    # garbage go through every object the imports made (some 40 ms with numpy, fmpy and
+    # matplotlib loaded). Frozen objects are left out of them; the exit hooks, the
+    # flushing of files and the modules' teardown still run.
+    gc.freeze()
+    return code

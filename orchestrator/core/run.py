@@ -12,7 +12,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import NamedTuple
 
-from . import checks, isolation, master, parameters, results, scratch, ssp, supervisor
+from . import (checks, isolation, master, parameters, results, run_child, scratch, ssp,
+               supervisor)
 from .errors import OrchestratorError, SimulationError
 from .modeldescription import model_description
 from .watchdog import CallWatchdog
@@ -117,7 +118,7 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
     overrides = override_texts(overrides)
     scratch.remove_stale()   # what killed runs left behind
     # the child starts now: its start-up overlaps the reading and checking below
-    child = supervisor.start_early() if supervise else None
+    child = run_child.start_early() if supervise else None
     try:
         with scratch.scratch_folder("ssp") as workdir:
             system = ssp.load_ssp(archive, Path(workdir), case=parameter_set)

@@ -19,7 +19,7 @@ from . import master, results
 from .children import ORPHANED_EXIT, exit_child, portable, watch_lifeline
 from .errors import OrchestratorError, SimulationError
 from .modeldescription import take_described
-from .supervisor import RowRing
+from .row_ring import RowRing
 from .watchdog import CallRecord
 
 PROGRESS_INTERVAL_S = 0.1   # at most this often a progress message
@@ -42,7 +42,7 @@ class _Progress:
 
 class RowPipe:
     """The sink of this process's results.Recorder: each row goes, as float64 numbers, into
-    the supervisor's ring (supervisor.RowRing), which takes, formats and writes the rows while
+    the supervisor's ring (core/row_ring.py), which takes, formats and writes the rows while
     this process computes on; a row written there survives a crash of this process."""
 
     def __init__(self, replies: Connection, ring: RowRing):
@@ -100,7 +100,7 @@ def main(argv: list[str]) -> int:
     watch_lifeline(lifeline_fd)
     requests = Connection(requests_fd, writable=False)
     replies = Connection(replies_fd, readable=False)
-    try:   # started before its run (supervisor.start_early): the files come with the job
+    try:   # started before its run (run_child.start_early): the files come with the job
         job = requests.recv()
     except EOFError:   # no run took this process
         return ORPHANED_EXIT

@@ -264,8 +264,9 @@ def child_form_run(archive: str, case: str, stop_time: float, out: Path, progres
     than the ring's rows, so that a chunk never fills it."""
     from orchestrator.core import master, native_loop, parameters, results, ssp
     from orchestrator.core.run import experiment_settings
+    from orchestrator.core.row_ring import RowRing
     from orchestrator.core.run_host import RowPipe
-    from orchestrator.core.supervisor import CallRecord, RowRing
+    from orchestrator.core.watchdog import CallRecord
     system = ssp.load_ssp(Path(archive), out / "system", case=case)
     values = parameters.resolve_parameters(system, case, [])
     settings = experiment_settings(system, stop_time=stop_time)

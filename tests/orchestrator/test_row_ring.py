@@ -10,14 +10,15 @@ import time
 import numpy as np
 
 from orchestrator.core import results
-from orchestrator.core.supervisor import RING_BYTES, CallRecord, RowRing
+from orchestrator.core.row_ring import RING_BYTES, RowRing
+from orchestrator.core.watchdog import CallRecord
 
 WIDTH = 3   # the time and two values: a float and an integer (a boolean is 0 or 1)
 WRITER = """
 import sys
 from pathlib import Path
 import numpy as np
-from orchestrator.core.supervisor import RowRing
+from orchestrator.core.row_ring import RowRing
 ring = RowRing(Path(sys.argv[1]))
 ring.set_width(int(sys.argv[2]))
 for k in range(int(sys.argv[3])):

@@ -12,7 +12,7 @@ import pytest
 
 import orchestrator
 from orchestrator import launch
-from orchestrator.core import results, supervisor
+from orchestrator.core import results, run_child
 from orchestrator.core.errors import ParameterError, SimulationError
 from orchestrator.core.run import run_archive
 from orchestrator.studies import measures
@@ -114,29 +114,29 @@ def test_the_commands_spare_child_is_the_one_the_run_takes(built, monkeypatch):
     the run takes that child and starts no other."""
     started = []
 
-    class Counted(supervisor._Child):
+    class Counted(run_child.RunChild):
         def __init__(self):
             started.append(self)
             super().__init__()
-    monkeypatch.setattr(supervisor, "_Child", Counted)
-    supervisor.start_spare()
+    monkeypatch.setattr(run_child, "RunChild", Counted)
+    run_child.start_spare()
     run = orchestrator.simulate(built["ssp"]["circle"], stop_time=0.1, make_plots=False,
                                 **QUIET)
     assert run.summary["complete"] and len(started) == 1 and started[0].ended
-    assert supervisor._spare == []
+    assert run_child._spare == []
 
 
 def test_an_early_child_that_died_before_its_job_is_a_failed_run(built, monkeypatch):
     """A child that was started early and died before the run sent its job (killed, say)
     ends the run as a crash of the run's process (exit code 3), not as an internal error."""
-    start_early = supervisor.start_early
+    start_early = run_child.start_early
 
     def killed_early():
         child = start_early()
         child.process.kill()
         child.process.wait()
         return child
-    monkeypatch.setattr(supervisor, "start_early", killed_early)
+    monkeypatch.setattr(run_child, "start_early", killed_early)
     with pytest.raises(SimulationError, match="ended unexpectedly .killed by SIGKILL") as error:
         orchestrator.simulate(built["ssp"]["circle"], stop_time=0.1, make_plots=False,
                               **QUIET)

@@ -1,0 +1,96 @@
+"""The rows of a supervised run (core/supervisor.py), on their way from the run's child process
+(core/run_host.py, or its step loop in C, core/native_loop.py) to the supervisor, which writes
+them: a ring of float64 rows in a file mapped into both processes."""
+import ctypes
+import mmap
+import time
+from pathlib import Path
+
+import numpy as np
+
+RING_BYTES = 1 << 20   # 1 MiB: some 2 000 rows of 61 numbers, far more than a
+                       # run makes between two takes; mapped in both processes, it is in
+                       # both resident sets once the ring has gone round
+
+
+class RowRing:
+    """The run's rows, each `width` float64 numbers (time first; integers and booleans are
+    exact as float64), in a ring in a mapped file: written by the child with no system call
+    per row, taken by the supervisor whenever it looks (and once more after the child ended,
+    however it ended). One writer, one reader: the writer publishes a row by advancing the
+    count of rows written after writing it, and waits while the ring is full; the reader
+    frees room by advancing the count of rows read."""
+
+    _COUNTS_BYTES = 16   # rows written, rows read: two native 8-byte integers
+
+    def __init__(self, path: Path, create: bool = False):
+        with open(path, "w+b" if create else "r+b") as file:
+            if create:
+                file.truncate(RING_BYTES)
+            self._map = mmap.mmap(file.fileno(), RING_BYTES)
+        # Each count is read and written whole (one 8-byte load or store through a native
+        # view; struct's little-endian packing writes byte by byte, and the other process
+        # could read half a count).
+        self._counts = memoryview(self._map)[:self._COUNTS_BYTES].cast("Q")
+        self._rows = None    # the ring's rows, an array over the map
+        self._capacity = 0
+        self._written = 0    # the writer's own count
+        self._room_seen = 0  # the writer's last look at the reader's count
+        self._header = None  # the counts as a ctypes array, for the C loop
+
+    def set_width(self, width: int) -> None:
+        self._capacity = (RING_BYTES - self._COUNTS_BYTES) // (8 * width)
+        self._rows = np.ndarray((self._capacity, width), dtype=np.float64, buffer=self._map,
+                                offset=self._COUNTS_BYTES)
+
+    def put(self, time_s: float, values) -> None:
+        """Write one row: the time, then `values` (the writer's side)."""
+        self._wait_for_room()
+        row = self._rows[self._written % self._capacity]
+        row[0] = time_s
+        row[1:] = values
+        self._written += 1
+        self._counts[0] = self._written   # published once the row is whole
+
+    def _wait_for_room(self) -> None:
+        """Wait while the ring is full (the reader is behind)."""
+        while self._written - self._room_seen >= self._capacity:
+            self._room_seen = self._counts[1]
+            if self._written - self._room_seen >= self._capacity:
+                time.sleep(0.001)
+
+    def native_view(self) -> tuple[int, int, int, int]:
+        """(address of the two counts, address of the rows, capacity, width), for the step
+        loop in C, which writes rows as `put` does (core/step_loop.c); `resume` after it."""
+        if self._header is None:
+            self._header = (ctypes.c_uint64 * 2).from_buffer(self._map)
+        counts = ctypes.addressof(self._header)
+        return counts, counts + self._COUNTS_BYTES, self._capacity, self._rows.shape[1]
+
+    def resume(self) -> tuple[int, float | None]:
+        """Go on from the rows the C loop wrote: how many it wrote, and the last one's time."""
+        written = self._counts[0]
+        added, self._written = written - self._written, written
+        last = float(self._rows[(written - 1) % self._capacity][0]) if added else None
+        return added, last
+
+    def take(self, max_rows: int | None = None) -> list[list[float]]:
+        """The rows written since the last take, at most `max_rows` (the reader's side)."""
+        if self._rows is None:
+            return []
+        written, read = self._counts[0], self._counts[1]
+        if max_rows is not None:
+            written = min(written, read + max_rows)
+        rows = self._rows[np.arange(read, written) % self._capacity].tolist()
+        self._counts[1] = written   # the reader writes only its own count
+        return rows
+
+    def pending(self) -> int:
+        """Rows written and not yet taken."""
+        return 0 if self._rows is None else self._counts[0] - self._counts[1]
+
+    def close(self) -> None:
+        self._rows = None   # the map cannot close while an array uses it
+        self._header = None
+        self._counts.release()
+        self._map.close()
