@@ -175,11 +175,61 @@ def write_zip(entries: dict[str, bytes], destination: Path) -> None:
     partial.replace(destination)
 
 
+# Compiles the modules named in argv[2:] (paths under the folder argv[1]) into checked-hash
+# bytecode (PEP 552) at their PEP 3147 places, in a fresh interpreter: marshal's output
+# depends on the reference counts of the objects it writes, which a fresh process started
+# the same way always has alike, so the same sources give the same bytes.
+_COMPILE_SCRIPT = """
+import importlib.util, marshal, sys
+from pathlib import Path
+root = Path(sys.argv[1])
+for name in sys.argv[2:]:
+    source = (root / name).read_bytes()
+    code = compile(source, name, "exec", dont_inherit=True)
+    flags = 0b11   # hash-based, and checked against the source at import
+    header = (importlib.util.MAGIC_NUMBER + flags.to_bytes(4, "little")
+              + importlib.util.source_hash(source))
+    pyc = root / importlib.util.cache_from_source(name)
+    pyc.parent.mkdir(parents=True, exist_ok=True)
+    pyc.write_bytes(header + marshal.dumps(code))
+"""
+
+
+def bytecode_entries(entries: dict[str, bytes]) -> dict[str, bytes]:
+    """The bytecode of an FMU's Python modules (its `resources/**.py`) for this Python, as
+    entries `resources/.../__pycache__/<module>.<tag>.pyc`.
+
+    A host's Python then imports the module without compiling its source, which it would
+    otherwise do at every instantiation (the FMU is unpacked afresh each time): some 25 ms
+    for the three FMUs of the circle. The bytecode is "checked-hash": the importing Python
+    compares its hash with the source's and uses it only if they match, whatever dates
+    the unpacked files carry; a Python of another version looks for its own tag, finds
+    none and compiles the source, as before."""
+    sources = sorted(n for n in entries if n.startswith("resources/") and n.endswith(".py"))
+    if not sources or sys.implementation.cache_tag is None:
+        return {}
+    with tempfile.TemporaryDirectory(prefix="auh_bytecode_") as temp:
+        root = Path(temp)
+        for name in sources:
+            (root / name).parent.mkdir(parents=True, exist_ok=True)
+            (root / name).write_bytes(entries[name])
+        run = subprocess.run([sys.executable, "-I", "-S", "-c", _COMPILE_SCRIPT, temp,
+                              *sources], capture_output=True, text=True)
+        if run.returncode != 0:
+            raise OrchestratorError(f"cannot compile the FMU's Python: "
+                                    f"{run.stderr.strip()[-2000:]}", file=sources[0])
+        return {Path(importlib.util.cache_from_source(name)).as_posix():
+                (root / importlib.util.cache_from_source(name)).read_bytes()
+                for name in sources}
+
+
 def _repack(built: Path, description: ET.Element, destination: Path, model_name: str) -> None:
-    """Write the FMU with the completed description, sorted entries and a content GUID."""
+    """Write the FMU with the completed description, its Python's bytecode
+    (bytecode_entries), sorted entries and a content GUID."""
     with zipfile.ZipFile(built) as archive:
         entries = {info.filename: archive.read(info) for info in archive.infolist()
                    if not info.is_dir() and info.filename != "modelDescription.xml"}
+    entries.update(bytecode_entries(entries))
     description.attrib.pop("generationDateAndTime", None)
     description.set("modelName", model_name)
     description.set("guid", "")
