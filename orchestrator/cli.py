@@ -12,7 +12,7 @@ import signal
 import sys
 from pathlib import Path
 
-from . import __version__, api
+from . import api
 from .builder import build
 from .core import isolation, master
 from .core.errors import OrchestratorError
@@ -518,6 +518,20 @@ def _examples(lines: list[str]) -> str:
     return "examples:\n" + "\n".join(f"  {line}" for line in lines)
 
 
+class _Version(argparse.Action):
+    """--version, as argparse's own but looked up only when asked for (importlib.metadata
+    costs some 25 ms, which every command would pay)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, help="show the version and exit"):
+        super().__init__(option_strings, dest=dest, default=argparse.SUPPRESS, nargs=0,
+                         help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from . import __version__
+        print(f"{parser.prog} {__version__}")
+        parser.exit()
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="orchestrator", formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -527,7 +541,7 @@ def parser() -> argparse.ArgumentParser:
         + "\n\n'orchestrator COMMAND --help' explains a command's options. Exit codes: 0 "
           "success, 1 validation problems, 2 bad input,\n3 the run failed, 4 an internal "
           "error, 130 interrupted.")
-    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    p.add_argument("--version", action=_Version)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, text, options, handler, examples in COMMANDS:
         command = sub.add_parser(name, help=text, description=text, epilog=_examples(examples),

@@ -16,12 +16,17 @@ def makes_supervised_run(argv: list[str]) -> bool:
 
 
 def main() -> int:
+    from .core import timeline
+    timeline.mark("command started")
     argv = sys.argv[1:]
     if makes_supervised_run(argv):
         from .core import run_child
         run_child.start_spare()
+        timeline.mark("child started")
     from .cli import main as command_line
+    timeline.mark("command imported")
     code = command_line(argv)
+    timeline.mark("command done")
     # The command is done: what is left is Python's shutdown, whose last collections of
     # garbage go through every object the imports made (some 40 ms with numpy, fmpy and
     # matplotlib loaded). Frozen objects are left out of them; the exit hooks, the

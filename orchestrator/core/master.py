@@ -29,6 +29,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import timeline
 from .errors import InitializationRefused, ParameterError, RunInterrupted, SimulationError
 from .fmu import Batch, FmuInstance
 from .isolation import IsolatedFmu
@@ -278,6 +279,7 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
                                        label=f"{system.archive}: {component.source}")
                 instances[name].watchdog = watchdog
                 instances[name].instantiate()
+            timeline.mark("FMUs instantiated")
             wirings = {n: _Wiring(instances[n], system, n) for n in order}
             table = value_table(order, wirings)
             writer.start(columns(order, wirings), units(order, wirings), table.kinds())
@@ -289,10 +291,12 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
                     f"refused at initialization, before any step: {error.message}",
                     file=error.file, element=error.element) from None
             writer.row(settings.time(0), table.values)
+            timeline.mark("initialized")
             calls = STEP_STRATEGIES[settings.algorithm].calls(order)
             stepping = native_loop(calls, wirings, table, settings, writer, watchdog) or \
                 _PythonLoop(python_step(calls, wirings), due, table.values)
             stepping.run(settings, writer, progress, stop_request)
+            timeline.mark("stepped")
             steps_done = stepping.done
             if stop_request is not None and stop_request.signal_name:
                 raise RunInterrupted(f"interrupted by {stop_request.signal_name} after "
@@ -304,6 +308,7 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
         finally:
             for instance in instances.values():
                 instance.free()
+            timeline.mark("FMUs freed")
     return steps_done
 
 

@@ -8,12 +8,11 @@ import platform
 import sys
 import time as clock
 from collections.abc import Mapping
-from importlib import metadata
 from pathlib import Path
 from typing import NamedTuple
 
 from . import (checks, isolation, master, parameters, results, run_child, scratch, ssp,
-               supervisor)
+               supervisor, timeline)
 from .errors import OrchestratorError, SimulationError
 from .modeldescription import model_description
 from .watchdog import CallWatchdog
@@ -122,8 +121,10 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
     try:
         with scratch.scratch_folder("ssp") as workdir:
             system = ssp.load_ssp(archive, Path(workdir), case=parameter_set)
+            timeline.mark("archive read")
             values = parameters.resolve_parameters(system, parameter_set, overrides)
             findings = checks.check_system(system, values, isolate)
+            timeline.mark("archive checked")
             for warning in findings.warnings:
                 log(f"warning: {warning}")
             for note in findings.notes:
@@ -147,6 +148,7 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
 
 
 def _distribution_version(name: str) -> str | None:
+    from importlib import metadata   # here: some 25 ms, paid after the job is handed over
     try:
         return metadata.version(name)
     except metadata.PackageNotFoundError:
@@ -309,14 +311,15 @@ def _run_here(run, folder, summary, started, progress, stop_request, step_timeou
     return _ended(run, sink, failure, path)
 
 
-def _run_supervised(run, folder, progress, stop_request, step_timeout, child):
+def _run_supervised(run, folder, progress, stop_request, step_timeout, child, meanwhile):
     """The master in a watched child (core/supervisor.py; `child`, started early, or a new
-    one), its rows written here (an _Ended)."""
+    one), its rows written here (an _Ended); `meanwhile()` is called once the child has its
+    job."""
     sink = _sink(run, folder)
     outcome = supervisor.run_supervised(
         run.system, run.values, run.settings, sink, recording=run.recording,
         isolated=run.isolated, progress=progress, stop_request=stop_request,
-        step_timeout=step_timeout, child=child)
+        step_timeout=step_timeout, child=child, meanwhile=meanwhile)
     return _ended(run, sink, outcome.failure, outcome.path)
 
 
@@ -348,15 +351,20 @@ def _run(run: _RunSpec, folder: Path | None, measures, progress, stop_request,
                "algorithm": settings.algorithm, "start_time_s": settings.start_time,
                "stop_time_s": settings.stop_time, "step_size_s": settings.step_size,
                "overrides": list(run.overrides), **run.recording.describe(),
-               "isolated": list(run.isolated), "supervised": run.supervise,
-               **provenance(archive, run.system, run.parameter_set, run.values),
-               "command": reproducing_command(run)}
+               "isolated": list(run.isolated), "supervised": run.supervise}
+
+    def add_provenance():   # digests and versions (some 30 ms): a supervised run's child
+        summary.update(provenance(archive, run.system, run.parameter_set, run.values),
+                       command=reproducing_command(run))   # loads its FMUs meanwhile
     started = clock.monotonic()
     if run.supervise:
-        ended = _run_supervised(run, folder, progress, stop_request, step_timeout, child)
+        ended = _run_supervised(run, folder, progress, stop_request, step_timeout, child,
+                                add_provenance)
     else:
+        add_provenance()
         ended = _run_here(run, folder, summary, started, progress, stop_request, step_timeout)
     failure, path = ended.failure, ended.path
+    timeline.mark("results written")
     summary["wall_time_s"] = clock.monotonic() - started
     if measures is not None:
         summary.update(measures(ended.measured))
@@ -369,6 +377,7 @@ def _run(run: _RunSpec, folder: Path | None, measures, progress, stop_request,
         summary["error"] = str(failure)
     if folder is not None:
         results.write_summary(folder, summary)
+    timeline.mark("summary written")
     outcome = results.Results(columns=ended.columns, summary=summary, csv_path=path,
                               folder=folder, units=ended.units)
     if failure is not None:

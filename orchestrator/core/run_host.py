@@ -15,7 +15,7 @@ import time
 from multiprocessing.connection import Connection
 from pathlib import Path
 
-from . import master, results
+from . import master, results, timeline
 from .children import ORPHANED_EXIT, exit_child, portable, watch_lifeline
 from .errors import OrchestratorError, SimulationError
 from .modeldescription import take_described
@@ -93,6 +93,7 @@ def run_job(job, record: CallRecord, ring: RowRing, replies: Connection,
 
 def main(argv: list[str]) -> int:
     requests_fd, replies_fd, lifeline_fd = (int(a) for a in argv[1:4])
+    timeline.mark("child imported")
     stop_request = master.StopRequest()
     for signum in STOP_SIGNALS:
         signal.signal(signum, stop_request)
@@ -102,6 +103,7 @@ def main(argv: list[str]) -> int:
     replies = Connection(replies_fd, readable=False)
     try:   # started before its run (run_child.start_early): the files come with the job
         job = requests.recv()
+        timeline.mark("job received")
     except EOFError:   # no run took this process
         return ORPHANED_EXIT
     record = CallRecord(Path(argv[4]))

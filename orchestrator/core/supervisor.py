@@ -24,6 +24,7 @@ from .children import how_it_ended
 from .errors import (InitializationRefused, OrchestratorError, OutputError, ParameterError,
                      RunInterrupted, SimulationError, SspError)
 from .modeldescription import described
+from . import timeline
 from .row_ring import RowRing
 from .run_child import RunChild
 from .watchdog import POLL_S, expiry
@@ -43,12 +44,13 @@ class Outcome(NamedTuple):
 
 
 def run_supervised(system, values, settings, sink, *, recording, isolated=(), progress=None,
-                   stop_request=None, step_timeout=None, child=None) -> Outcome:
+                   stop_request=None, step_timeout=None, child=None, meanwhile=None) -> Outcome:
     """Run the master in a child process (`child`, from run_child.start_early, or a new
     one); the rows it sends are written to `sink` (a results.CsvWriter in a folder the caller
     has locked, or a MemoryTable) here, while the child computes the next ones. See the
-    module docstring."""
-    failure = None
+    module docstring. `meanwhile()`, if given, is called once the job is handed over, while
+    the child loads the FMUs: what the caller needs only after the run, done off its start."""
+    failure = reply = None
     child = child or RunChild()
     try:
         child.open_files()
@@ -56,9 +58,13 @@ def run_supervised(system, values, settings, sink, *, recording, isolated=(), pr
                described(c.fmu_path for c in system.components.values()))
         try:
             child.requests.send(job)
+            timeline.mark("job sent")
+            sent = True
         except OSError:   # it died before its job (it started early): told as a crash
-            reply = None
-        else:
+            sent = False
+        if meanwhile is not None:
+            meanwhile()
+        if sent:
             reply, failure = _supervise(child, sink, progress, stop_request, step_timeout)
         last_call = child.record.read(whole_only=False)
     finally:

@@ -1,0 +1,16 @@
+"""Moments of a run, from the command's start to its end, for the benchmark's start-up
+breakdown (tests/benchmarks/bench.py): off unless the environment variable
+ORCHESTRATOR_TIMELINE names a file, to which each process (the command, the run's child)
+then appends a line `<wall-clock time [s]> <pid> <moment>` at each moment it reaches. The
+clock is the wall clock, the one the processes share."""
+import os
+import time
+
+_PATH = os.environ.get("ORCHESTRATOR_TIMELINE")
+
+
+def mark(moment: str) -> None:
+    """Note that this process reached `moment` (nothing, unless the timeline is on)."""
+    if _PATH:
+        with open(_PATH, "a") as timeline:   # one short append: the processes' lines
+            timeline.write(f"{time.time():.6f} {os.getpid()} {moment}\n")   # do not mix
