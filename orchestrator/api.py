@@ -3,7 +3,7 @@ parts they come from are `orchestrator.core` (run, inspect, validate) and
 `orchestrator.studies.run` (a run with the AUH's measures and plots)."""
 from pathlib import Path
 
-from .core import checks, inspection, modeldescription, parameters, ssp
+from .core import checks, modeldescription, parameters, ssp
 from .core.errors import OrchestratorError, ParameterError
 from .core.run import default_output_dir, experiment_settings
 from .core.scratch import scratch_folder
@@ -17,6 +17,7 @@ def inspect(path, log=print) -> dict:
     """An FMU's identity and variables; or an archive's components, connections, parameter
     sets, the parameters each FMU takes and the default experiment (a project's own archive
     is built first if it is out of date, as `simulate` would)."""
+    from .core import inspection   # here: a run does not need it (some 15 ms)
     path = Path(path)
     if path.suffix.lower() == ".fmu":
         return inspection.describe_fmu(path)

@@ -532,7 +532,10 @@ class _Version(argparse.Action):
         parser.exit()
 
 
-def parser() -> argparse.ArgumentParser:
+def parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The command line. With `only`, a command's name, only that command's options are
+    declared (the others keep their name and help): a command then does not import what
+    the others' defaults come from (the stability study's, some 20 ms)."""
     p = argparse.ArgumentParser(
         prog="orchestrator", formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Co-simulate SSP systems of FMI 2.0 and 3.0 co-simulation FMUs (AUH path "
@@ -546,7 +549,8 @@ def parser() -> argparse.ArgumentParser:
     for name, text, options, handler, examples in COMMANDS:
         command = sub.add_parser(name, help=text, description=text, epilog=_examples(examples),
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-        options(command)
+        if only is None or only == name:
+            options(command)
         command.set_defaults(func=handler)
     return p
 
@@ -571,7 +575,9 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 def main(argv=None) -> int:
-    args = parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    named = argv[0] if argv and argv[0] in {entry[0] for entry in COMMANDS} else None
+    args = parser(only=named).parse_args(argv)
     # Ctrl-C, SIGTERM and SIGHUP ask the master to stop between steps (see
     # master.StopRequest); outside a run (building, plotting) they end the command at once.
     args.stop_request = master.StopRequest()
