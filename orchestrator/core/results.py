@@ -26,6 +26,7 @@ while the rows are written (`KeepingSink`, the measured columns only), and the R
 run into a folder read the file only when a column is asked for (`CsvColumns`), so that the
 command's memory does not grow with the length of the run.
 """
+import collections
 import csv
 import fnmatch
 import io
@@ -564,6 +565,11 @@ def _header_names(handle) -> list[str]:
     return [split_header_cell(cell)[0] for cell in next(csv.reader(text))]
 
 
+def _identity(status: os.stat_result) -> tuple:
+    """What tells a file apart from another written later under its name."""
+    return status.st_dev, status.st_ino, status.st_size, status.st_mtime_ns
+
+
 class CsvColumns(Mapping):
     """The columns of a run's results file, read from it on first use: a long run's numbers
     are not held in memory by a caller that only wanted its summary. The names are known at
@@ -571,21 +577,56 @@ class CsvColumns(Mapping):
 
     The file is opened here and held open until it is read, so that what is read is this
     run's own file even after its folder was removed or a later run wrote new results there
-    (each run writes a new file; the old one lives on while it is open). Pickled, it is the
-    columns themselves."""
+    (each run writes a new file; the old one lives on while it is open). A process holds at
+    most OPEN_LIMIT such files open (a campaign's caller may keep thousands of results
+    unread, and the usual limit of open files is 1024): beyond it, the oldest unread one
+    lets its file go and keeps the file's identity instead; read later, its file is opened
+    again by its name, and if that is no longer the same file (removed, or replaced by a
+    later run's) an OutputError says so. Pickled, it is the columns themselves."""
+
+    OPEN_LIMIT = 64
+    _open: "collections.OrderedDict[int, weakref.ref]" = collections.OrderedDict()
 
     def __init__(self, path: Path):
         self.path = Path(path)
         self._handle = open(self.path, "rb")
         self._closer = weakref.finalize(self, self._handle.close)
+        self._identity = _identity(os.fstat(self._handle.fileno()))
         self._names = _header_names(self._handle)
         self._columns: dict[str, np.ndarray] | None = None
+        self._hold_open()
+
+    def _hold_open(self) -> None:
+        """Count this file among those held open; let the oldest go beyond OPEN_LIMIT."""
+        held = CsvColumns._open
+        held[id(self)] = weakref.ref(self, lambda _ref, key=id(self): held.pop(key, None))
+        while len(held) > self.OPEN_LIMIT:
+            oldest = held.popitem(last=False)[1]()
+            if oldest is not None:
+                oldest._closer()
 
     def _loaded(self) -> dict[str, np.ndarray]:
         if self._columns is None:
-            self._columns = _read_csv(self._handle)
+            if self._closer.alive:
+                self._columns = _read_csv(self._handle)
+            else:   # let go (OPEN_LIMIT): by its name, if it is still the run's file
+                self._columns = self._read_again()
             self._closer()   # read: the file is no longer needed
+            CsvColumns._open.pop(id(self), None)
         return self._columns
+
+    def _read_again(self) -> dict[str, np.ndarray]:
+        try:
+            with open(self.path, "rb") as handle:
+                if _identity(os.fstat(handle.fileno())) == self._identity:
+                    return _read_csv(handle)
+        except OSError:
+            pass
+        raise OutputError("this run's results file is gone or was replaced (by a later run "
+                          "into the same folder?) since the run wrote it, and its columns "
+                          f"were not read before: more than {self.OPEN_LIMIT} runs' results "
+                          "were kept unread (read a run's columns, or give each run its own "
+                          "folder)", file=self.path)
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name not in self._names:

@@ -2,6 +2,7 @@
 the rows are written, not on results.csv read back; the Results of a run into a folder read
 their own file when a column is first asked for; the run's child process starts before the
 archive is read (and before the command's imports), and ends when no run takes it."""
+import collections
 import os
 import pickle
 import shutil
@@ -13,7 +14,7 @@ import pytest
 import orchestrator
 from orchestrator import launch
 from orchestrator.core import results, run_child
-from orchestrator.core.errors import ParameterError, SimulationError
+from orchestrator.core.errors import OutputError, ParameterError, SimulationError
 from orchestrator.core.run import run_archive
 from orchestrator.studies import measures
 from orchestrator.studies.run import DEFAULT_SETTLING_TIME
@@ -153,3 +154,39 @@ def test_an_early_child_that_died_before_its_job_is_a_failed_run(built, monkeypa
 ])
 def test_only_a_supervised_simulate_starts_a_child_first(argv, supervised):
     assert launch.makes_supervised_run(argv) is supervised
+
+
+def _results_file(folder, values):
+    """A results.csv in `folder` with one column `x` holding `values` (a row each)."""
+    writer = results.CsvWriter(folder)
+    writer.start(["x"])
+    for k, value in enumerate(values):
+        writer.row(0.1 * k, [value])
+    return writer.close(complete=True)
+
+
+def _open_files() -> int:
+    return len(os.listdir(f"/proc/{os.getpid()}/fd"))
+
+
+def test_unread_columns_hold_at_most_open_limit_files_and_never_read_another_runs(
+        tmp_path, monkeypatch):
+    """Results kept unread hold their files open up to OPEN_LIMIT; beyond it the oldest lets
+    its file go: read later, it reads its file again if that is still the run's own, and
+    says so (OutputError, naming the file) if a later run replaced it. One still held reads
+    its own run's numbers although its file was replaced too."""
+    monkeypatch.setattr(results.CsvColumns, "OPEN_LIMIT", 2)
+    monkeypatch.setattr(results.CsvColumns, "_open", collections.OrderedDict())
+    before = _open_files()
+    folders = [tmp_path / name for name in ("a", "b", "c", "d")]
+    kept = [results.CsvColumns(_results_file(folder, [float(k), k + 0.5]))
+            for k, folder in enumerate(folders)]
+    assert _open_files() == before + 2   # the two newest
+    assert kept[0]["x"].tolist() == [0.0, 0.5]   # let go, its file unchanged: read again
+    _results_file(folders[1], [9.0])              # a later run into b's folder, and c's
+    _results_file(folders[2], [9.0])
+    with pytest.raises(OutputError, match="gone or was replaced") as error:
+        kept[1]["x"]
+    assert error.value.file == str(folders[1] / "results.csv")
+    assert kept[2]["x"].tolist() == [2.0, 2.5]   # held open: its own run's numbers
+    assert kept[3]["x"].tolist() == [3.0, 3.5] and _open_files() == before
