@@ -13,8 +13,11 @@ of its largest process (wait4's ru_maxrss, which includes the few MB this small 
 when it started the child); and both times as ratios to the plain models of the same round. The contenders:
   plain        the three plain-Python models stepped directly (no FMI): the cost of the
                physics and the guidance themselves, the baseline;
-  gs, gs-here  the orchestrator, Gauss-Seidel, supervised (the default) and --in-process,
-               stepped by its C loop (core/native_loop.py);
+  command      `orchestrator simulate ARCHIVE --no-plots`, the command line (its summary,
+               its measures and the CSV of every column included);
+  gs, gs-here  the orchestrator from a Python script (api.simulate), Gauss-Seidel,
+               supervised (the default) and --in-process, stepped by its C loop
+               (core/native_loop.py);
   gs-python, gs-here-python   the same, stepped by its Python loop (ORCHESTRATOR_STEP_LOOP=
                python), the loop that runs where the C loop cannot;
   gs-xy        the default run recording vehicle.x and vehicle.y only, what the host runners
@@ -30,7 +33,10 @@ when it started the child); and both times as ratios to the plain models of the 
                both run several times faster on one CPU. Each host is judged by its better
                figure; gs-1cpu is the orchestrator so held (its supervisor writes the CSV
                beside the run's process, on the other CPU when there is one).
-Then a breakdown of the stepping's time (inside each FMU's calls, in result writing, in the
+Then where the start-up goes, for the command and the script: the moments each process
+reaches (core/timeline.py: the command's imports, the child's, the archive read and checked,
+the FMUs instantiated, the results written...), from the process's start, medians; a
+breakdown of the stepping's time (inside each FMU's calls, in result writing, in the
 master's own code), as the run's child process does it and in one process; the fleets: N
 AUHs in one system (tests/benchmarks/fleet.py), cost per vehicle and step for N = 1, 2, 4, 8,
 16; with --scaling, the default run for 10^4 and 10^6 steps (a row a simulated second): cost
@@ -353,7 +359,7 @@ def measured(command: list[str], env=None, cwd=None, one_cpu=False) -> dict:
     # the output goes to files, not pipes: a host that prints its rows would fill a pipe and
     # wait for a reader while this process waits for it (wait4, for its memory)
     with tempfile.TemporaryFile("w+") as stdout, tempfile.TemporaryFile("w+") as stderr:
-        started = time.perf_counter()
+        started, started_at = time.perf_counter(), time.time()
         pin = (lambda: os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})) if one_cpu \
             else None
         process = subprocess.Popen(command, stdout=stdout, stderr=stderr, env=env, cwd=cwd,
@@ -364,7 +370,8 @@ def measured(command: list[str], env=None, cwd=None, one_cpu=False) -> dict:
         stdout.seek(0)
         stderr.seek(0)
         out, err = stdout.read(), stderr.read()
-    result = {"wall_s": wall, "peak_mib": usage.ru_maxrss / 1024, "ok": process.returncode == 0}
+    result = {"wall_s": wall, "peak_mib": usage.ru_maxrss / 1024, "ok": process.returncode == 0,
+              "started_at": started_at}
     for line in (out + "\n" + err).splitlines():   # its own timing, if it printed one
         if line.startswith("{"):
             told = json.loads(line)
@@ -388,14 +395,48 @@ def one_round(archives: dict, case: str, stop_time: float, tmp: Path, contenders
                 continue
             found[name] = measured(host[0], env=host[1], cwd=tmp, one_cpu=one_cpu)
         else:
-            found[name] = measured([sys.executable, __file__, "--contender", name,
-                                    str(archive), case, str(stop_time)], one_cpu=one_cpu)
+            timeline = tmp / f"timeline-{name}.txt"
+            timeline.unlink(missing_ok=True)
+            command = command_line(archive, case, stop_time, tmp) if name == "command" else \
+                [sys.executable, __file__, "--contender", name, str(archive), case,
+                 str(stop_time)]
+            found[name] = measured(command, env={**os.environ,
+                                                 "ORCHESTRATOR_TIMELINE": str(timeline)},
+                                   cwd=tmp, one_cpu=one_cpu)
+            found[name].update(moments_of(timeline, found[name]["started_at"], stop_time))
+    return found
+
+
+def command_line(archive: Path, case: str, stop_time: float, tmp: Path) -> list[str]:
+    """`orchestrator simulate` as its console script runs it (orchestrator/launch.py)."""
+    chosen = [] if case == SETS[0] else ["-p", case]
+    return [sys.executable, "-c", "import sys; from orchestrator.launch import main; "
+            "sys.exit(main())", "simulate", str(archive), *chosen, "--stop-time",
+            str(stop_time), "--no-plots", "-o", str(tmp / "command")]
+
+
+def moments_of(timeline: Path, started_at: float, stop_time: float) -> dict:
+    """The moments a run's processes wrote to `timeline` (core/timeline.py), in seconds from
+    the start of the measured process (the first time each was reached), and the stepping's
+    time per step (from initialized to stepped) when the contender did not tell it."""
+    if not timeline.is_file():
+        return {}
+    moments = {}
+    for line in timeline.read_text().splitlines():
+        at, _pid, moment = line.split(" ", 2)
+        moments.setdefault(moment, float(at) - started_at)
+    found = {"moments_s": moments}
+    if "initialized" in moments and "stepped" in moments:
+        found["timeline_step_s"] = (moments["stepped"] - moments["initialized"]) / \
+            round(stop_time / STEP_S)
     return found
 
 
 def _median_ratio(rounds: list[dict], name: str, key: str) -> float | None:
-    ratios = [r[name][key] / r["plain"][key] for r in rounds
-              if r.get(name, {}).get(key) and r.get("plain", {}).get(key)]
+    def value(run: dict):
+        return run.get(key) or (run.get("timeline_step_s") if key == "step_s" else None)
+    ratios = [value(r[name]) / value(r["plain"]) for r in rounds
+              if name in r and "plain" in r and value(r[name]) and value(r["plain"])]
     return statistics.median(ratios) if ratios else None
 
 
@@ -407,7 +448,8 @@ def summarize(rounds: list[dict], stop_time: float) -> dict:
         if not runs:
             table[name] = {"error": rounds[0][name].get("error")}
             continue
-        steps = [r["step_s"] for r in runs if r.get("step_s")]
+        steps = [r.get("step_s") or r.get("timeline_step_s") for r in runs]
+        steps = [s for s in steps if s]
         step_s = statistics.median(steps) if steps else None
         table[name] = {"wall_s": statistics.median(r["wall_s"] for r in runs),
                        "us_per_step": None if step_s is None else 1e6 * step_s,
@@ -415,7 +457,15 @@ def summarize(rounds: list[dict], stop_time: float) -> dict:
                        "peak_mib": max(r["peak_mib"] for r in runs),
                        "x_plain_per_step": _median_ratio(rounds, name, "step_s"),
                        "x_plain_wall": _median_ratio(rounds, name, "wall_s")}
+        if all("moments_s" in r for r in runs):
+            table[name]["moments_s"] = _median_moments([r["moments_s"] for r in runs])
     return table
+
+
+def _median_moments(runs: list[dict]) -> dict:
+    """Each moment's median over the runs that reached it, in the order of the first run."""
+    return {moment: statistics.median(r[moment] for r in runs if moment in r)
+            for moment in runs[0]}
 
 
 def print_table(title: str, table: dict) -> None:
@@ -508,7 +558,7 @@ def main() -> None:
     from orchestrator import api
     stop = 3.0 if args.quick else args.stop_time
     repeats = 1 if args.quick else args.repeats
-    contenders = ["plain", "gs", "gs-1cpu", "gs-xy", "gs-xy-1cpu", "gs-python", "gs-here",
+    contenders = ["plain", "command", "gs", "gs-1cpu", "gs-xy", "gs-xy-1cpu", "gs-python", "gs-here",
                   "gs-here-python", "jacobi", "isolated", "native"] + \
         ([] if args.quick else ["libcosim", "libcosim-1cpu", "ecos", "ecos-1cpu", "omsimulator"])
     archives = {n: api.ensure_built(ROOT / "ssp" / f"{n}.ssp", log=lambda _m: None)
@@ -522,6 +572,7 @@ def main() -> None:
             report["sets"][case] = summarize(rounds, stop)
             print_table(f"circle, set {case}, {stop:g} s, {round(stop / STEP_S)} steps, "
                         f"median of {repeats}", report["sets"][case])
+            print_moments(report["sets"][case], ("command", "gs"))
         for form, title in (("breakdown", "the run's child process (the default, supervised)"),
                             ("breakdown-here", "an in-process run (--in-process)"),
                             ("master-alone", "the child with every FMI function a no-op "
@@ -558,6 +609,19 @@ def print_breakdown(result: dict, title: str) -> None:
     if result.get("supervisor_s"):
         print(f"  and in the supervisor's process, beside: "
               f"{1e6 * result['supervisor_s'] / steps:.1f} us/step")
+
+
+def print_moments(table: dict, names) -> None:
+    """Where the start-up and the end go: each moment's time from the process's start."""
+    rows = {name: table[name]["moments_s"] for name in names if "moments_s" in table.get(name, {})}
+    if not rows:
+        return
+    print("\nthe moments of a run, seconds from the process's start (median):")
+    print(f"  {'moment':<20}" + "".join(f"{name:>10}" for name in rows))
+    for moment in next(iter(rows.values())):
+        print(f"  {moment:<20}" + "".join(
+            f"{row[moment]:10.3f}" if moment in row else f"{'-':>10}" for row in rows.values()))
+    print(f"  {'process ended':<20}" + "".join(f"{table[name]['wall_s']:10.3f}" for name in rows))
 
 
 def print_fleets(found: dict) -> None:

@@ -23,7 +23,7 @@ def test_the_short_benchmark_runs_and_reports_every_contender(built, tmp_path):
     assert run.returncode == 0, run.stderr[-3000:]
     report = json.loads(report_path.read_text())
     table = report["sets"]["ielos"]
-    for name in ("plain", "gs", "gs-here", "jacobi", "isolated", "native"):
+    for name in ("plain", "command", "gs", "gs-here", "jacobi", "isolated", "native"):
         assert "error" not in table[name], (name, table[name])
         assert table[name]["us_per_step"] > 0 and table[name]["peak_mib"] > 0
     assert table["plain"]["x_plain_per_step"] == 1.0   # one round: the ratio of its own times
@@ -34,6 +34,19 @@ def test_the_short_benchmark_runs_and_reports_every_contender(built, tmp_path):
     assert {"inside vehicle's FMI calls", "(result writing)", "(the master's own code)"} <= \
         set(parts)
     assert "where the" in run.stdout and "fleets" in run.stdout
+    # the command's timeline (core/timeline.py): each moment after those that cause it
+    moments = table["command"]["moments_s"]
+    causes = [("command started", "child started"), ("child started", "child imported"),
+              ("command imported", "archive read"), ("archive read", "archive checked"),
+              ("archive checked", "job sent"), ("job sent", "job received"),
+              ("child imported", "job received"), ("job received", "FMUs instantiated"),
+              ("FMUs instantiated", "initialized"), ("initialized", "stepped"),
+              ("stepped", "FMUs freed"), ("FMUs freed", "results written"),
+              ("results written", "summary written"), ("summary written", "command done")]
+    for cause, effect in causes:
+        assert moments[cause] <= moments[effect], (cause, effect, moments)
+    assert moments["command done"] < table["command"]["wall_s"]
+    assert 0 < moments["command started"] < moments["command imported"]
 
 
 def test_each_vehicle_of_a_fleet_runs_as_it_would_alone(built, tmp_path):
