@@ -9,6 +9,7 @@ a job comes (a child started early that no run took). Ctrl-C, SIGTERM and SIGHUP
 master to stop between steps; when the supervisor is gone the lifeline reads end-of-file and
 this process ends at once.
 """
+import importlib
 import signal
 import sys
 import time
@@ -23,6 +24,12 @@ from .row_ring import RowRing
 from .watchdog import CallRecord
 
 PROGRESS_INTERVAL_S = 0.1   # at most this often a progress message
+# What pythonfmu 0.7.0's Python (fmi2slave, builder, as its FMUs carry it) imports from the
+# standard library, which nothing here has imported yet (measured: the modules new in
+# sys.modules after the circle's FMUs are instantiated): imported while the job has not come,
+# they are not on the run's path (about 15 ms of the three FMUs' instantiation).
+PYTHONFMU_STANDARD_MODULES = ("argparse", "logging", "uuid", "xml.dom.minidom",
+                              "xml.etree.ElementTree", "traceback", "string", "gettext")
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
@@ -91,6 +98,15 @@ def run_job(job, record: CallRecord, ring: RowRing, replies: Connection,
             portable(failure.value))
 
 
+def warm_up_while_waiting(requests: Connection) -> None:
+    """Import PYTHONFMU_STANDARD_MODULES one by one while no job has come (a job that is
+    there is never kept waiting for more than one of them)."""
+    for module in PYTHONFMU_STANDARD_MODULES:
+        if requests.poll(0):
+            return
+        importlib.import_module(module)
+
+
 def main(argv: list[str]) -> int:
     requests_fd, replies_fd, lifeline_fd = (int(a) for a in argv[1:4])
     timeline.mark("child imported")
@@ -102,6 +118,7 @@ def main(argv: list[str]) -> int:
     requests = Connection(requests_fd, writable=False)
     replies = Connection(replies_fd, readable=False)
     try:   # started before its run (run_child.start_early): the files come with the job
+        warm_up_while_waiting(requests)
         job = requests.recv()
         timeline.mark("job received")
     except EOFError:   # no run took this process
