@@ -1,9 +1,8 @@
-"""The `orchestrator` command's entry point. For a supervised `simulate` it first starts the
-run's child process (core/run_child.start_spare, which imports neither numpy nor fmpy), so
-that the child's start-up (a fresh Python importing them) overlaps this process's own
-imports; then it runs the command line (cli.main). Any other command goes straight to
-cli.main."""
-import gc
+"""The `orchestrator` command's entry point (`command`, the console script, and
+`python -m orchestrator`). For a supervised `simulate` it first starts the run's child
+process (core/run_child.start_spare, which imports neither numpy nor fmpy), so that the
+child's start-up (a fresh Python importing them) overlaps this process's own imports; then
+it runs the command line (cli.main). Any other command goes straight to cli.main."""
 import sys
 
 # What makes `simulate` run in this process, or not run at all: then no child is started.
@@ -16,6 +15,7 @@ def makes_supervised_run(argv: list[str]) -> bool:
 
 
 def main() -> int:
+    """Run the command line of this process; its exit code."""
     from .core import timeline
     timeline.mark("command started")
     argv = sys.argv[1:]
@@ -27,9 +27,14 @@ def main() -> int:
     timeline.mark("command imported")
     code = command_line(argv)
     timeline.mark("command done")
-    # The command is done: what is left is Python's shutdown, whose last collections of
-    # garbage go through every object the imports made (some 40 ms with numpy, fmpy and
-    # matplotlib loaded). Frozen objects are left out of them; the exit hooks, the
-    # flushing of files and the modules' teardown still run.
-    gc.freeze()
     return code
+
+
+def command() -> None:
+    """The command: main(), then the process ends at once (cli.exit_after: the exit hooks
+    run and the output is flushed, but no thread an in-process FMU left running keeps it
+    waiting, and Python's own shutdown, some 20 to 40 ms of going through every object the
+    imports made, is skipped)."""
+    code = main()
+    from .cli import exit_after
+    exit_after(code)

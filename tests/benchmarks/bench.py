@@ -410,8 +410,8 @@ def one_round(archives: dict, case: str, stop_time: float, tmp: Path, contenders
 def command_line(archive: Path, case: str, stop_time: float, tmp: Path) -> list[str]:
     """`orchestrator simulate` as its console script runs it (orchestrator/launch.py)."""
     chosen = [] if case == SETS[0] else ["-p", case]
-    return [sys.executable, "-c", "import sys; from orchestrator.launch import main; "
-            "sys.exit(main())", "simulate", str(archive), *chosen, "--stop-time",
+    return [sys.executable, "-c", "from orchestrator.launch import command; command()",
+            "simulate", str(archive), *chosen, "--stop-time",
             str(stop_time), "--no-plots", "-o", str(tmp / "command")]
 
 
