@@ -2,6 +2,7 @@
 host) and their parents share: the child's environment, the lifeline that ends a child whose
 parent is gone, and how a child's end is told."""
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -80,14 +81,29 @@ def exit_child(code: int) -> None:
     os._exit(code)
 
 
+def _ended_within(process: subprocess.Popen, wait_s: float) -> int | None:
+    """The child's exit status once it ends, within `wait_s` [s], else None. Woken by its
+    end through a pidfd (Linux 5.3) rather than by Popen.wait's polling, whose growing naps
+    (up to 50 ms) add some 5 ms to every run's end."""
+    try:
+        pidfd = os.pidfd_open(process.pid)
+    except (AttributeError, OSError):   # no pidfd here, or the child is already reaped
+        try:
+            return process.wait(timeout=wait_s)
+        except subprocess.TimeoutExpired:
+            return None
+    try:
+        select.select([pidfd], [], [], wait_s)
+    finally:
+        os.close(pidfd)
+    return process.poll()
+
+
 def end_child(process, lifeline_fd: int, wait_s: float = 5.0) -> int:
     """In the parent, after the child's last reply: let it end by itself (its exit hooks
     must not be cut short), then close the lifeline, which ends it if it is still there.
     Its exit status."""
-    try:
-        code = process.wait(timeout=wait_s)
-    except subprocess.TimeoutExpired:
-        code = None
+    code = _ended_within(process, wait_s)
     os.close(lifeline_fd)
     if code is None:
         try:
