@@ -42,8 +42,9 @@ AUHs in one system (tests/benchmarks/fleet.py), cost per vehicle and step for N 
 16; with --scaling, the default run for 10^4 and 10^6 steps (a row a simulated second): cost
 per step and peak memory against run length.
 
-Not a test: the figures depend on the machine and on what else it runs (the load average is
-printed with them). --quick is the short form CI runs so that the benchmark keeps working.
+The project's modules are compiled to bytecode first (compile_project), as they are once
+installed. Not a test: the figures depend on the machine and on what else it runs (the load
+average is printed with them). --quick is the short form CI runs so that the benchmark keeps working.
 """
 import argparse
 import json
@@ -555,6 +556,7 @@ def main() -> None:
         contender_main(name, archive, None if case == "-" else case, float(stop))
         return
     sys.path.insert(0, str(ROOT))
+    compile_project()
     from orchestrator import api
     stop = 3.0 if args.quick else args.stop_time
     repeats = 1 if args.quick else args.repeats
@@ -590,6 +592,16 @@ def main() -> None:
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(report, indent=2))
     print(f"\nload average {os.getloadavg()[0]:.2f}; written {args.json}")
+
+
+def compile_project() -> None:
+    """The project's modules compiled to bytecode, as an installed package has them (pip
+    compiles at install; a checkout's Python writes them at first import, unless
+    PYTHONDONTWRITEBYTECODE is set, as it is on some machines): the contenders' start-up is
+    then that of an installation, not that of compiling ten thousand lines at each start."""
+    import compileall
+    for package in ("orchestrator", "tests/benchmarks"):
+        compileall.compile_dir(str(ROOT / package), quiet=1)
 
 
 def machine() -> dict:
