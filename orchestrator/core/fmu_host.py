@@ -8,10 +8,9 @@ is gone (ended, killed), the lifeline pipe reads end-of-file and this process en
 even while its FMU hangs in a call: nothing outlives the run.
 """
 import sys
-from multiprocessing.connection import Connection
 from pathlib import Path
 
-from .children import exit_child, portable, watch_lifeline
+from .children import MessagePipe, exit_child, portable, watch_lifeline
 from .errors import OrchestratorError
 from .fmu import Batch, FmuInstance
 
@@ -64,7 +63,7 @@ class Host:
             self.fmu.free()
 
 
-def serve(requests: Connection, replies: Connection) -> None:
+def serve(requests: MessagePipe, replies: MessagePipe) -> None:
     """Answer requests until `free` or the master closes the pipe."""
     host = Host()
     while True:
@@ -89,7 +88,7 @@ def serve(requests: Connection, replies: Connection) -> None:
 def main(argv: list[str]) -> int:
     requests_fd, replies_fd, lifeline_fd = (int(a) for a in argv[1:4])
     watch_lifeline(lifeline_fd)
-    serve(Connection(requests_fd, writable=False), Connection(replies_fd, readable=False))
+    serve(MessagePipe(requests_fd), MessagePipe(replies_fd))
     return 0
 
 

@@ -13,11 +13,10 @@ import importlib
 import signal
 import sys
 import time
-from multiprocessing.connection import Connection
 from pathlib import Path
 
 from . import master, results, timeline
-from .children import ORPHANED_EXIT, exit_child, portable, watch_lifeline
+from .children import ORPHANED_EXIT, MessagePipe, exit_child, portable, watch_lifeline
 from .errors import OrchestratorError, SimulationError
 from .modeldescription import take_described
 from .row_ring import RowRing
@@ -36,7 +35,7 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 class _Progress:
     """Passes the master's progress on, at most every PROGRESS_INTERVAL_S."""
 
-    def __init__(self, replies: Connection):
+    def __init__(self, replies: MessagePipe):
         self.replies = replies
         self.sent = 0.0
 
@@ -52,7 +51,7 @@ class RowPipe:
     the supervisor's ring (core/row_ring.py), which takes, formats and writes the rows while
     this process computes on; a row written there survives a crash of this process."""
 
-    def __init__(self, replies: Connection, ring: RowRing):
+    def __init__(self, replies: MessagePipe, ring: RowRing):
         self.replies = replies
         self.ring = ring
         self.rows = 0
@@ -78,7 +77,7 @@ class RowPipe:
         return None
 
 
-def run_job(job, record: CallRecord, ring: RowRing, replies: Connection,
+def run_job(job, record: CallRecord, ring: RowRing, replies: MessagePipe,
             stop_request) -> tuple | None:
     """Run the master, recording as the job says; the error's fields, or None."""
     system, values, settings, recording, isolated, descriptions = job
@@ -98,7 +97,7 @@ def run_job(job, record: CallRecord, ring: RowRing, replies: Connection,
             portable(failure.value))
 
 
-def warm_up_while_waiting(requests: Connection) -> None:
+def warm_up_while_waiting(requests: MessagePipe) -> None:
     """Import PYTHONFMU_STANDARD_MODULES one by one while no job has come (a job that is
     there is never kept waiting for more than one of them)."""
     for module in PYTHONFMU_STANDARD_MODULES:
@@ -115,8 +114,8 @@ def main(argv: list[str]) -> int:
         signal.signal(signum, stop_request)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)   # blocked by the supervisor
     watch_lifeline(lifeline_fd)
-    requests = Connection(requests_fd, writable=False)
-    replies = Connection(replies_fd, readable=False)
+    requests = MessagePipe(requests_fd)
+    replies = MessagePipe(replies_fd)
     try:   # started before its run (run_child.start_early): the files come with the job
         warm_up_while_waiting(requests)
         job = requests.recv()

@@ -1,15 +1,21 @@
 """What a supervised run's child shares with its supervisor (core/supervisor.py): the ring of
 rows (a writer process and a reader taking as it goes lose no row, keep their order, and wrap
 round the ring many times, the writer waiting while it is full), the call record (the call
-under way, named, with the time it was first seen), and how the rows are written (the CSV
-gives integers and booleans as the FMUs gave them, though the rows travel as float64)."""
+under way, named, with the time it was first seen), how the rows are written (the CSV
+gives integers and booleans as the FMUs gave them, though the rows travel as float64), and
+the pipes that carry the job and the replies."""
+import os
+import struct
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
+import pytest
 
 from orchestrator.core import results
+from orchestrator.core.children import MessagePipe
 from orchestrator.core.row_ring import RING_BYTES, RowRing
 from orchestrator.core.watchdog import CallRecord
 
@@ -70,3 +76,30 @@ def test_rows_as_float64_are_written_with_their_kinds(tmp_path):
     writer.close(complete=True)
     lines = (tmp_path / results.COMPLETE_NAME).read_bytes().split(b"\r\n")
     assert lines[1:] == [b"0.0,0.1,3,True", b"0.5,2.5,-4,False", b""]
+
+
+def test_messages_cross_a_pipe_whole_and_in_order_and_its_end_is_told(tmp_path):
+    """The pipes between a parent and its child (children.MessagePipe): messages larger than
+    the pipe's buffer arrive whole and in order while the other side writes; a message cut
+    short by the writer's end is end-of-file, not a wrong message; writing to a pipe whose
+    reader is gone is an OSError."""
+    read_fd, write_fd = os.pipe()
+    reader, writer = MessagePipe(read_fd), MessagePipe(write_fd)
+    assert not reader.poll(0.01)   # nothing written yet
+    messages = [("start", list(range(10))), b"x" * (5 << 20), {"done": None}, 3.5]
+    sender = threading.Thread(target=lambda: [writer.send(m) for m in messages])
+    sender.start()
+    received = [reader.recv() for _ in messages]
+    sender.join()
+    assert received == messages
+    os.write(write_fd, struct.pack("!Q", 100) + b"ten bytes.")   # a message cut short...
+    writer.close()                                                # ...by the writer's end
+    assert reader.poll(0)
+    with pytest.raises(EOFError):
+        reader.recv()
+    reader.close()
+    reader.close()   # once only
+    read_fd, write_fd = os.pipe()
+    os.close(read_fd)
+    with pytest.raises(OSError):
+        MessagePipe(write_fd).send("nobody reads")
