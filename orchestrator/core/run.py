@@ -353,9 +353,9 @@ def _run(run: _RunSpec, folder: Path | None, measures, progress, stop_request,
                "overrides": list(run.overrides), **run.recording.describe(),
                "isolated": list(run.isolated), "supervised": run.supervise}
 
-    def add_provenance():   # digests and versions (some 30 ms): a supervised run's child
+    def add_provenance():   # digests and versions, some 30 ms: while the child loads the FMUs
         summary.update(provenance(archive, run.system, run.parameter_set, run.values),
-                       command=reproducing_command(run))   # loads its FMUs meanwhile
+                       command=reproducing_command(run))
     started = clock.monotonic()
     if run.supervise:
         ended = _run_supervised(run, folder, progress, stop_request, step_timeout, child,

@@ -4,10 +4,10 @@ nothing an FMU does can end the run without a word: an FMU that crashes (a segme
 process then says which component, in which FMI call and at what simulated time, keeps every
 row, writes the summary and removes what the child left in the temporary folder.
 
-The child writes each row as binary numbers into a ring in a mapped file (core/row_ring.py, no
-system call per row); this process takes them every DRAIN_S and formats and writes them (the
-CSV, or the table in memory) while the child computes on, so that the text of the results costs
-the master little, and a row written survives a crash of the child.
+The child writes each row as binary numbers into a ring in a mapped file (core/row_ring.py,
+no system call per row); this process takes them every DRAIN_S and formats and writes them
+(the CSV, or the table in memory) while the child computes on, so that the text of the
+results costs the master little, and a row written survives a crash of the child.
 
 The child publishes the FMI call under way in a small file mapped into both processes
 (`CallRecord`), written at every call without a system call; this process polls it as
@@ -20,11 +20,11 @@ import time
 from pathlib import Path
 from typing import NamedTuple
 
+from . import timeline
 from .children import how_it_ended
 from .errors import (InitializationRefused, OrchestratorError, OutputError, ParameterError,
                      RunInterrupted, SimulationError, SspError)
 from .modeldescription import described
-from . import timeline
 from .row_ring import RowRing
 from .run_child import RunChild
 from .watchdog import POLL_S, expiry
@@ -44,7 +44,8 @@ class Outcome(NamedTuple):
 
 
 def run_supervised(system, values, settings, sink, *, recording, isolated=(), progress=None,
-                   stop_request=None, step_timeout=None, child=None, meanwhile=None) -> Outcome:
+                   stop_request=None, step_timeout=None, child=None,
+                   meanwhile=None) -> Outcome:
     """Run the master in a child process (`child`, from run_child.start_early, or a new
     one); the rows it sends are written to `sink` (a results.CsvWriter in a folder the caller
     has locked, or a MemoryTable) here, while the child computes the next ones. See the

@@ -44,7 +44,8 @@ per step and peak memory against run length.
 
 The project's modules are compiled to bytecode first (compile_project), as they are once
 installed. Not a test: the figures depend on the machine and on what else it runs (the load
-average is printed with them). --quick is the short form CI runs so that the benchmark keeps working.
+average is printed with them). --quick is the short form CI runs so that the benchmark keeps
+working.
 """
 import argparse
 import json
@@ -560,8 +561,8 @@ def main() -> None:
     from orchestrator import api
     stop = 3.0 if args.quick else args.stop_time
     repeats = 1 if args.quick else args.repeats
-    contenders = ["plain", "command", "gs", "gs-1cpu", "gs-xy", "gs-xy-1cpu", "gs-python", "gs-here",
-                  "gs-here-python", "jacobi", "isolated", "native"] + \
+    contenders = ["plain", "command", "gs", "gs-1cpu", "gs-xy", "gs-xy-1cpu", "gs-python",
+                  "gs-here", "gs-here-python", "jacobi", "isolated", "native"] + \
         ([] if args.quick else ["libcosim", "libcosim-1cpu", "ecos", "ecos-1cpu", "omsimulator"])
     archives = {n: api.ensure_built(ROOT / "ssp" / f"{n}.ssp", log=lambda _m: None)
                 for n in ("circle", "circle_native")}
