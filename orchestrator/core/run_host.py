@@ -25,7 +25,7 @@ from .watchdog import CallRecord
 PROGRESS_INTERVAL_S = 0.1   # at most this often a progress message
 # What pythonfmu 0.7.0's Python (fmi2slave, builder, as its FMUs carry it) imports from the
 # standard library, which nothing here has imported yet (measured: the modules new in
-# sys.modules after the circle's FMUs are instantiated): imported while the job has not come,
+# sys.modules after pythonfmu FMUs are instantiated): imported while the job has not come,
 # they are not on the run's path (about 15 ms of the three FMUs' instantiation).
 PYTHONFMU_STANDARD_MODULES = ("argparse", "logging", "uuid", "xml.dom.minidom",
                               "xml.etree.ElementTree", "traceback", "string", "gettext")

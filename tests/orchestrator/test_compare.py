@@ -110,10 +110,11 @@ def test_ctrl_c_stops_every_run_cleanly_and_keeps_what_they_computed(built, tmp_
         [sys.executable, "-m", "orchestrator", "compare", str(built["ssp"]["circle"]),
          "--laws", "los,alos,ilos,elos,ielos", "-o", str(tmp_path)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    partial = tmp_path / "los" / "results.incomplete.csv"
-    started = time.monotonic()
-    while not (partial.exists() and partial.stat().st_size > 100_000):  # under way
-        assert process.poll() is None and time.monotonic() - started < 120
+    started, running = time.monotonic(), set()
+    while len(running) < 2:   # both workers' laws under way (whichever they are: a worker
+        assert process.poll() is None and time.monotonic() - started < 120   # may start late)
+        running = {partial.parent.name for partial in tmp_path.glob("*/results.incomplete.csv")
+                   if partial.stat().st_size > 100_000}
         time.sleep(0.05)
     os.killpg(process.pid, signal.SIGINT)
     stdout, stderr = process.communicate(timeout=120)
@@ -121,11 +122,10 @@ def test_ctrl_c_stops_every_run_cleanly_and_keeps_what_they_computed(built, tmp_
     assert "Traceback" not in stderr and "Fatal" not in stderr
     assert "interrupted:" in stderr and "interrupted by SIGINT" in stderr
     report = json.loads((tmp_path / "compare.json").read_text())
-    los = report["laws"]["los"]
-    assert "interrupted by SIGINT" in los["error"]
-    assert 0 < los["summary"]["simulated_time_s"] < 150
-    assert (tmp_path / "los" / "results.incomplete.csv").exists()
-    assert sum("error" in entry for entry in report["laws"].values()) >= 2
+    for law in running:   # each stopped between two steps, its rows kept under their name
+        assert "interrupted by SIGINT" in report["laws"][law]["error"], law
+        assert 0 < report["laws"][law]["summary"]["simulated_time_s"] < 150
+        assert (tmp_path / law / "results.incomplete.csv").exists()
     assert "LOS" in stdout   # the table of what there is
 
 
