@@ -13,7 +13,7 @@ import pytest
 
 import orchestrator
 from orchestrator import launch
-from orchestrator.core import results, run_child
+from orchestrator.core import results, run_child, timeline
 from orchestrator.core.errors import OutputError, ParameterError, SimulationError
 from orchestrator.core.run import run_archive
 from orchestrator.studies import measures
@@ -190,3 +190,22 @@ def test_unread_columns_hold_at_most_open_limit_files_and_never_read_another_run
     assert error.value.file == str(folders[1] / "results.csv")
     assert kept[2]["x"].tolist() == [2.0, 2.5]   # held open: its own run's numbers
     assert kept[3]["x"].tolist() == [3.0, 3.5] and _open_files() == before
+
+
+def test_the_timeline_writes_each_moment_and_a_file_it_cannot_write_only_turns_it_off(
+        tmp_path, monkeypatch, capsys):
+    """core/timeline.py: a line per moment (time, pid, moment) when ORCHESTRATOR_TIMELINE
+    names a writable file; a warning and no more marks when it cannot be written."""
+    path = tmp_path / "timeline.txt"
+    monkeypatch.setattr(timeline, "_PATH", str(path))
+    timeline.mark("first")
+    timeline.mark("second moment")
+    lines = [line.split(" ", 2) for line in path.read_text().splitlines()]
+    assert [(int(pid), moment) for _at, pid, moment in lines] == \
+        [(os.getpid(), "first"), (os.getpid(), "second moment")]
+    assert float(lines[0][0]) <= float(lines[1][0])
+    monkeypatch.setattr(timeline, "_PATH", str(tmp_path / "no such folder" / "t.txt"))
+    timeline.mark("lost")
+    timeline.mark("lost again")
+    assert capsys.readouterr().err.count("the timeline is off") == 1
+    assert timeline._PATH is None
