@@ -80,7 +80,11 @@ def serve(requests: MessagePipe, replies: MessagePipe) -> None:
         except Exception as error:  # noqa: BLE001 - reported to the master, which decides
             reply = ("error", "SimulationError", f"the FMU host failed in {operation}: "
                      f"{type(error).__name__}: {error}", None, None, None)
-        replies.send(reply)
+        try:
+            replies.send(reply)
+        except OSError:   # the master is gone (ended, killed): no one left to answer
+            host.free()
+            return
         if operation == "free":
             return
 

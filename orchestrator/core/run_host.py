@@ -123,7 +123,11 @@ def main(argv: list[str]) -> int:
     except EOFError:   # no run took this process
         return ORPHANED_EXIT
     record = CallRecord(Path(argv[4]))
-    replies.send(("done", run_job(job, record, RowRing(Path(argv[5])), replies, stop_request)))
+    outcome = run_job(job, record, RowRing(Path(argv[5])), replies, stop_request)
+    try:
+        replies.send(("done", outcome))
+    except OSError:   # the supervisor is gone (ended, killed): no one left to tell
+        return ORPHANED_EXIT
     return 0
 
 

@@ -209,3 +209,23 @@ def test_the_timeline_writes_each_moment_and_a_file_it_cannot_write_only_turns_i
     timeline.mark("lost again")
     assert capsys.readouterr().err.count("the timeline is off") == 1
     assert timeline._PATH is None
+
+
+def test_a_run_child_whose_supervisor_stopped_listening_ends_quietly(built, tmp_path, capfd):
+    """The run's child tells its supervisor every step of the way; when the supervisor is
+    gone (its end of the pipe closed), the child frees its FMUs and ends with
+    ORPHANED_EXIT, printing no traceback."""
+    from orchestrator.core import parameters, ssp
+    from orchestrator.core.children import ORPHANED_EXIT
+    from orchestrator.core.modeldescription import described
+    from orchestrator.core.run import experiment_settings, recording_for
+    system = ssp.load_ssp(built["ssp"]["circle"], tmp_path / "ssp")
+    child = run_child.RunChild()
+    child.open_files()
+    job = (system, parameters.resolve_parameters(system, None, []),
+           experiment_settings(system, stop_time=1.0), recording_for(system), [],
+           described(c.fmu_path for c in system.components.values()))
+    child.replies.close()   # the supervisor stops listening
+    child.requests.send(job)
+    assert child.end() == ORPHANED_EXIT
+    assert "Traceback" not in capfd.readouterr().err
