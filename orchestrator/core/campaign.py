@@ -13,9 +13,10 @@ bytes (scattered once each), never read from a shared disk. Each task runs one s
 process and returns its row; every FMU instance lives and dies inside that task.
 
 Signals: SIGINT and SIGTERM (and SIGHUP) are counted by the master while the campaign runs.
-The first cancels the runs not started and asks the running ones to stop between two steps
-(a Dask Variable that each task's stop request polls); what finished is kept and stored, the
-interrupted runs are not stored (a resumed campaign runs them again). A second ends the
+The first sets a stop request (a Dask Variable) that every run reads: a run not started
+returns at once, cancelled, and a running one stops between two steps (its task's stop
+request polls it); what finished is kept and stored, the interrupted runs are not stored (a
+resumed campaign runs them again). A second ends the
 workers at once. The local workers are started with those signals blocked (a spawned process
 inherits the mask), so that Ctrl-C in a terminal, which reaches the whole process group, is
 handled by the master alone.
@@ -418,7 +419,13 @@ def _collect_all(client, futures, stop, store, finished, signals, log, progress)
         if signals.count and not cancelled:
             log(f"  interrupted ({signals.name}): cancelling the runs not started, "
                 "stopping the running ones")
-            _cancel_unstarted(client, futures)   # first: a run freed by the stop takes none
+            # Every run, started or not, reads the stop request: a run not started returns
+            # at once "cancelled before it started", a running one stops between two steps.
+            # Its future is not cancelled here: which futures a worker has begun is the
+            # scheduler's view, which can lag behind the workers, and a running run's
+            # future cancelled so would lose its row (reported "cancelled before it
+            # started" while its rows so far lie in its folder, seen once in a 5-law
+            # comparison stopped by Ctrl-C).
             stop.set(signals.name)
             cancelled = True
         if signals.count > 1:
@@ -431,15 +438,6 @@ def _collect_all(client, futures, stop, store, finished, signals, log, progress)
         for future in batch:
             _collect(future, futures[future], store, finished, progress, log)
     return True
-
-
-def _cancel_unstarted(client, futures) -> None:
-    """Cancel the futures no worker has been given yet (a worker's own queue sees the stop
-    request at its start and returns at once)."""
-    processing = set()
-    for keys in client.processing().values():
-        processing.update(keys)
-    client.cancel([f for f in futures if not f.done() and f.key not in processing])
 
 
 def _running_count(client, futures) -> int:
