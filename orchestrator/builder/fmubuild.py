@@ -180,18 +180,11 @@ def write_zip(entries: dict[str, bytes], destination: Path) -> None:
 # depends on the reference counts of the objects it writes, which a fresh process started
 # the same way always has alike, so the same sources give the same bytes.
 _COMPILE_SCRIPT = """
-import importlib.util, marshal, sys
-from pathlib import Path
-root = Path(sys.argv[1])
+import importlib.util, py_compile, sys
 for name in sys.argv[2:]:
-    source = (root / name).read_bytes()
-    code = compile(source, name, "exec", dont_inherit=True)
-    flags = 0b11   # hash-based, and checked against the source at import
-    header = (importlib.util.MAGIC_NUMBER + flags.to_bytes(4, "little")
-              + importlib.util.source_hash(source))
-    pyc = root / importlib.util.cache_from_source(name)
-    pyc.parent.mkdir(parents=True, exist_ok=True)
-    pyc.write_bytes(header + marshal.dumps(code))
+    py_compile.compile(f"{sys.argv[1]}/{name}", importlib.util.cache_from_source(
+        f"{sys.argv[1]}/{name}"), dfile=name, doraise=True,
+        invalidation_mode=py_compile.PycInvalidationMode.CHECKED_HASH)
 """
 
 
