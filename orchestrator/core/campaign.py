@@ -16,10 +16,9 @@ Signals: SIGINT and SIGTERM (and SIGHUP) are counted by the master while the cam
 The first sets a stop request (a Dask Variable) that every run reads: a run not started
 returns at once, cancelled, and a running one stops between two steps (its task's stop
 request polls it); what finished is kept and stored, the interrupted runs are not stored (a
-resumed campaign runs them again). A second ends the
-workers at once. The local workers are started with those signals blocked (a spawned process
-inherits the mask), so that Ctrl-C in a terminal, which reaches the whole process group, is
-handled by the master alone.
+resumed campaign runs them again). A second ends the workers at once. The local workers are
+started with those signals blocked (a spawned process inherits the mask), so that Ctrl-C in
+a terminal, which reaches the whole process group, is handled by the master alone.
 """
 import hashlib
 import json

@@ -14,6 +14,9 @@ from typing import NamedTuple
 
 # The exit status of a child whose parent went away (EX_SOFTWARE of sysexits.h).
 ORPHANED_EXIT = 70
+# What asks a run's child to stop between two steps: its parent blocks them while it starts
+# the child (core/run_child.py), which unblocks them once its handlers are set (run_host.py).
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 def child_environment() -> dict:

@@ -14,10 +14,8 @@ import tempfile
 from pathlib import Path
 
 from . import scratch
-from .children import end_child, start_child
+from .children import STOP_SIGNALS, end_child, start_child
 from .errors import SimulationError
-
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 class RunChild:

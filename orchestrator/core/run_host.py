@@ -16,7 +16,8 @@ import time
 from pathlib import Path
 
 from . import master, results, timeline
-from .children import ORPHANED_EXIT, MessagePipe, exit_child, portable, watch_lifeline
+from .children import (ORPHANED_EXIT, STOP_SIGNALS, MessagePipe, exit_child, portable,
+                       watch_lifeline)
 from .errors import OrchestratorError, SimulationError
 from .modeldescription import take_described
 from .row_ring import RowRing
@@ -29,7 +30,6 @@ PROGRESS_INTERVAL_S = 0.1   # at most this often a progress message
 # they are not on the run's path (about 15 ms of the three FMUs' instantiation).
 PYTHONFMU_STANDARD_MODULES = ("argparse", "logging", "uuid", "xml.dom.minidom",
                               "xml.etree.ElementTree", "traceback", "string", "gettext")
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 class _Progress:
@@ -112,7 +112,7 @@ def main(argv: list[str]) -> int:
     stop_request = master.StopRequest()
     for signum in STOP_SIGNALS:
         signal.signal(signum, stop_request)
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)   # blocked by the supervisor
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)   # blocked by the parent
     watch_lifeline(lifeline_fd)
     requests = MessagePipe(requests_fd)
     replies = MessagePipe(replies_fd)
