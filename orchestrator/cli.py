@@ -18,7 +18,7 @@ from .core import isolation, master
 from .core.errors import OrchestratorError
 from .core.run import default_output_dir
 from .core.watchdog import DEFAULT_STEP_TIMEOUT_S
-from .studies import crosscheck, measures, sweep
+from .studies import measures
 from .studies.run import DEFAULT_SETTLING_TIME
 
 
@@ -180,6 +180,7 @@ def cmd_validate(args) -> int:
 
 
 def cmd_crosscheck(args) -> int:
+    from .studies import crosscheck
     print(crosscheck.write(Path(args.output), log=_log, project=_project(args)))
     return 0
 
@@ -259,6 +260,7 @@ def _cluster(args):
 
 
 def cmd_sweep(args) -> int:
+    from .studies import sweep   # here: its campaign engine is for sweeps only
     request = sweep.SweepRequest(
         args.ssp, tuple(args.grid or ()), tuple(args.random or ()), args.samples, args.seed,
         args.parameter_set, tuple(args.set or ()), args.stop_time, args.step_size,
@@ -415,6 +417,7 @@ def _stability_options(p) -> None:
 
 
 def _sweep_options(p) -> None:
+    from .studies import sweep
     _run_options(p, start_time=False)
     p.add_argument("--grid", action="append", metavar="COMPONENT.VARIABLE=VALUES",
                    help="values V1,V2,... or a range a:b:n (n values, ends included) or "

@@ -21,13 +21,17 @@ placed (ties in SSD order). For a plant -> controller -> actuator loop, say, the
 plant, controller, actuator, with the delay on actuator -> plant (the plant steps with the
 actuator's outputs at t_k).
 """
+from __future__ import annotations
+
 import math
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 from typing import NamedTuple
 
-import numpy as np
+from . import lazy
+
+np = lazy.module("numpy")   # imported at first use (core/lazy.py)
 
 from . import timeline
 from .errors import InitializationRefused, ParameterError, RunInterrupted, SimulationError

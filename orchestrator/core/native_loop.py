@@ -25,6 +25,8 @@ in a supervised run the supervisor's own (a mapped file, as the Python loop's ro
 that a row survives a crash of the run's process), else one of this process's, taken after
 each chunk.
 """
+from __future__ import annotations
+
 import ctypes
 import hashlib
 import os
@@ -35,7 +37,9 @@ import time
 from pathlib import Path
 from typing import NamedTuple
 
-import numpy as np
+from . import lazy
+
+np = lazy.module("numpy")   # imported at first use (core/lazy.py)
 
 SOURCE = Path(__file__).with_name("step_loop.c")
 COMPILER = os.environ.get("CC", "gcc")

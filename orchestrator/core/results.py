@@ -26,6 +26,8 @@ while the rows are written (`KeepingSink`, the measured columns only), and the R
 run into a folder read the file only when a column is asked for (`CsvColumns`), so that the
 command's memory does not grow with the length of the run.
 """
+from __future__ import annotations
+
 import collections
 import csv
 import fnmatch
@@ -41,7 +43,9 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
-import numpy as np
+from . import lazy
+
+np = lazy.module("numpy")   # imported at first use (core/lazy.py)
 
 from .errors import OutputError, ParameterError
 from .parameters import did_you_mean

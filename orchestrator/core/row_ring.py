@@ -1,12 +1,16 @@
 """The rows of a supervised run (core/supervisor.py), on their way from the run's child process
 (core/run_host.py, or its step loop in C, core/native_loop.py) to the supervisor, which writes
 them: a ring of float64 rows in a file mapped into both processes."""
+from __future__ import annotations
+
 import ctypes
 import mmap
 import time
 from pathlib import Path
 
-import numpy as np
+from . import lazy
+
+np = lazy.module("numpy")   # imported at first use (core/lazy.py)
 
 RING_BYTES = 1 << 20   # 1 MiB: some 2 000 rows of 61 numbers, far more than a
                        # run makes between two takes; mapped in both processes, it is in

@@ -9,13 +9,12 @@ a job comes (a child started early that no run took). Ctrl-C, SIGTERM and SIGHUP
 master to stop between steps; when the supervisor is gone the lifeline reads end-of-file and
 this process ends at once.
 """
-import importlib
 import signal
 import sys
 import time
 from pathlib import Path
 
-from . import master, results, timeline
+from . import lazy, master, results, timeline
 from .children import (ORPHANED_EXIT, STOP_SIGNALS, MessagePipe, exit_child, portable,
                        watch_lifeline)
 from .errors import OrchestratorError, SimulationError
@@ -98,12 +97,13 @@ def run_job(job, record: CallRecord, ring: RowRing, replies: MessagePipe,
 
 
 def warm_up_while_waiting(requests: MessagePipe) -> None:
-    """Import PYTHONFMU_STANDARD_MODULES one by one while no job has come (a job that is
-    there is never kept waiting for more than one of them)."""
-    for module in PYTHONFMU_STANDARD_MODULES:
+    """Import numpy, which the run's modules name lazily (core/lazy.py) and the run needs,
+    then PYTHONFMU_STANDARD_MODULES one by one, while no job has come (a job that is there
+    is never kept waiting for more than one of them)."""
+    for module in ("numpy", *PYTHONFMU_STANDARD_MODULES):
         if requests.poll(0):
             return
-        importlib.import_module(module)
+        lazy.load(module)
 
 
 def main(argv: list[str]) -> int:

@@ -8,6 +8,7 @@ never ignored. The rules are in docs/ssp-reading.md. Resolving the parameter set
 """
 from __future__ import annotations
 
+import importlib.util
 import lzma
 import posixpath
 import re
@@ -92,8 +93,13 @@ def _readable_schema_message(message: str) -> str:
 # --------------------------------------------------------------------------------------------
 
 def _schema_folder() -> Path:
-    import fmpy
-    return Path(fmpy.__file__).resolve().parent / "ssp" / "schema"
+    """fmpy's folder of SSP 1.0 schemas, found without importing fmpy (some 100 ms, which a
+    run's start would wait for)."""
+    spec = importlib.util.find_spec("fmpy")
+    if spec is None or not spec.submodule_search_locations:
+        raise SspError("fmpy, whose SSP 1.0 schemas validate the archive, is not installed",
+                       file="fmpy")
+    return Path(next(iter(spec.submodule_search_locations))).resolve() / "ssp" / "schema"
 
 
 @lru_cache(maxsize=None)

@@ -10,10 +10,14 @@ buffers of their own and are copied to or from the table; as float64 they are ex
 integers are 32-bit; `kinds` says how to write them). So a step allocates nothing, and a row
 of results is the array itself.
 """
+from __future__ import annotations
+
 import math
 from typing import NamedTuple
 
-import numpy as np
+from . import lazy
+
+np = lazy.module("numpy")   # imported at first use (core/lazy.py)
 
 from .fmu import Batch
 

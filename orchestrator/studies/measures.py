@@ -7,10 +7,14 @@ definition: `simulate` and `compare` measure after a settling time from the star
 (`after_settling`), the reproduction over the last 50 s (`last`). A measure whose column is
 absent, or whose window holds no sample, is None.
 """
+from __future__ import annotations
+
 from dataclasses import dataclass
 from typing import NamedTuple
 
-import numpy as np
+from ..core import lazy
+
+np = lazy.module("numpy")   # imported at first use (core/lazy.py)
 
 from ..core.results import find_column
 
