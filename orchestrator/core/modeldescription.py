@@ -1,7 +1,11 @@
 """The one place where an FMU's modelDescription.xml is read: bounded in size, refused when it
-declares a DOCTYPE or ENTITY (xmlsafe), parsed by fmpy without schema validation (compliance is
-`validate_fmu`'s job, so that a third-party FMU with a cosmetic defect still runs), and cached
-per file.
+declares a DOCTYPE or ENTITY (xmlsafe), read into the records below (ModelDescription,
+ModelVariable, DeclaredType, CoSimulation: the attribute names of fmpy's reader, whose
+validate=False semantics they keep) without schema validation (compliance is `validate_fmu`'s
+job, so that a third-party FMU with a cosmetic defect still runs), and cached per file. What
+leaves a variable undefined (no name, no valueReference, no type, an undeclared type, a
+reference to no variable) is refused, naming the element and the value. Reading it imports
+neither fmpy nor numpy: `import fmpy` alone costs about 125 ms of every run's start-up.
 
 FMU archives: every member of an FMU file must pass its CRC check (a corrupt FMU is refused
 here, naming the member, rather than failing while the master unpacks it), and the FMU must
@@ -17,6 +21,7 @@ A supervised run's child process is handed the descriptions its parent read and 
 import hashlib
 import lzma
 import os
+from copy import copy
 import posixpath
 import zipfile
 import zlib
@@ -124,7 +129,6 @@ def pythonfmu_modules(fmu_path: Path, md) -> dict[str, str] | None:
 @lru_cache(maxsize=64)
 def _cached_model_description(path: str, mtime_ns: int, size: int):
     """The checked reading, once per file version; errors name the file by `path`."""
-    from fmpy import read_model_description
     fmu_path, label = Path(path), path
     try:
         data = _model_description_bytes(fmu_path)
@@ -132,12 +136,8 @@ def _cached_model_description(path: str, mtime_ns: int, size: int):
         raise SspError(f"cannot read {MODEL_DESCRIPTION}: {error}", file=label,
                        element=MODEL_DESCRIPTION) from None
     _check_fmu_archive(fmu_path, label)
-    parse_xml_bytes(data, f"{label}/{MODEL_DESCRIPTION}")  # refuses DTDs before fmpy sees it
-    try:
-        md = read_model_description(path, validate=False)
-    except Exception as error:  # fmpy raises bare Exception for inconsistent XML
-        raise SspError(f"unreadable {MODEL_DESCRIPTION}: {error}", file=label,
-                       element=MODEL_DESCRIPTION) from None
+    file = f"{label}/{MODEL_DESCRIPTION}"
+    md = read_description(parse_xml_bytes(data, file), file)
     _check_pythonfmu_resources(fmu_path, md, label)
     if md.fmiVersion.startswith("3."):
         _name_types_as_fmi2(md)
@@ -182,7 +182,7 @@ def take_described(descriptions: dict[tuple[str, int, int], object]) -> None:
 
 
 def model_description(fmu_path: Path, label: str | None = None):
-    """fmpy's ModelDescription of an FMU, cached per file (path, modification time and size,
+    """The ModelDescription of an FMU, cached per file (path, modification time and size,
     whatever `label` the caller's errors name the FMU by: the checks and the master read it
     once between them)."""
     fmu_path = Path(fmu_path).resolve()
@@ -224,3 +224,307 @@ def validate_fmu(path) -> list[str]:
         return [f"{path}: cannot read {MODEL_DESCRIPTION}: {error}"]
     from fmpy.validation import validate_fmu as fmpy_validate_fmu
     return list(fmpy_validate_fmu(str(path)))
+
+
+# --------------------------------------------------------------------------------------------
+# The records: what the master, the checks and the studies read of a description, with the
+# attribute names fmpy's ModelDescription and ModelVariable use, so that either reads the same.
+# Plain classes with __slots__, not dataclasses: building a dataclass costs about 1 ms of
+# import time each; pickle and copy handle slots (a supervised run pickles them to its child).
+# --------------------------------------------------------------------------------------------
+
+class _Record:
+    """A record built from keyword arguments; an attribute not given takes its `_defaults`
+    entry, else None."""
+
+    __slots__ = ()
+    _defaults: dict = {}
+
+    def __init__(self, **values):
+        for name in self.__slots__:
+            setattr(self, name, values.pop(name, self._defaults.get(name)))
+        if values:
+            raise TypeError(f"{type(self).__name__} has no attribute {', '.join(values)}")
+
+    def __repr__(self) -> str:
+        shown = ", ".join(f"{name}={getattr(self, name)!r}" for name in self.__slots__[:3])
+        return f"{type(self).__name__}({shown}, ...)"
+
+
+class DeclaredType(_Record):
+    """A type of TypeDefinitions (FMI 2.0 SimpleType, FMI 3.0 Float64Type ...) that a variable
+    names as its declaredType: name; type (FMI 2.0: Real, Integer ...; FMI 3.0: Float64,
+    Int32 ...); quantity, unit, displayUnit; min, max, nominal as the XML's text, in `unit`."""
+
+    __slots__ = ("name", "type", "quantity", "unit", "displayUnit", "min", "max", "nominal")
+
+
+class CoSimulation(_Record):
+    """The FMU's CoSimulation element: modelIdentifier and the capability flags (bool)."""
+
+    __slots__ = ("modelIdentifier", "needsExecutionTool",
+                 "canHandleVariableCommunicationStepSize",
+                 "canBeInstantiatedOnlyOncePerProcess", "canGetAndSetFMUstate",
+                 "canSerializeFMUstate")
+    _defaults = dict.fromkeys(__slots__[1:], False)
+
+
+class ModelVariable(_Record):
+    """One variable of ModelVariables: name; valueReference (int); type, its type element's
+    name (FMI 2.0: Real, Integer, Boolean, String, Enumeration; FMI 3.0: Float64, Int32 ...
+    Binary, Clock; the FMI 3.0 ones the master runs are renamed as FMI 2.0's, see
+    `_name_types_as_fmi2`); causality, variability, initial (FMI's defaults when absent);
+    description; start, min, max, nominal as the XML's text, in `unit`; quantity,
+    displayUnit; declaredType (a DeclaredType or None)."""
+
+    __slots__ = ("name", "valueReference", "type", "causality", "variability", "initial",
+                 "description", "start", "quantity", "unit", "displayUnit", "min", "max",
+                 "nominal", "declaredType")
+
+
+class ModelDescription(_Record):
+    """An FMU's modelDescription.xml as the master reads it: the root's attributes
+    (fmiVersion, modelName, instantiationToken, which FMI 2.0 calls guid, description, author,
+    version, copyright, license, generationTool, generationDateAndTime,
+    variableNamingConvention), coSimulation (None without a CoSimulation element) and
+    modelVariables (a list of ModelVariable, in the file's order)."""
+
+    __slots__ = ("fmiVersion", "modelName", "instantiationToken", "description", "author",
+                 "version", "copyright", "license", "generationTool", "generationDateAndTime",
+                 "variableNamingConvention", "coSimulation", "modelVariables")
+
+    @property
+    def guid(self) -> str | None:
+        """FMI 2.0's name of the instantiation token."""
+        return self.instantiationToken
+
+
+# --------------------------------------------------------------------------------------------
+# The reader: from the lxml root `parse_xml_bytes` returns, without schema validation (that is
+# `validate_fmu`'s job), refusing what leaves a variable undefined (no name, no value
+# reference, no type, an undeclared type, a dangling reference).
+# --------------------------------------------------------------------------------------------
+
+FMI2_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration")
+FMI3_TYPES = ("Float32", "Float64", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
+              "Int64", "UInt64", "Boolean", "String", "Binary", "Clock", "Enumeration")
+_FLOAT_TYPES = ("Real", "Float32", "Float64")
+_NUMBER_TYPES = _FLOAT_TYPES + ("Integer", "Enumeration") + FMI3_TYPES[2:10]
+_TYPE_ATTRIBUTES = ("quantity", "unit", "displayUnit", "min", "max", "nominal")
+_PARAMETER_CAUSALITIES = ("parameter", "calculatedParameter", "structuralParameter")
+_MAX_VALUE_REFERENCE = 2**32 - 1    # fmi2ValueReference and fmi3ValueReference: 32-bit unsigned
+
+# The initial a variable without one has, by (variability, causality) (FMI 2.0 section 2.2.7,
+# FMI 3.0 section 2.4.7.5); a pair absent here must state its initial.
+_DEFAULT_INITIAL = {
+    **{("constant", causality): "exact" for causality in ("output", "local")},
+    **{(variability, causality): initial for variability in ("fixed", "tunable")
+       for causality, initial in (("structuralParameter", "exact"), ("parameter", "exact"),
+                                  ("calculatedParameter", "calculated"),
+                                  ("local", "calculated"))},
+    **{(variability, causality): initial for variability in ("discrete", "continuous")
+       for causality, initial in (("input", "exact"), ("output", "calculated"),
+                                  ("local", "calculated"))},
+    ("continuous", "independent"): None,
+}
+
+
+def _where(element) -> str:
+    """How an error names an element: its tag, its name if it has one, its line."""
+    name = element.get("name")
+    named = f" name={name!r}" if name is not None else ""
+    return f"{element.tag}{named} (line {element.sourceline})"
+
+
+def read_description(root, file: str) -> ModelDescription:
+    """The description held by the parsed modelDescription.xml `root`; SspError naming `file`,
+    the element and the value at fault when it leaves the FMU undefined."""
+    if root.tag != "fmiModelDescription":
+        raise SspError("the root element is not fmiModelDescription", file=file,
+                       element=f"line {root.sourceline}", value=root.tag)
+    version = root.get("fmiVersion")
+    if version != "2.0" and not (version or "").startswith("3."):
+        raise SspError("unsupported fmiVersion: only FMI 2.0 and 3.0 descriptions are read",
+                       file=file, element="fmiModelDescription fmiVersion", value=version)
+    fmi3 = version.startswith("3.")
+    variables_element = root.find("ModelVariables")
+    if variables_element is None:
+        raise SspError("no ModelVariables element", file=file, element="fmiModelDescription")
+    types = _declared_types(root, fmi3)
+    variables = [_variable(element, fmi3, types, file) for element in variables_element
+                 if isinstance(element.tag, str)]  # not comments or processing instructions
+    if fmi3:
+        variables += _aliases(variables_element, variables)
+    _check_references(root, variables_element, fmi3, file)
+    return ModelDescription(
+        fmiVersion=version, modelName=root.get("modelName"),
+        instantiationToken=root.get("instantiationToken" if fmi3 else "guid"),
+        description=root.get("description"), author=root.get("author"),
+        version=root.get("version"), copyright=root.get("copyright"),
+        license=root.get("license"), generationTool=root.get("generationTool"),
+        generationDateAndTime=root.get("generationDateAndTime"),
+        variableNamingConvention=root.get("variableNamingConvention", "flat"),
+        coSimulation=_co_simulation(root.find("CoSimulation"), fmi3),
+        modelVariables=variables)
+
+
+def _flag(element, attribute: str) -> bool:
+    return element.get(attribute) in ("true", "1")   # xs:boolean
+
+
+def _co_simulation(element, fmi3: bool) -> CoSimulation | None:
+    if element is None:
+        return None
+    state = "FMUState" if fmi3 else "FMUstate"   # FMI 3.0 spells it with a capital S
+    return CoSimulation(
+        modelIdentifier=element.get("modelIdentifier"),
+        needsExecutionTool=_flag(element, "needsExecutionTool"),
+        canHandleVariableCommunicationStepSize=_flag(
+            element, "canHandleVariableCommunicationStepSize"),
+        canBeInstantiatedOnlyOncePerProcess=_flag(element, "canBeInstantiatedOnlyOncePerProcess"),
+        canGetAndSetFMUstate=_flag(element, f"canGetAndSet{state}"),
+        canSerializeFMUstate=_flag(element, f"canSerialize{state}"))
+
+
+def _declared_types(root, fmi3: bool) -> dict[str, DeclaredType]:
+    """TypeDefinitions by name. FMI 2.0: SimpleType name= holding one Real, Integer ...
+    element with the attributes; FMI 3.0: Float64Type name= ... with them itself."""
+    types = {}
+    for definition in root.iterfind("TypeDefinitions/*"):
+        if fmi3:
+            tag = definition.tag
+            if not isinstance(tag, str) or not tag.endswith("Type") or \
+                    tag[:-4] not in FMI3_TYPES:
+                continue
+            kind, attributes = tag[:-4], definition
+        else:
+            if definition.tag != "SimpleType":
+                continue
+            kind_element = next((child for child in definition if child.tag in FMI2_TYPES), None)
+            if kind_element is None:
+                continue   # a variable naming it is refused as naming an undefined type
+            kind, attributes = kind_element.tag, kind_element
+        types[definition.get("name")] = DeclaredType(
+            name=definition.get("name"), type=kind,
+            **{key: attributes.get(key) for key in _TYPE_ATTRIBUTES})
+    return types
+
+
+def _value_reference(element, file: str) -> int:
+    text = element.get("valueReference")
+    digits = (text or "").strip().removeprefix("+")
+    if not (digits.isascii() and digits.isdigit()) or int(digits) > _MAX_VALUE_REFERENCE:
+        raise SspError("valueReference is not an unsigned 32-bit integer" if text is not None
+                       else "variable without a valueReference", file=file,
+                       element=_where(element), value=text)
+    return int(digits)
+
+
+def _type_element(element, fmi3: bool, file: str):
+    """The element that holds the variable's type, start and unit: FMI 2.0 the Real, Integer
+    ... child of a ScalarVariable, FMI 3.0 the variable itself."""
+    if fmi3:
+        if element.tag not in FMI3_TYPES:
+            raise SspError(f"not an FMI 3.0 variable element ({', '.join(FMI3_TYPES)})",
+                           file=file, element=_where(element), value=element.tag)
+        return element
+    for child in element:
+        if child.tag in FMI2_TYPES:
+            return child
+    children = [child.tag for child in element if isinstance(child.tag, str)]
+    raise SspError(f"variable without a type element ({', '.join(FMI2_TYPES)})", file=file,
+                   element=_where(element), value=children[0] if children else None)
+
+
+def _default_variability(fmi3: bool, kind: str, causality: str) -> str:
+    """FMI 2.0: continuous; FMI 3.0: fixed for parameters, continuous for floats, else
+    discrete."""
+    if not fmi3:
+        return "continuous"
+    if causality in _PARAMETER_CAUSALITIES:
+        return "fixed"
+    return "continuous" if kind in ("Float32", "Float64") else "discrete"
+
+
+def _variable(element, fmi3: bool, types: dict, file: str) -> ModelVariable:
+    name = element.get("name")
+    if name is None:
+        raise SspError("variable without a name", file=file, element=_where(element),
+                       value=element.get("valueReference"))
+    reference = _value_reference(element, file)
+    typed = _type_element(element, fmi3, file)
+    kind = typed.tag
+    causality = element.get("causality", "local")
+    variability = element.get("variability") or _default_variability(fmi3, kind, causality)
+    initial = element.get("initial")
+    if initial is None:
+        if (variability, causality) not in _DEFAULT_INITIAL:
+            raise SspError("this causality and variability must state an initial", file=file,
+                           element=_where(element), value=f"{causality} {variability}")
+        initial = _DEFAULT_INITIAL[variability, causality]
+    declared = typed.get("declaredType")
+    if declared is not None and declared not in types:
+        raise SspError("declaredType names no type of TypeDefinitions", file=file,
+                       element=_where(element), value=declared)
+    if fmi3 and kind in ("Binary", "String"):   # their start is a Start child's value
+        start_element = element.find("Start")
+        start = None if start_element is None else start_element.get("value")
+    else:
+        start = typed.get("start")
+    floating, number = kind in _FLOAT_TYPES, kind in _NUMBER_TYPES
+    return ModelVariable(
+        name=name, valueReference=reference, type=kind, causality=causality,
+        variability=variability, initial=initial, description=element.get("description"),
+        start=start, declaredType=types.get(declared),
+        **{key: typed.get(key) for key in ("unit", "displayUnit", "nominal") if floating},
+        **{key: typed.get(key) for key in ("quantity", "min", "max") if number})
+
+
+def _aliases(variables_element, variables: list[ModelVariable]) -> list[ModelVariable]:
+    """FMI 3.0 Alias children: each a variable of its own name, the same value reference,
+    its own description and displayUnit when it gives them (after all the others, as fmpy
+    lists them)."""
+    elements = [element for element in variables_element if isinstance(element.tag, str)]
+    aliases = []
+    for element, variable in zip(elements, variables):
+        for alias in element.iterfind("Alias"):
+            named = copy(variable)
+            named.name = alias.get("name")
+            named.description = alias.get("description") or variable.description
+            named.displayUnit = alias.get("displayUnit") or variable.displayUnit
+            aliases.append(named)
+    return aliases
+
+
+def _reference_number(text: str) -> int | None:
+    digits = text.removeprefix("+")
+    return int(digits) if digits.isascii() and digits.isdigit() else None
+
+
+def _check_references(root, variables_element, fmi3: bool, file: str) -> None:
+    """Refuse a ModelStructure entry, a derivative or a clock naming no variable (FMI 2.0:
+    by 1-based index into ModelVariables; FMI 3.0: by value reference)."""
+    elements = [element for element in variables_element if isinstance(element.tag, str)]
+    if fmi3:
+        known = {_value_reference(element, file) for element in elements}
+        structure, key = list(root.iterfind("ModelStructure/*")), "valueReference"
+        optional = [(element, "clocks") for element in elements]
+        optional += [(element, "derivative") for element in elements
+                     if element.tag in ("Float32", "Float64")]
+    else:
+        known = set(range(1, len(elements) + 1))
+        structure, key = list(root.iterfind("ModelStructure/*/Unknown")), "index"
+        optional = [(typed, "derivative") for element in elements
+                    for typed in element if typed.tag == "Real"]
+    structure = [entry for entry in structure if isinstance(entry.tag, str)]
+    for entry in structure:
+        if entry.get(key) is None:
+            raise SspError(f"ModelStructure entry without its {key}", file=file,
+                           element=_where(entry))
+    optional += [(entry, "dependencies") for entry in structure]
+    for entry, attribute in [(entry, key) for entry in structure] + optional:
+        text = entry.get(attribute)
+        if text is not None and any(_reference_number(reference) not in known
+                                    for reference in text.split()):
+            raise SspError(f"{attribute} names no variable", file=file, element=_where(entry),
+                           value=text)
