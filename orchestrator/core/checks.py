@@ -110,7 +110,8 @@ def _readable_descriptions(system: System, findings: Findings) -> dict:
 
 
 def _fmu_variables(system: System, descriptions: dict, findings: Findings) -> dict[str, dict]:
-    """component -> {variable name: fmpy ModelVariable}, its connectors checked against them."""
+    """component -> {variable name: modeldescription.ModelVariable}, its connectors checked
+    against them."""
     variables: dict[str, dict] = {}
     for name, md in descriptions.items():
         component = system.components[name]

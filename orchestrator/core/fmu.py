@@ -39,7 +39,8 @@ class Batch:
 def batches_of(variables: dict, names: list[str], standard=fmi_versions.Fmi2
                ) -> list[tuple[Batch, list[str]]]:
     """Group variable names by type into batches (Real, Integer, Boolean); `variables` maps
-    names to fmpy ModelVariables, `standard` is the FMU's FMI version (core/fmi_versions)."""
+    names to ModelVariables (core/modeldescription), `standard` is the FMU's FMI version
+    (core/fmi_versions)."""
     grouped: dict[str, list[str]] = {}
     for name in names:
         grouped.setdefault(variables[name].type, []).append(name)

@@ -147,7 +147,7 @@ def _bound(variable, attribute: str):
 
 
 def coerce_value(value: ParameterValue, variable):
-    """The value to set on `variable` (fmpy ModelVariable): float, int, bool or str.
+    """The value to set on `variable` (a modeldescription.ModelVariable): float, int, bool or str.
 
     Raises ParameterError naming the origin (.ssv file or --set), component.variable and value.
     """

@@ -164,7 +164,8 @@ def _sha256(path: Path) -> str:
 
 
 def _typed_start(variable):
-    """A variable's start value typed (fmpy keeps it as text); None if it has none."""
+    """A variable's start value typed (ModelVariable.start is the XML's text); None if it has
+    none."""
     if variable.start is None:
         return None
     text_type = "Integer" if variable.type == "Enumeration" else variable.type

@@ -18,8 +18,8 @@ _CODE_NAME = re.compile(r"(?:^|[:,;])\s*(\d+)\s+([A-Za-z][\w-]*)")   # ": 0 LOS"
 
 
 def law_parameter(description):
-    """The FMU's Integer parameter `law` (an fmpy ScalarVariable), or None: a guidance FMU is
-    one that has it."""
+    """The FMU's Integer parameter `law` (a modeldescription.ModelVariable), or None: a
+    guidance FMU is one that has it."""
     for variable in description.modelVariables:
         if (variable.name == LAW_PARAMETER and variable.causality == "parameter"
                 and variable.type == "Integer"):

@@ -151,7 +151,7 @@ def parse_perturbation(text: str) -> tuple[str, float]:
 
 
 def _numeric_parameter(system, name: str, what: str):
-    """The FMU variable (fmpy ModelVariable) of a Real or Integer parameter
+    """The FMU variable (a modeldescription.ModelVariable) of a Real or Integer parameter
     `component.variable`."""
     component = parameters.component_for(name, system.components)
     found = None

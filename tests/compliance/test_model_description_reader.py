@@ -330,7 +330,8 @@ REFUSED = [
                  id="FMI 3.0 unknown type element"),
     pytest.param(fmi2('<ScalarVariable name="x" valueReference="0"><Real declaredType="Len"/>'
                       '</ScalarVariable>'),
-                 ["declaredType names no type", "ScalarVariable name='x'", "'Len'"], True, id="undeclared type"),
+                 ["declaredType names no type", "ScalarVariable name='x'", "'Len'"], True,
+                 id="undeclared type"),
     pytest.param(fmi2('<ScalarVariable name="x" valueReference="0" causality="parameter">'
                       '<Real/></ScalarVariable>'),
                  ["must state an initial", "ScalarVariable name='x'", "'parameter continuous'"],
