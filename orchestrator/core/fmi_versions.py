@@ -1,33 +1,135 @@
-"""What differs between running an FMI 2.0 and an FMI 3.0 co-simulation FMU: fmpy's slave
-class, the instantiation and its logger, the name and signature of each call, the C types
-of the values. core/fmu.py drives either through one of the two objects here, chosen by
-the FMU's fmiVersion, so the master and its wiring never look at the version.
+"""What differs between running an FMI 2.0 and an FMI 3.0 co-simulation FMU: the C types of
+the values, the name and signature of each function, the instantiation and its logger.
+core/fmu.py drives either through one of the two classes here, chosen by the FMU's
+fmiVersion, so the master and its wiring never look at the version. An object of either class
+is the FMU's library (core/fmi_library.py) bound to one instance of the FMU: its ctypes
+functions (`functions`, by FMI name) and the instance pointer they take (`component`).
+
+Every call returns the FMI status (0 OK ... 4 Fatal, the same codes in both versions); the
+caller checks it (core/fmu.FmuInstance).
 
 The master names value types as FMI 2.0 does (Real, Integer, Boolean, String);
 core/modeldescription.py gives an FMI 3.0 FMU's Float64, Int32, Boolean and String variables
 those names, and FMI 3.0's other types (Float32, Int8 ... UInt64, Binary, Clock) keep theirs,
 which the checks refuse.
 """
-from ctypes import byref
+from ctypes import (CFUNCTYPE, POINTER, Structure, byref, c_bool, c_char_p, c_double, c_int,
+                    c_int32, c_size_t, c_uint, c_uint32, c_void_p, cast)
+import os
+from pathlib import Path
 
-from fmpy import calloc, free
-from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE,
-                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                       fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real, fmi2ValueReference)
-from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64, fmi3Int32, fmi3ValueReference
+from . import fmi_library
 
 # The master's type name -> FMI 3.0's (core/modeldescription.py maps them back).
 FMI3_TYPE_NAMES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean",
                    "String": "String"}
 SUPPORTED_VERSIONS = ("2.0", "3.0")
 
+STATUS = c_int        # fmi2Status and fmi3Status, C enums
+INSTANCE = c_void_p   # fmi2Component, fmi3Instance
+FMI2_CO_SIMULATION = 1   # fmi2Type
 
-class Fmi2:
-    """FMI 2.0 co-simulation through fmpy's FMU2Slave."""
+# fmi2FunctionTypes.h's callbacks. The logger is variadic in C; its format arguments are not
+# read (the message is logged as the FMU gives it).
+FMI2_LOGGER = CFUNCTYPE(None, c_void_p, c_char_p, STATUS, c_char_p, c_char_p)
+FMI2_ALLOCATE = CFUNCTYPE(c_void_p, c_size_t, c_size_t)
+FMI2_FREE = CFUNCTYPE(None, c_void_p)
+# fmi3FunctionTypes.h's fmi3LogMessageCallback: (instanceEnvironment, status, category, message)
+FMI3_LOG_MESSAGE = CFUNCTYPE(None, c_void_p, STATUS, c_char_p, c_char_p)
+
+
+class Fmi2Callbacks(Structure):
+    """fmi2CallbackFunctions."""
+    _fields_ = [("logger", FMI2_LOGGER), ("allocateMemory", FMI2_ALLOCATE),
+                ("freeMemory", FMI2_FREE), ("stepFinished", c_void_p),
+                ("componentEnvironment", c_void_p)]
+
+
+def _value_functions(prefix: str, value_types: dict, reference_type, counts: int) -> dict:
+    """The prototypes of fmiXGet<Type> and fmiXSet<Type>: (instance, references,
+    nReferences, values) and, FMI 3.0 (`counts` 2), nValues after the values."""
+    prototypes = {}
+    for type_name, value_type in value_types.items():
+        arguments = [INSTANCE, POINTER(reference_type), c_size_t, POINTER(value_type)]
+        arguments += [c_size_t] * (counts - 1)
+        for action in ("Get", "Set"):
+            prototypes[f"{prefix}{action}{type_name}"] = (STATUS, arguments)
+    return prototypes
+
+
+class Binding:
+    """The shared part of Fmi2 and Fmi3: the library loaded and its functions declared (on
+    construction), the instance pointer (after `instantiate`), teardown."""
+
+    version = ""
+    prefix = ""
+    prototypes: dict = {}
+    instantiation_failure = ""
+
+    def __init__(self, md, unzipped, instance_name: str):
+        self.instance_name = instance_name
+        self.unzipped = Path(unzipped).absolute()
+        self.token = self._token(md)
+        path = fmi_library.binary_path(self.unzipped, md.coSimulation.modelIdentifier,
+                                       self.version)
+        self.library = fmi_library.load(path)
+        try:
+            self.functions = fmi_library.declare(self.library, self.prototypes)
+        except fmi_library.LibraryError:
+            fmi_library.unload(self.library)
+            raise
+        self.component = None
+        self._kept = ()   # the callbacks and buffers the FMU may use while it lives
+
+    def instantiate(self, log) -> None:
+        """Instantiate with logging on; `log(status, message bytes)` receives every
+        message. Raises RuntimeError when the FMU returns no instance."""
+        component = self._instantiate(log)
+        if not component:
+            raise RuntimeError(self.instantiation_failure)
+        self.component = component
+
+    def exit_initialization(self) -> int:
+        return self.functions[f"{self.prefix}ExitInitializationMode"](self.component)
+
+    def terminate(self) -> int:
+        return self.functions[f"{self.prefix}Terminate"](self.component)
+
+    def free_instance(self) -> None:
+        """Free the instance, then release the library (as every instance holds it)."""
+        self.functions[f"{self.prefix}FreeInstance"](self.component)
+        self.unload()
+
+    def unload(self) -> None:
+        fmi_library.unload(self.library)
+
+    def _set_one_string(self, reference: int, text: str, *counts) -> int:
+        references = (self.reference_type * 1)(reference)
+        values = (c_char_p * 1)(text.encode("utf-8"))
+        return self.functions[f"{self.prefix}SetString"](self.component, references, 1,
+                                                          values, *counts)
+
+
+class Fmi2(Binding):
+    """FMI 2.0 co-simulation."""
 
     version = "2.0"
-    reference_type = fmi2ValueReference
-    value_types = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}
+    prefix = "fmi2"
+    reference_type = c_uint   # fmi2ValueReference
+    value_types = {"Real": c_double, "Integer": c_int, "Boolean": c_int}   # fmi2Boolean: int
+    instantiation_failure = "Failed to instantiate model"
+    prototypes = {
+        "fmi2Instantiate": (INSTANCE, [c_char_p, c_int, c_char_p, c_char_p,
+                                       POINTER(Fmi2Callbacks), c_int, c_int]),
+        "fmi2SetupExperiment": (STATUS, [INSTANCE, c_int, c_double, c_double, c_int,
+                                         c_double]),
+        "fmi2EnterInitializationMode": (STATUS, [INSTANCE]),
+        "fmi2ExitInitializationMode": (STATUS, [INSTANCE]),
+        "fmi2DoStep": (STATUS, [INSTANCE, c_double, c_double, c_int]),
+        "fmi2Terminate": (STATUS, [INSTANCE]),
+        "fmi2FreeInstance": (None, [INSTANCE]),
+        **_value_functions("fmi2", value_types | {"String": c_char_p}, c_uint, 1),
+    }
 
     @staticmethod
     def function(action: str, vtype: str) -> str:
@@ -35,83 +137,109 @@ class Fmi2:
         return f"fmi2{action}{vtype}"
 
     @staticmethod
-    def slave(md, unzipped: str, name: str):
-        return FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
-                         modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    def _token(md) -> str:
+        return md.guid
 
-    @staticmethod
-    def instantiate(slave, log) -> object:
-        """Instantiate with logging on; `log(status, message bytes)` receives every message.
-        Returns what must be kept alive as long as the instance lives."""
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(
-            lambda _env, _instance, status, _category, message: log(status, message))
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        slave.instantiate(loggingOn=True, callbacks=callbacks)
-        return callbacks
+    def _instantiate(self, log):
+        callbacks = Fmi2Callbacks()
+        callbacks.logger = FMI2_LOGGER(
+            lambda _environment, _instance, status, _category, message: log(status, message))
+        # the C library's own functions, called by the FMU without a detour through Python
+        callbacks.allocateMemory = FMI2_ALLOCATE(cast(fmi_library.calloc, c_void_p).value)
+        callbacks.freeMemory = FMI2_FREE(cast(fmi_library.free, c_void_p).value)
+        self._kept = (callbacks,)
+        resources = (self.unzipped / "resources").as_uri()   # FMI 2.0: a file URI
+        return self.functions["fmi2Instantiate"](
+            self.instance_name.encode("utf-8"), FMI2_CO_SIMULATION, self.token.encode("utf-8"),
+            resources.encode("utf-8"), byref(callbacks), 0, 1)   # not visible, logging on
 
-    @staticmethod
-    def values_arguments(slave, batch) -> tuple:
+    def values_arguments(self, batch) -> tuple:
         """The arguments of the C function that gets or sets a batch's values."""
-        return slave.component, batch.refs, batch.count, batch.values
+        return self.component, batch.refs, batch.count, batch.values
 
-    @staticmethod
-    def set_string(slave, reference: int, text: str) -> None:
-        slave.setString([reference], [text])
+    def set_string(self, reference: int, text: str) -> int:
+        return self._set_one_string(reference, text)
 
-    @staticmethod
-    def initialization_calls(slave, start_time: float, stop_time: float | None) -> list:
-        """(name, call) of the calls that set up the experiment and enter initialization."""
+    def initialization_calls(self, start_time: float, stop_time: float | None) -> list:
+        """(name, call) of the calls that set up the experiment and enter initialization;
+        no tolerance is given, a stop time only if there is one."""
+        functions, component = self.functions, self.component
+        stop_defined = stop_time is not None
         return [("fmi2SetupExperiment",
-                 lambda: slave.setupExperiment(startTime=start_time, stopTime=stop_time)),
-                ("fmi2EnterInitializationMode", slave.enterInitializationMode)]
+                 lambda: functions["fmi2SetupExperiment"](
+                     component, 0, 0.0, start_time, int(stop_defined),
+                     stop_time if stop_defined else 0.0)),
+                ("fmi2EnterInitializationMode",
+                 lambda: functions["fmi2EnterInitializationMode"](component))]
 
-    @staticmethod
-    def do_step(slave, time: float, step: float) -> None:
-        slave.fmi2DoStep(slave.component, time, step, 1)
+    def step_arguments(self) -> list:
+        """fmi2DoStep's arguments, the two times (items 1 and 2) to be filled in; no state
+        is ever set back to before the step's start."""
+        return [self.component, 0.0, 0.0, 1]
 
 
-class Fmi3:
-    """FMI 3.0 co-simulation (no event mode, no early return) through fmpy's FMU3Slave."""
+class Fmi3(Binding):
+    """FMI 3.0 co-simulation: no event mode, no early return, no intermediate update."""
 
     version = "3.0"
-    reference_type = fmi3ValueReference
-    value_types = {"Real": fmi3Float64, "Integer": fmi3Int32, "Boolean": fmi3Boolean}
+    prefix = "fmi3"
+    reference_type = c_uint32   # fmi3ValueReference
+    value_types = {"Real": c_double, "Integer": c_int32, "Boolean": c_bool}
+    instantiation_failure = "Failed to instantiate FMU"
+    prototypes = {
+        "fmi3InstantiateCoSimulation": (INSTANCE, [
+            c_char_p, c_char_p, c_char_p, c_bool, c_bool, c_bool, c_bool, POINTER(c_uint32),
+            c_size_t, c_void_p, FMI3_LOG_MESSAGE, c_void_p]),
+        "fmi3EnterInitializationMode": (STATUS, [INSTANCE, c_bool, c_double, c_double, c_bool,
+                                                 c_double]),
+        "fmi3ExitInitializationMode": (STATUS, [INSTANCE]),
+        "fmi3DoStep": (STATUS, [INSTANCE, c_double, c_double, c_bool, POINTER(c_bool),
+                                POINTER(c_bool), POINTER(c_bool), POINTER(c_double)]),
+        "fmi3Terminate": (STATUS, [INSTANCE]),
+        "fmi3FreeInstance": (None, [INSTANCE]),
+        **_value_functions("fmi3", {FMI3_TYPE_NAMES[name]: value_type for name, value_type
+                                    in (value_types | {"String": c_char_p}).items()},
+                           c_uint32, 2),
+    }
 
     @staticmethod
     def function(action: str, vtype: str) -> str:
         return f"fmi3{action}{FMI3_TYPE_NAMES[vtype]}"
 
     @staticmethod
-    def slave(md, unzipped: str, name: str):
-        return FMU3Slave(guid=md.instantiationToken, unzipDirectory=unzipped,
-                         modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    def _token(md) -> str:
+        return md.instantiationToken
 
-    @staticmethod
-    def instantiate(slave, log) -> object:
-        slave.instantiate(loggingOn=True,
-                          logMessage=lambda _env, status, _category, message: log(status, message))
-        return slave.logMessage  # fmpy keeps the ctypes callback there
+    def _instantiate(self, log):
+        logger = FMI3_LOG_MESSAGE(
+            lambda _environment, status, _category, message: log(status, message))
+        no_intermediate_variables = (c_uint32 * 0)()
+        self._kept = (logger, no_intermediate_variables)
+        resources = str(self.unzipped / "resources") + os.sep   # FMI 3.0: a path, ending in a separator
+        return self.functions["fmi3InstantiateCoSimulation"](
+            self.instance_name.encode("utf-8"), self.token.encode("utf-8"),
+            resources.encode("utf-8"), False, True, False, False,  # visible, loggingOn,
+            no_intermediate_variables, 0, None, logger, None)     # eventMode, earlyReturn
 
-    @staticmethod
-    def values_arguments(slave, batch) -> tuple:
-        return slave.component, batch.refs, batch.count, batch.values, batch.count
+    def values_arguments(self, batch) -> tuple:
+        return self.component, batch.refs, batch.count, batch.values, batch.count
 
-    @staticmethod
-    def set_string(slave, reference: int, text: str) -> None:
-        slave.setString([reference], [text])
+    def set_string(self, reference: int, text: str) -> int:
+        return self._set_one_string(reference, text, 1)
 
-    @staticmethod
-    def initialization_calls(slave, start_time: float, stop_time: float | None) -> list:
-        return [("fmi3EnterInitializationMode",  # it takes the experiment's times
-                 lambda: slave.enterInitializationMode(startTime=start_time, stopTime=stop_time))]
+    def initialization_calls(self, start_time: float, stop_time: float | None) -> list:
+        function, component = self.functions["fmi3EnterInitializationMode"], self.component
+        stop_defined = stop_time is not None
+        return [("fmi3EnterInitializationMode",   # it takes the experiment's times
+                 lambda: function(component, False, 0.0, start_time, stop_defined,
+                                  stop_time if stop_defined else 0.0))]
 
-    @staticmethod
-    def do_step(slave, time: float, step: float) -> None:
-        event, terminate, early, last = fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64()
-        slave.fmi3DoStep(slave.component, time, step, fmi3Boolean(True), byref(event),
-                         byref(terminate), byref(early), byref(last))
+    def step_arguments(self) -> list:
+        """fmi3DoStep's arguments, the two times (items 1 and 2) to be filled in; what it
+        reports back (event, terminate, early return, last time) is not read."""
+        reported = (c_bool(), c_bool(), c_bool(), c_double())
+        self._kept += reported
+        return [self.component, 0.0, 0.0, True, *(byref(value) for value in reported)]
 
 
 def standard_of(md):

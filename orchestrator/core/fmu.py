@@ -1,16 +1,16 @@
-"""One FMU instance, driven through fmpy's low-level FMU2Slave or FMU3Slave (the differences
-between FMI 2.0 and FMI 3.0 are in core/fmi_versions.py).
+"""One FMU instance, unpacked from its archive and driven through our ctypes binding of its
+FMI functions (core/fmi_library.py loads the binary; the differences between FMI 2.0 and FMI
+3.0 are in core/fmi_versions.py).
 
 Values are got and set in one batched call per FMU, type and step, through ctypes arrays
 prepared once. Every message the FMU logs is kept (with its status), so that a failure can be
 reported with the FMU's own words.
 """
 import ctypes
+import stat
+import zipfile
 from pathlib import Path
 from typing import NamedTuple
-
-from fmpy import extract
-from fmpy.fmi1 import FMICallException
 
 from . import fmi_versions, pythonfmu_exit
 from .errors import SimulationError, SspError
@@ -19,6 +19,38 @@ from .modeldescription import model_description
 pythonfmu_exit.install()   # whoever loads FMUs through this module is guarded at exit
 
 STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")  # FMI 2.0 and 3.0
+
+
+class UnsafeMember(ValueError):
+    """An archive member that would be written outside the folder it is unpacked into."""
+
+
+def _unsafe_because(member: zipfile.ZipInfo) -> str | None:
+    """Why unpacking `member` could write outside the unpacked folder, or None. Backslashes
+    and drive letters are refused too: the FMI standard's paths use forward slashes."""
+    name = member.filename
+    if "\\" in name:
+        return "a backslash in its path (FMU paths use forward slashes)"
+    if name.startswith("/") or ":" in name:
+        return "an absolute path"
+    if ".." in name.split("/"):
+        return "a '..' in its path"
+    if stat.S_ISLNK(member.external_attr >> 16):
+        return "a symbolic link"
+    return None
+
+
+def unpack(fmu_path: Path, folder: Path) -> Path:
+    """Unpack the FMU archive into `folder` and return it. Every member is checked before
+    anything is written, so that a refused archive writes nothing (UnsafeMember)."""
+    with zipfile.ZipFile(fmu_path) as archive:
+        members = archive.infolist()
+        for member in members:
+            problem = _unsafe_because(member)
+            if problem is not None:
+                raise UnsafeMember(f"member {member.filename!r}: {problem}")
+        archive.extractall(folder, members)
+    return folder
 
 
 class Batch:
@@ -39,7 +71,7 @@ class Batch:
 def batches_of(variables: dict, names: list[str], standard=fmi_versions.Fmi2
                ) -> list[tuple[Batch, list[str]]]:
     """Group variable names by type into batches (Real, Integer, Boolean); `variables` maps
-    names to fmpy ModelVariables, `standard` is the FMU's FMI version (core/fmi_versions)."""
+    names to the description's variables, `standard` is the FMU's FMI version (core/fmi_versions)."""
     grouped: dict[str, list[str]] = {}
     for name in names:
         grouped.setdefault(variables[name].type, []).append(name)
@@ -59,15 +91,14 @@ class FmuInstance:
         except SspError as error:
             raise SimulationError(error.message, file=self.label, element=name) from None
         try:
-            self._unzipped = extract(str(fmu_path), unzipdir=str(unzip_root / name))
-        except Exception as error:  # a full disk, an unreadable member...
+            self._unzipped = unpack(self.fmu_path, Path(unzip_root) / name)
+        except Exception as error:  # a full disk, an unreadable or unsafe member...
             raise SimulationError(f"cannot read or unpack the FMU: {error}", file=self.label,
                                   element=name) from None
         self.standard = fmi_versions.standard_of(self.description)
         self.variables = {v.name: v for v in self.description.modelVariables}
         self.messages: list[tuple[str, str]] = []  # (status name, text)
-        self._callbacks = None
-        self.slave = None
+        self.binding = None    # the FMU's functions and instance (core/fmi_versions.py)
         self.worst_status = 0  # the worst status an FMI call returned (FMI 2.0 status codes)
         self.watchdog = None   # a core.watchdog.CallWatchdog, when the master has one
 
@@ -78,16 +109,15 @@ class FmuInstance:
             raise SimulationError("the FMU has no co-simulation interface",
                                   file=self.label, element=self.name)
         try:
-            self.slave = self.standard.slave(self.description, self._unzipped, self.name)
-        except Exception as error:  # fmpy: no binary for this platform, or it does not load
+            binding = self.standard(self.description, self._unzipped, self.name)
+        except Exception as error:  # no binary for this platform, or it does not load
             raise self.failure(f"cannot load the FMU's binary: {error}") from None
         try:
-            # the callbacks are kept alive as long as the FMU may call them
-            self._callbacks = self.standard.instantiate(self.slave, self._log)
-        except Exception as error:  # fmpy raises a plain Exception when instantiation fails
-            slave, self.slave = self.slave, None
-            slave.freeLibrary()
+            binding.instantiate(self._log)
+        except Exception as error:  # no instance (NULL), or a crash reported by ctypes
+            binding.unload()
             raise self.failure(f"{self.fmi}Instantiate failed: {error}") from None
+        self.binding = binding
 
     @property
     def fmi(self) -> str:
@@ -110,19 +140,20 @@ class FmuInstance:
         self._marker = NO_WATCHDOG if watchdog is None else watchdog
         self._calls = {}   # fetch, send and do_step's calls, made for this watchdog
 
-    def call(self, what: str, function, time: float | None = None):
-        """Call the FMU; on Discard, Error or Fatal raise SimulationError with its messages."""
+    def call(self, what: str, function, time: float | None = None) -> int:
+        """`function()`, an FMI call that returns its status; on Discard, Error or Fatal
+        raise SimulationError with the FMU's messages."""
         marker = self._marker
         marker.begin(marker.call_id(what, self.name), time)
         try:
-            return function()
-        except FMICallException as error:
-            status = error.status
+            status = function()
         except OSError as error:  # a crash reported by ctypes (access violation)
             raise self.failure(f"{what} failed: {error}", time) from None
         finally:
             marker.end()
-        self._refused(what, status, time)   # fmpy raised: Discard, Error or Fatal
+        if status > 1:   # above Warning (FMI 2.0 and 3.0)
+            self._refused(what, status, time)
+        return status
 
     def failure(self, text: str, time: float | None = None) -> SimulationError:
         """A SimulationError naming this component, the time and the FMU's own messages."""
@@ -136,13 +167,13 @@ class FmuInstance:
         raises. After Error only fmi2FreeInstance may be called; after Fatal nothing may be
         (FMI 2.0, 2.1.3), so a fatal instance is left as it is: with pythonfmu, freeing an
         instance after its Fatal corrupts the interpreter's memory."""
-        if self.slave is None:
+        if self.binding is None:
             return
-        slave, self.slave = self.slave, None
+        binding, self.binding = self.binding, None
         if self.worst_status >= 4:  # fmi2Fatal
             return
-        steps = (slave.freeInstance,) if self.worst_status == 3 else \
-            (slave.terminate, slave.freeInstance)
+        steps = (binding.free_instance,) if self.worst_status == 3 else \
+            (binding.terminate, binding.free_instance)
         for step in steps:
             try:
                 step()
@@ -154,35 +185,21 @@ class FmuInstance:
         return batches_of(self.variables, names, self.standard)
 
     def _plan(self, action: str, batch: Batch) -> "CallPlan":
-        """The call that gets or sets `batch`, its arguments made once. fmpy's own wrappers
-        add a call-logging hook and two lookups to each call, so the ctypes function is
-        called straight, its status checked as fmpy checks it; an fmpy without its function
-        table (`_functions`) is called through its wrapper."""
+        """The call that gets or sets `batch`, its arguments made once (the ctypes function
+        called straight, its status checked by the caller)."""
         name = self.standard.function(action, batch.type)
-        return CallPlan(name, self._function(name),
-                        self.standard.values_arguments(self.slave, batch),
+        return CallPlan(name, self._function(name), self.binding.values_arguments(batch),
                         self._marker.call_id(name, self.name))
 
-    def _ctypes_function(self, name: str):
-        """fmpy's ctypes function `name` of this FMU, or None (an fmpy without `_functions`)."""
-        return getattr(self.slave, "_functions", {}).get(name)
-
     def _function(self, name: str):
-        function = self._ctypes_function(name)
-        if function is not None:
-            return function
-        wrapped = getattr(self.slave, name)
-
-        def through_fmpy(*arguments):   # fmpy raises FMICallException above Warning
-            wrapped(*arguments)
-            return 0
-        return through_fmpy
+        """The FMU's ctypes function `name` (fmi2GetReal, ...)."""
+        return self.binding.functions[name]
 
     def native_function(self, name: str) -> int | None:
         """The address of the FMU's C function `name` (fmi2GetReal, ...), for the step loop
-        in C (core/native_loop.py); None when fmpy does not hold it as a ctypes function."""
-        function = self._ctypes_function(name)
-        if not isinstance(function, ctypes._CFuncPtr):
+        in C (core/native_loop.py); None when the binding does not declare it."""
+        function = self.binding.functions.get(name)
+        if function is None:
             return None
         return ctypes.cast(function, ctypes.c_void_p).value
 
@@ -200,13 +217,11 @@ class FmuInstance:
             begin(call_id, time)
             try:
                 status = function(*arguments)
-            except FMICallException as error:
-                status = error.status
             except OSError as error:  # a crash reported by ctypes (access violation)
                 raise self.failure(f"{plan.name} failed: {error}", time) from None
             finally:
                 end()
-            if status > 1:   # above Warning (FMI 2.0 and 3.0), as fmpy raises
+            if status > 1:   # above Warning (FMI 2.0 and 3.0)
                 self._refused(plan.name, status, time)
         return call
 
@@ -225,11 +240,9 @@ class FmuInstance:
 
     def stepper(self):
         """`step(time, step_size)`: fmi2DoStep (or fmi3DoStep), as do_step."""
-        if self.standard is not fmi_versions.Fmi2:
-            return self._step_through_fmpy
-        plan = CallPlan("fmi2DoStep", self._function("fmi2DoStep"),
-                        [self.slave.component, 0.0, 0.0, 1],
-                        self._marker.call_id("fmi2DoStep", self.name))
+        name = f"{self.fmi}DoStep"
+        plan = CallPlan(name, self._function(name), self.binding.step_arguments(),
+                        self._marker.call_id(name, self.name))
         call, arguments = self._caller(plan), plan.arguments
 
         def step(time: float, step_size: float) -> None:
@@ -264,8 +277,8 @@ class FmuInstance:
         """Set one parameter or input before initialization (any type, strings included)."""
         variable = self.variables[name]
         if variable.type == "String":
-            self.call(f"{self.fmi}SetString {name}", lambda: self.standard.set_string(
-                self.slave, variable.valueReference, str(value)))
+            self.call(f"{self.fmi}SetString {name}", lambda: self.binding.set_string(
+                variable.valueReference, str(value)))
             return
         batch = Batch(variable.type, [variable.valueReference], self.standard)
         self.set(batch, [value], None)
@@ -273,25 +286,17 @@ class FmuInstance:
     def enter_initialization(self, start_time: float, stop_time: float | None) -> None:
         """FMI 2.0: fmi2SetupExperiment and fmi2EnterInitializationMode; FMI 3.0:
         fmi3EnterInitializationMode, which takes the start and stop times."""
-        for what, function in self.standard.initialization_calls(self.slave, start_time,
-                                                                 stop_time):
+        for what, function in self.binding.initialization_calls(start_time, stop_time):
             self.call(what, function)
 
     def exit_initialization(self, time: float) -> None:
-        self.call(f"{self.fmi}ExitInitializationMode", self.slave.exitInitializationMode, time)
-
-    def _step_through_fmpy(self, time: float, step: float) -> None:
-        self.call(f"{self.fmi}DoStep", lambda: self.standard.do_step(self.slave, time, step),
-                  time)
+        self.call(f"{self.fmi}ExitInitializationMode", self.binding.exit_initialization, time)
 
     def do_step(self, time: float, step: float) -> None:
-        if self.standard is fmi_versions.Fmi2:
-            call = self._calls.get("DoStep")
-            if call is None:
-                call = self._calls["DoStep"] = self.stepper()
-            call(time, step)
-            return
-        self._step_through_fmpy(time, step)
+        call = self._calls.get("DoStep")
+        if call is None:
+            call = self._calls["DoStep"] = self.stepper()
+        call(time, step)
 
 
 class CallPlan(NamedTuple):

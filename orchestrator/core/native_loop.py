@@ -196,7 +196,7 @@ class NativeLoop:
         component = self.components.index(call.component)
         common = {"at_next": call.at_next, "component": component,
                   "fmi3": instance.standard.version.startswith("3"),
-                  "instance": instance.slave.component}
+                  "instance": instance.binding.component}
         if call.action == "step":
             name = f"{instance.fmi}DoStep"
             self._steps.append((wiring, None, name))

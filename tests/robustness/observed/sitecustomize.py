@@ -6,12 +6,13 @@ Python process the orchestrator starts from it (the supervised run's child, isol
 hosts). Each records
 - every path it opens for writing, creates, renames, removes or changes (an audit hook, PEP
   578, installed before anything else is imported), as absolute paths;
-- every fmi2Instantiate, fmi2Terminate and fmi2FreeInstance made through fmpy's FMU2Slave, as
-  [instance name, call] pairs in call order;
+- every instantiation, termination and freeing of an FMU instance made through the master's
+  binding (core/fmi_versions.py), as [instance name, call] pairs in call order (the calls
+  named instantiate, terminate and freeInstance);
 and, with ROBUST_DRIVER_INJECT = "COMPONENT:STATUS:TIME", fails that component's fmi2DoStep
 with STATUS (2 Discard, 3 Error, 4 Fatal) from the first step that starts at or after TIME [s]
-(in the master's Python loop, the way fmpy reports a failing FMI call; in its C loop, as the
-function's status) (pythonfmu FMUs turn every Python exception into Fatal
+(in the master's Python loop, as the status of its call; in its C loop, as the function's
+status) (pythonfmu FMUs turn every Python exception into Fatal
 and cannot return Error, so Error is exercised this way). Each process writes its record to
 `<record file>.<pid>` when it exits (whole: written aside, then renamed); robust_support.finish
 merges them.
@@ -66,11 +67,11 @@ def _audit(event: str, args) -> None:
             writes.append(_absolute(path))
 
 
-def _recorded(method_name: str, FMU2Slave):
-    original = getattr(FMU2Slave, method_name)
+def _recorded(method_name: str, binding, recorded_as: str):
+    original = getattr(binding, method_name)
 
     def recording(self, *args, **kwargs):
-        calls.append([self.instanceName, method_name])
+        calls.append([self.instance_name, recorded_as])
         return original(self, *args, **kwargs)
 
     return recording
@@ -78,7 +79,6 @@ def _recorded(method_name: str, FMU2Slave):
 
 def _injecting(FmuInstance, component: str, status: int, from_time: float):
     """FmuInstance.stepper, whose steps of `component` from `from_time` on return `status`."""
-    from fmpy.fmi1 import FMICallException
     original = FmuInstance.stepper
 
     def stepper(self):
@@ -88,9 +88,7 @@ def _injecting(FmuInstance, component: str, status: int, from_time: float):
 
         def injected(time: float, step_size: float) -> None:
             if time >= from_time - 1e-12:
-                def failing():
-                    raise FMICallException(function="fmi2DoStep", status=status)
-                self.call("fmi2DoStep", failing, time)
+                self.call("fmi2DoStep", lambda: status, time)
                 return
             step(time, step_size)
         return injected
@@ -143,10 +141,11 @@ def _write_record(path: str) -> None:
 def observe(log_path: str, inject: str) -> None:
     """Install the hooks in this process (see the module docstring)."""
     sys.addaudithook(_audit)
-    from fmpy.fmi2 import FMU2Slave
-    from orchestrator.core import fmu
-    for name in ("instantiate", "terminate", "freeInstance"):
-        setattr(FMU2Slave, name, _recorded(name, FMU2Slave))
+    from orchestrator.core import fmi_versions, fmu
+    binding = fmi_versions.Binding   # what Fmi2 and Fmi3 share
+    for method_name, recorded_as in (("instantiate", "instantiate"), ("terminate", "terminate"),
+                                     ("free_instance", "freeInstance")):
+        setattr(binding, method_name, _recorded(method_name, binding, recorded_as))
     if inject and inject != "-":
         component, status, from_time = inject.split(":")
         fmu.FmuInstance.stepper = _injecting(fmu.FmuInstance, component, int(status),
