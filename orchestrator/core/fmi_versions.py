@@ -215,7 +215,8 @@ class Fmi3(Binding):
             lambda _environment, status, _category, message: log(status, message))
         no_intermediate_variables = (c_uint32 * 0)()
         self._kept = (logger, no_intermediate_variables)
-        resources = str(self.unzipped / "resources") + os.sep   # FMI 3.0: a path, ending in a separator
+        # FMI 3.0 gives the resources as a folder path ending in its separator, not a URI
+        resources = str(self.unzipped / "resources") + os.sep
         return self.functions["fmi3InstantiateCoSimulation"](
             self.instance_name.encode("utf-8"), self.token.encode("utf-8"),
             resources.encode("utf-8"), False, True, False, False,  # visible, loggingOn,

@@ -71,7 +71,8 @@ class Batch:
 def batches_of(variables: dict, names: list[str], standard=fmi_versions.Fmi2
                ) -> list[tuple[Batch, list[str]]]:
     """Group variable names by type into batches (Real, Integer, Boolean); `variables` maps
-    names to the description's variables, `standard` is the FMU's FMI version (core/fmi_versions)."""
+    names to the description's variables, `standard` is the FMU's FMI version
+    (core/fmi_versions)."""
     grouped: dict[str, list[str]] = {}
     for name in names:
         grouped.setdefault(variables[name].type, []).append(name)
