@@ -21,17 +21,12 @@ placed (ties in SSD order). For a plant -> controller -> actuator loop, say, the
 plant, controller, actuator, with the delay on actuator -> plant (the plant steps with the
 actuator's outputs at t_k).
 """
-from __future__ import annotations
-
 import math
+from contextlib import nullcontext
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 from typing import NamedTuple
-
-from . import lazy
-
-np = lazy.module("numpy")   # imported at first use (core/lazy.py)
 
 from . import timeline
 from .errors import InitializationRefused, ParameterError, RunInterrupted, SimulationError
@@ -184,11 +179,11 @@ class _Wiring:
         """Set the inputs from the sources' current outputs. With `track_changes` (the
         initialization passes), True if any value changed; stepping needs no comparison."""
         changed = False
-        gather = self.table.gather
+        table = self.table
         for inputs, set_inputs in self._sets:
-            before = inputs.target.copy() if track_changes else None
-            gather(inputs)
-            if track_changes and not np.array_equal(before, inputs.target):
+            before = table.held(inputs) if track_changes else None
+            table.gather(inputs)
+            if track_changes and before != table.held(inputs):
                 changed = True
             set_inputs(time)
         return changed
@@ -256,14 +251,16 @@ def python_step(calls: list[Call], wirings: dict[str, _Wiring]):
 
 def run(system: System, values: list[ParameterValue], settings: Settings, writer,
         progress=None, stop_request: StopRequest | None = None, watchdog=None,
-        isolated=()) -> int:
+        isolated=(), unzip_root: Path | None = None) -> int:
     """Simulate; write a row to `writer` at each communication point it asks for
     (`writer.due(k)`, a results.Recorder; a writer without `due` gets every point): the run's
-    table of values (core/value_table.py), a float64 array valid during the call only, after
-    `writer.start(columns, units, kinds)`. Returns
-    the steps done; `progress(steps_done, total_steps, time_s)` is called after each step
-    (the C loop of core/native_loop: after each chunk of steps, some milliseconds apart).
+    table of values (core/value_table.py), a memoryview of float64 valid during the call only,
+    after `writer.start(columns, units, kinds)`. Returns the steps done;
+    `progress(steps_done, total_steps, time_s)` is called after each step (the C loop of
+    core/native_loop: after each chunk of steps, some milliseconds apart).
     The components named in `isolated` run in processes of their own (core/isolation.py).
+    The FMUs are unpacked into `unzip_root`, the caller's to remove, or else into a folder
+    of this run's.
 
     Every FMU is terminated and freed and the temporary folder removed, whatever happens;
     a `stop_request` that has been set ends the run after the current step or chunk
@@ -274,7 +271,8 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
     instances: dict[str, FmuInstance] = {}
     steps_done = 0
     stepping = None   # the loop that steps: _PythonLoop or native_loop.NativeLoop
-    with scratch_folder("fmus") as unzip_root:
+    with nullcontext(unzip_root) if unzip_root is not None else \
+            scratch_folder("fmus") as unzip_root:
         try:
             for name in order:
                 component = system.components[name]

@@ -21,10 +21,10 @@ A supervised run's child process is handed the descriptions its parent read and 
 import hashlib
 import lzma
 import os
-from copy import copy
 import posixpath
 import zipfile
 import zlib
+from copy import copy
 from functools import lru_cache
 from pathlib import Path
 

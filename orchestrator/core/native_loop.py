@@ -175,13 +175,13 @@ class NativeLoop:
             operations += self._operations(call, keep)
         self._keep = keep
         self._operations_array = (Operation * len(operations))(*operations)
-        self.spent_s = np.zeros(len(self.components))
+        self.spent_s = (ctypes.c_double * len(self.components))()
         self._watchdog = watchdog
         self.done = 0   # steps done
         self.rows = rows
         self.loop = Loop(
             operations=ctypes.addressof(self._operations_array),
-            operation_count=len(operations), table=table.values.ctypes.data,
+            operation_count=len(operations), table=ctypes.addressof(table.storage),
             width=len(table.values), start_time=float(settings.start_time),
             step_size=float(settings.step_size), stop_time=float(settings.stop_time),
             total_steps=settings.step_count(), stride=row_stride, **rows.fields())
@@ -192,7 +192,7 @@ class NativeLoop:
 
     def time_fmu_calls(self) -> None:
         """Have the loop add up the wall time inside each component's FMI calls (spent_s)."""
-        self.loop.spent_s = self.spent_s.ctypes.data
+        self.loop.spent_s = ctypes.addressof(self.spent_s)
 
     def _operations(self, call: Call, keep: list) -> list[Operation]:
         wiring = self._wirings[call.component]
@@ -212,18 +212,18 @@ class NativeLoop:
         for values in bound:
             batch = values.batch
             name = instance.standard.function(call.action.capitalize(), batch.type)
-            columns = np.ascontiguousarray(values.columns, dtype=np.int64)
-            sources = np.ascontiguousarray(values.sources if call.action == "set"
-                                           else values.columns, dtype=np.int64)
+            columns = _indices(values.columns)
+            sources = _indices(values.sources if call.action == "set" else values.columns)
             keep += [columns, sources]
             self._steps.append((wiring, values, name))
             made.append(Operation(
                 kind=OP_SET if call.action == "set" else OP_GET,
-                value_type=VALUE_TYPES[batch.value_type], is_view=values.copy is None,
+                value_type=VALUE_TYPES[batch.value_type], is_view=values.viewed,
                 call_id=_call_id(instance, name), count=batch.count,
                 function=_address(instance, name),
                 refs=ctypes.addressof(batch.refs), buffer=ctypes.addressof(batch.values),
-                columns=columns.ctypes.data, sources=sources.ctypes.data, **common))
+                columns=ctypes.addressof(columns), sources=ctypes.addressof(sources),
+                **common))
         return made
 
     def run(self, settings, writer, progress, stop_request) -> None:
@@ -261,11 +261,11 @@ class SharedRing:
     child's sink run_host.RowPipe): a row there survives a crash of the run's process; the C
     loop waits for the supervisor when the ring is full."""
 
-    def __init__(self, pipe, columns: np.ndarray):
+    def __init__(self, pipe, columns):
         self.pipe, self.columns = pipe, columns
         counts, rows, capacity, width = pipe.ring.native_view()
         self._fields = {"ring_counts": counts, "ring_rows": rows, "ring_capacity": capacity,
-                        "row_width": width, "row_columns": columns.ctypes.data,
+                        "row_width": width, "row_columns": ctypes.addressof(columns),
                         "wait_for_room": 1}
 
     def fields(self) -> dict:
@@ -281,7 +281,7 @@ class OwnRing:
     """Rows into a ring of this process's, handed to the writer whenever the C loop returns
     (which it does when the ring is full)."""
 
-    def __init__(self, writer, columns: np.ndarray):
+    def __init__(self, writer, columns):
         self.writer, self.columns = writer, columns
         self.counts = np.zeros(2, dtype=np.uint64)   # rows written, rows read
         self.rows = np.zeros((ROW_BLOCK, 1 + len(columns)))
@@ -289,7 +289,7 @@ class OwnRing:
     def fields(self) -> dict:
         return {"ring_counts": self.counts.ctypes.data, "ring_rows": self.rows.ctypes.data,
                 "ring_capacity": ROW_BLOCK, "row_width": self.rows.shape[1],
-                "row_columns": self.columns.ctypes.data, "wait_for_room": 0}
+                "row_columns": ctypes.addressof(self.columns), "wait_for_room": 0}
 
     def taken(self) -> None:
         written, read = int(self.counts[0]), int(self.counts[1])
@@ -308,12 +308,16 @@ def row_target(writer, width: int):
     """Where the C loop puts the rows for `writer`: the supervisor's ring when the writer is a
     results.Recorder whose sink is a RowPipe, else a ring of this process's."""
     selected = getattr(writer, "selected", None)
-    columns = np.ascontiguousarray(np.arange(width) if selected is None else selected,
-                                   dtype=np.int64)
+    columns = _indices(range(width) if selected is None else selected)
     pipe = getattr(writer, "sink", None)
     if hasattr(pipe, "published") and hasattr(getattr(pipe, "ring", None), "native_view"):
         return SharedRing(pipe, columns)
     return OwnRing(writer, columns)
+
+
+def _indices(columns) -> ctypes.Array:
+    """Columns of the table as the C loop reads them: 64-bit integers."""
+    return (ctypes.c_int64 * len(columns))(*columns)
 
 
 def _address(instance, name: str) -> int:

@@ -339,7 +339,7 @@ class Recorder:
         self.recording = recording
         self._stride = recording.stride(step_size)
         self._total = total_steps
-        self._indices: list[int] | None = None
+        self._indices: tuple[int, ...] | None = None
         self.columns: list[str] = []
         self.units: list[str | None] = []
 
@@ -348,7 +348,7 @@ class Recorder:
         units = [None] * len(columns) if units is None else units
         kinds = [float] * len(columns) if kinds is None else kinds
         indices = self.recording.selected(columns)
-        self._indices = None if len(indices) == len(columns) else np.array(indices, dtype=int)
+        self._indices = None if len(indices) == len(columns) else tuple(indices)
         self.columns = ["time", *(columns[i] for i in indices)]
         self.units = ["s", *(units[i] for i in indices)]
         self.sink.start(self.columns[1:], self.units[1:], [kinds[i] for i in indices])
@@ -364,13 +364,13 @@ class Recorder:
         return self._stride
 
     def row(self, time: float, values) -> None:
-        """A row of every column (a list, or the master's float64 array)."""
+        """A row of every column (a list, or the master's table of values)."""
         if self._indices is not None:
-            values = np.asarray(values)[self._indices]
+            values = [values[i] for i in self._indices]
         self.sink.row(time, values)
 
     @property
-    def selected(self) -> np.ndarray | None:
+    def selected(self) -> tuple[int, ...] | None:
         """The master's columns a row records, in order (None: every one)."""
         return self._indices
 

@@ -1,11 +1,13 @@
 """The rows of a supervised run (core/supervisor.py), on their way from the run's child process
 (core/run_host.py, or its step loop in C, core/native_loop.py) to the supervisor, which writes
-them: a ring of float64 rows in a file mapped into both processes."""
+them: a ring of float64 rows in a file mapped into both processes. The writer's side uses no
+numpy (the child starts sooner without it); the reader's takes rows through it."""
 from __future__ import annotations
 
 import ctypes
 import mmap
 import time
+from array import array
 from pathlib import Path
 
 from . import lazy
@@ -36,23 +38,28 @@ class RowRing:
         # view; struct's little-endian packing writes byte by byte, and the other process
         # could read half a count).
         self._counts = memoryview(self._map)[:self._COUNTS_BYTES].cast("Q")
-        self._rows = None    # the ring's rows, an array over the map
+        self._flat = None    # the ring's rows, its doubles one after the other (the writer's)
+        self._rows = None    # the same as a numpy array of rows (the reader's, made at need)
         self._capacity = 0
+        self._width = 0
         self._written = 0    # the writer's own count
         self._room_seen = 0  # the writer's last look at the reader's count
         self._header = None  # the counts as a ctypes array, for the C loop
 
     def set_width(self, width: int) -> None:
         self._capacity = (RING_BYTES - self._COUNTS_BYTES) // (8 * width)
-        self._rows = np.ndarray((self._capacity, width), dtype=np.float64, buffer=self._map,
-                                offset=self._COUNTS_BYTES)
+        self._width = width
+        end = self._COUNTS_BYTES + 8 * self._capacity * width
+        self._flat = memoryview(self._map)[self._COUNTS_BYTES:end].cast("d")
 
     def put(self, time_s: float, values) -> None:
-        """Write one row: the time, then `values` (the writer's side)."""
+        """Write one row: the time, then `values` (a list of numbers, or a memoryview of
+        doubles such as the master's table) (the writer's side)."""
         self._wait_for_room()
-        row = self._rows[self._written % self._capacity]
-        row[0] = time_s
-        row[1:] = values
+        first = (self._written % self._capacity) * self._width
+        self._flat[first] = time_s
+        self._flat[first + 1:first + self._width] = \
+            values if isinstance(values, memoryview) else array("d", values)
         self._written += 1
         self._counts[0] = self._written   # published once the row is whole
 
@@ -69,19 +76,22 @@ class RowRing:
         if self._header is None:
             self._header = (ctypes.c_uint64 * 2).from_buffer(self._map)
         counts = ctypes.addressof(self._header)
-        return counts, counts + self._COUNTS_BYTES, self._capacity, self._rows.shape[1]
+        return counts, counts + self._COUNTS_BYTES, self._capacity, self._width
 
     def resume(self) -> tuple[int, float | None]:
         """Go on from the rows the C loop wrote: how many it wrote, and the last one's time."""
         written = self._counts[0]
         added, self._written = written - self._written, written
-        last = float(self._rows[(written - 1) % self._capacity][0]) if added else None
+        last = self._flat[((written - 1) % self._capacity) * self._width] if added else None
         return added, last
 
     def take(self, max_rows: int | None = None) -> list[list[float]]:
         """The rows written since the last take, at most `max_rows` (the reader's side)."""
-        if self._rows is None:
+        if self._flat is None:
             return []
+        if self._rows is None:
+            self._rows = np.ndarray((self._capacity, self._width), dtype=np.float64,
+                                    buffer=self._map, offset=self._COUNTS_BYTES)
         written, read = self._counts[0], self._counts[1]
         if max_rows is not None:
             written = min(written, read + max_rows)
@@ -91,10 +101,12 @@ class RowRing:
 
     def pending(self) -> int:
         """Rows written and not yet taken."""
-        return 0 if self._rows is None else self._counts[0] - self._counts[1]
+        return 0 if self._flat is None else self._counts[0] - self._counts[1]
 
     def close(self) -> None:
         self._rows = None   # the map cannot close while an array uses it
         self._header = None
+        if self._flat is not None:
+            self._flat.release()
         self._counts.release()
         self._map.close()

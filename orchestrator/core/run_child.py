@@ -4,7 +4,8 @@ or before (start_early, start_spare), ended whatever happened.
 
 This module imports little (no numpy, no fmpy), so that `orchestrator simulate` can start its
 run's child before anything else (orchestrator/launch.py): the child's start-up, a fresh
-Python importing numpy and fmpy, then overlaps the command's own.
+Python importing the core (about 0.1 s; it needs neither numpy nor fmpy), then overlaps the
+command's own.
 """
 import atexit
 import os
@@ -73,7 +74,7 @@ _spare: list[RunChild] = []   # a child started before the command's imports (st
 
 def start_early() -> RunChild:
     """A run's child started before its run, so that its start-up (a fresh Python importing
-    numpy and fmpy, some 0.2 s) overlaps what this process does first (reading and checking
+    the core, some 0.1 s) overlaps what this process does first (reading and checking
     the archive): give it to run_supervised, and `discard()` it if no run takes it. The
     command's spare (start_spare), if there is one, is this child."""
     return _spare.pop() if _spare else RunChild()

@@ -9,12 +9,14 @@ a job comes (a child started early that no run took). Ctrl-C, SIGTERM and SIGHUP
 master to stop between steps; when the supervisor is gone the lifeline reads end-of-file and
 this process ends at once.
 """
+import importlib
+import shutil
 import signal
 import sys
 import time
 from pathlib import Path
 
-from . import lazy, master, results, timeline
+from . import master, results, scratch, timeline
 from .children import (ORPHANED_EXIT, STOP_SIGNALS, MessagePipe, exit_child, portable,
                        watch_lifeline)
 from .errors import OrchestratorError, SimulationError
@@ -76,8 +78,8 @@ class RowPipe:
         return None
 
 
-def run_job(job, record: CallRecord, ring: RowRing, replies: MessagePipe,
-            stop_request) -> tuple | None:
+def run_job(job, record: CallRecord, ring: RowRing, replies: MessagePipe, stop_request,
+            unzip_root: Path) -> tuple | None:
     """Run the master, recording as the job says; the error's fields, or None."""
     system, values, settings, recording, isolated, descriptions = job
     take_described(descriptions)   # read and checked by the supervisor: not read again
@@ -85,7 +87,8 @@ def run_job(job, record: CallRecord, ring: RowRing, replies: MessagePipe,
         writer = results.Recorder(RowPipe(replies, ring), recording, settings.step_size,
                                   settings.step_count())
         master.run(system, values, settings, writer, progress=_Progress(replies),
-                   stop_request=stop_request, watchdog=record, isolated=set(isolated))
+                   stop_request=stop_request, watchdog=record, isolated=set(isolated),
+                   unzip_root=unzip_root)
         return None
     except OrchestratorError as error:
         failure = error
@@ -97,13 +100,12 @@ def run_job(job, record: CallRecord, ring: RowRing, replies: MessagePipe,
 
 
 def warm_up_while_waiting(requests: MessagePipe) -> None:
-    """Import numpy, which the run's modules name lazily (core/lazy.py) and the run needs,
-    then PYTHONFMU_STANDARD_MODULES one by one, while no job has come (a job that is there
-    is never kept waiting for more than one of them)."""
-    for module in ("numpy", *PYTHONFMU_STANDARD_MODULES):
+    """Import PYTHONFMU_STANDARD_MODULES one by one while no job has come (a job that is
+    there is never kept waiting for more than one of them)."""
+    for module in PYTHONFMU_STANDARD_MODULES:
         if requests.poll(0):
             return
-        lazy.load(module)
+        importlib.import_module(module)
 
 
 def main(argv: list[str]) -> int:
@@ -123,11 +125,14 @@ def main(argv: list[str]) -> int:
     except EOFError:   # no run took this process
         return ORPHANED_EXIT
     record = CallRecord(Path(argv[4]))
-    outcome = run_job(job, record, RowRing(Path(argv[5])), replies, stop_request)
+    unzip_root = scratch.make_folder("fmus")
+    outcome = run_job(job, record, RowRing(Path(argv[5])), replies, stop_request, unzip_root)
     try:
         replies.send(("done", outcome))
     except OSError:   # the supervisor is gone (ended, killed): no one left to tell
         return ORPHANED_EXIT
+    finally:   # removed once the reply is sent: while the supervisor writes the last rows
+        shutil.rmtree(unzip_root, ignore_errors=True)   # (what is left: RunChild.end)
     return 0
 
 

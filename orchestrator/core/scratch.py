@@ -12,7 +12,16 @@ PREFIX = "orchestrator_"
 
 def scratch_folder(kind: str) -> tempfile.TemporaryDirectory:
     """A temporary folder for this process, removed when the `with` block ends."""
-    return tempfile.TemporaryDirectory(prefix=f"{PREFIX}{kind}_{os.getpid()}_")
+    return tempfile.TemporaryDirectory(prefix=_prefix(kind))
+
+
+def make_folder(kind: str) -> Path:
+    """A temporary folder for this process, which the caller removes (else `remove_of`)."""
+    return Path(tempfile.mkdtemp(prefix=_prefix(kind)))
+
+
+def _prefix(kind: str) -> str:
+    return f"{PREFIX}{kind}_{os.getpid()}_"
 
 
 def _alive(pid: int) -> bool:

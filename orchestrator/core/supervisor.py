@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 from typing import NamedTuple
 
-from . import timeline
+from . import lazy, timeline
 from .children import how_it_ended
 from .errors import (InitializationRefused, OrchestratorError, OutputError, ParameterError,
                      RunInterrupted, SimulationError, SspError)
@@ -29,7 +29,8 @@ from .row_ring import RowRing
 from .run_child import RunChild
 from .watchdog import POLL_S, expiry
 
-DRAIN_S = 0.02         # how often the supervisor takes the rows written
+DRAIN_S = 0.005        # how often the supervisor takes the rows written (the fewer
+                       # left when the child is done, the sooner the file is whole)
 TAKE_ROWS = 512        # and how many at a time
 # The error classes a child's failure can be rebuilt as (by name; anything else: a run error).
 ERROR_CLASSES = {cls.__name__: cls for cls in (
@@ -63,6 +64,9 @@ def run_supervised(system, values, settings, sink, *, recording, isolated=(), pr
             sent = True
         except OSError:   # it died before its job (it started early): told as a crash
             sent = False
+        # numpy, which taking and writing the rows needs, is imported now, while the child
+        # loads its FMUs: imported once the first rows came, the ring would fill meanwhile
+        lazy.load("numpy")
         if meanwhile is not None:
             meanwhile()
         if sent:

@@ -1,4 +1,4 @@
-"""The master's table of values: every result column of a system in one float64 array.
+"""The master's table of values: every result column of a system in one array of doubles.
 
 The columns are every output (component by component in the master's order, each in its
 modelDescription order), then every connected input. An FMU's Real values of one call (a
@@ -6,18 +6,16 @@ Batch) are a contiguous run of columns, and the batch's ctypes buffer *is* that 
 array: fmi2GetReal writes the outputs straight into the table, fmi2SetReal reads the inputs
 from it, and setting the inputs is one gather from the source columns into the input
 columns. Integer and Boolean values (and a Real batch whose columns are not contiguous) have
-buffers of their own and are copied to or from the table; as float64 they are exact (FMI's
+buffers of their own and are copied to or from the table; as doubles they are exact (FMI's
 integers are 32-bit; `kinds` says how to write them). So a step allocates nothing, and a row
-of results is the array itself.
-"""
-from __future__ import annotations
+of results is the array itself (`values`, a memoryview of its doubles).
 
+It uses no numpy: the run's child process (core/run_host.py) steps in C (core/native_loop.py)
+and starts sooner without it (numpy's import is some 70 ms).
+"""
+import ctypes
 import math
 from typing import NamedTuple
-
-from . import lazy
-
-np = lazy.module("numpy")   # imported at first use (core/lazy.py)
 
 from .fmu import Batch
 
@@ -26,8 +24,8 @@ class Outputs(NamedTuple):
     """One batch of a component's outputs and where it goes in the table."""
     batch: Batch
     names: list[str]
-    columns: np.ndarray      # the table's column of each value
-    copy: np.ndarray | None  # the batch's own buffer as an array, when it is not a view
+    columns: tuple[int, ...]  # the table's column of each value
+    viewed: bool              # the batch's buffer is the table's run of columns
     reals: memoryview | None  # its values as doubles, to check for NaN (Real only)
 
 
@@ -35,14 +33,10 @@ class Inputs(NamedTuple):
     """One batch of a component's connected inputs and where its values come from."""
     batch: Batch
     names: list[str]
-    sources: np.ndarray      # the table's column of each value's source output
-    columns: np.ndarray      # the table's column of each input (a contiguous run)
-    target: np.ndarray       # those columns of the table
-    copy: np.ndarray | None  # the batch's own buffer as an array, when it is not a view
-
-
-def _as_array(batch: Batch) -> np.ndarray:
-    return np.ctypeslib.as_array(batch.values)
+    sources: tuple[int, ...]  # the table's column of each value's source output
+    columns: tuple[int, ...]  # the table's column of each input (a contiguous run)
+    viewed: bool              # the batch's buffer is the table's run of columns
+    convert: type             # Python's type of the batch's values (float, int, bool)
 
 
 def _contiguous(columns: list[int]) -> bool:
@@ -56,7 +50,8 @@ class ValueTable:
     def __init__(self, columns: list[tuple[str, str]], output_batches: dict, input_batches: dict):
         """`columns`: (component, variable) of each column; `output_batches[c]`: [(Batch,
         names)]; `input_batches[c]`: [(Batch, names, [(source component, output)])]."""
-        self.values = np.zeros(len(columns))
+        self.storage = (ctypes.c_double * len(columns))()   # zeros; the C loop's table
+        self.values = memoryview(self.storage).cast("B").cast("d")
         index = {column: i for i, column in enumerate(columns)}
         self._outputs = {c: [self._bind_outputs(batch, names, [index[(c, n)] for n in names])
                              for batch, names in batches]
@@ -71,27 +66,25 @@ class ValueTable:
                 [b for batches in self._inputs.values() for b in batches]:
             if bound.batch.type != "Real":
                 kind = type(bound.batch.values[0])
-                self._typed += [(int(column), kind) for column in bound.columns]
+                self._typed += [(column, kind) for column in bound.columns]
 
     def _view(self, batch: Batch, columns: list[int]) -> bool:
         """Make a Real batch's buffer the table's run of columns; False if it cannot be."""
         if batch.type != "Real" or not _contiguous(columns):
             return False
         batch.values = (batch.value_type * batch.count).from_buffer(
-            self.values, columns[0] * self.values.itemsize)
+            self.storage, columns[0] * ctypes.sizeof(ctypes.c_double))
         return True
 
     def _bind_outputs(self, batch, names, columns) -> Outputs:
         viewed = self._view(batch, columns)
         reals = memoryview(batch.values).cast("B").cast("d") if batch.type == "Real" else None
-        return Outputs(batch, names, np.array(columns), None if viewed else _as_array(batch),
-                       reals)
+        return Outputs(batch, names, tuple(columns), viewed, reals)
 
     def _bind_inputs(self, batch, names, sources, columns) -> Inputs:
         viewed = self._view(batch, columns)   # an input batch's columns are one run
-        target = self.values[columns[0]:columns[-1] + 1]
-        return Inputs(batch, names, np.array(sources), np.array(columns), target,
-                      None if viewed else _as_array(batch))
+        return Inputs(batch, names, tuple(sources), tuple(columns), viewed,
+                      type(batch.values[0]))
 
     def outputs(self, component: str) -> list[Outputs]:
         return self._outputs[component]
@@ -103,8 +96,10 @@ class ValueTable:
         """After the batch was got: copy it to the table if it is not a view of it; the name
         of its first value that is not finite, or None. A sum is NaN or infinite if any
         term is, so one sum clears the common case."""
-        if outputs.copy is not None:
-            self.values[outputs.columns] = outputs.copy
+        if not outputs.viewed:
+            values = self.values
+            for column, value in zip(outputs.columns, outputs.batch.values):
+                values[column] = value
         if outputs.reals is None or math.isfinite(sum(outputs.reals)):
             return None
         for name, value in zip(outputs.names, outputs.reals):
@@ -114,9 +109,16 @@ class ValueTable:
 
     def gather(self, inputs: Inputs) -> None:
         """Fill the inputs' columns (and buffer) from their sources' columns."""
-        self.values.take(inputs.sources, out=inputs.target, mode="clip")
-        if inputs.copy is not None:
-            inputs.copy[:] = inputs.target
+        values = self.values
+        for source, column in zip(inputs.sources, inputs.columns):
+            values[column] = values[source]
+        if not inputs.viewed:
+            convert = inputs.convert
+            inputs.batch.values[:] = [convert(values[source]) for source in inputs.sources]
+
+    def held(self, inputs: Inputs) -> list[float]:
+        """The values the inputs' columns hold."""
+        return self.values[inputs.columns[0]:inputs.columns[-1] + 1].tolist()
 
     def kinds(self) -> list[type]:
         """Python's type of each column's values as the FMUs give them (float; int; bool

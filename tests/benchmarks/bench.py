@@ -15,6 +15,8 @@ when it started the child); and both times as ratios to the plain models of the 
                physics and the guidance themselves, the baseline;
   command      `orchestrator simulate ARCHIVE --no-plots`, the command line (its summary,
                its measures and the CSV of every column included);
+  command-xy   the same recording vehicle.x and vehicle.y only (--output-variables), what
+               the host runners below keep of each step;
   gs, gs-here  the orchestrator from a Python script (api.simulate), Gauss-Seidel,
                supervised (the default) and --in-process, stepped by its C loop
                (core/native_loop.py);
@@ -194,7 +196,7 @@ def sync_c_loop_timers(timers: PartTimers) -> None:
         for index, component in enumerate(loop.components):
             part = f"inside {component}'s FMI calls"
             timers.spent[part] = timers.spent.get(part, 0.0) + loop.spent_s[index] - seen[index]
-        loop.synced_s = loop.spent_s.tolist()
+        loop.synced_s = list(loop.spent_s)
 
 
 def _no_op_fmu_calls():
@@ -399,7 +401,8 @@ def one_round(archives: dict, case: str, stop_time: float, tmp: Path, contenders
         else:
             timeline = tmp / f"timeline-{name}.txt"
             timeline.unlink(missing_ok=True)
-            command = command_line(archive, case, stop_time, tmp) if name == "command" else \
+            command = command_line(archive, case, stop_time, tmp, name == "command-xy") \
+                if name.startswith("command") else \
                 [sys.executable, __file__, "--contender", name, str(archive), case,
                  str(stop_time)]
             found[name] = measured(command, env={**os.environ,
@@ -409,12 +412,15 @@ def one_round(archives: dict, case: str, stop_time: float, tmp: Path, contenders
     return found
 
 
-def command_line(archive: Path, case: str, stop_time: float, tmp: Path) -> list[str]:
-    """`orchestrator simulate` as its console script runs it (orchestrator/launch.py)."""
+def command_line(archive: Path, case: str, stop_time: float, tmp: Path,
+                 hosts_variables: bool = False) -> list[str]:
+    """`orchestrator simulate` as its console script runs it (orchestrator/launch.py);
+    `hosts_variables`: recording only what the host runners keep (HOST_VARIABLES)."""
     chosen = [] if case == SETS[0] else ["-p", case]
+    recorded = ["--output-variables", *HOST_VARIABLES] if hosts_variables else []
     return [sys.executable, "-c", "from orchestrator.launch import command; command()",
-            "simulate", str(archive), *chosen, "--stop-time",
-            str(stop_time), "--no-plots", "-o", str(tmp / "command")]
+            "simulate", str(archive), *chosen, "--stop-time", str(stop_time), *recorded,
+            "--no-plots", "-o", str(tmp / "command")]
 
 
 def moments_of(timeline: Path, started_at: float, stop_time: float) -> dict:
@@ -561,7 +567,7 @@ def main() -> None:
     from orchestrator import api
     stop = 3.0 if args.quick else args.stop_time
     repeats = 1 if args.quick else args.repeats
-    contenders = ["plain", "command", "gs", "gs-1cpu", "gs-xy", "gs-xy-1cpu", "gs-python",
+    contenders = ["plain", "command", "command-xy", "gs", "gs-1cpu", "gs-xy", "gs-xy-1cpu", "gs-python",
                   "gs-here", "gs-here-python", "jacobi", "isolated", "native"] + \
         ([] if args.quick else ["libcosim", "libcosim-1cpu", "ecos", "ecos-1cpu", "omsimulator"])
     archives = {n: api.ensure_built(ROOT / "ssp" / f"{n}.ssp", log=lambda _m: None)

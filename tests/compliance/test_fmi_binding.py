@@ -243,7 +243,8 @@ def test_an_error_in_initialization_raises_and_frees_only(built, tmp_path, name,
 def test_a_null_instance_is_an_instantiation_failure(built, tmp_path, monkeypatch):
     """vehicle_c refuses a GUID that is not its own: fmi2Instantiate returns NULL."""
     instance = FmuInstance("vehicle", built["fmus"]["vehicle_c.fmu"], tmp_path)
-    monkeypatch.setattr(instance.description, "guid", "{00000000-0000-0000-0000-000000000000}")
+    monkeypatch.setattr(instance.description, "instantiationToken",   # FMI 2.0: its guid
+                        "{00000000-0000-0000-0000-000000000000}")
     with pytest.raises(SimulationError) as refused:
         instance.instantiate()
     assert refused.value.message.startswith(
