@@ -69,3 +69,24 @@ def omsimulator_env(omsimulator):
     for name in ("PYTHONPATH", "LD_LIBRARY_PATH"):
         env[name] = os.pathsep.join(filter(None, [lib, env.get(name)]))
     return env
+
+
+@pytest.fixture(scope="session")
+def toy_fmus(tmp_path_factory):
+    """The C toy block (tests/c_blocks/toy_block: Boolean, Integer and String variables)
+    built in FMI 2.0 and 3.0, from a fmus/ folder of the toy and the shared glue: by FMI
+    version, the FMU's path."""
+    import shutil
+    from orchestrator.builder import cbuild
+    toy = ROOT / "tests" / "c_blocks" / "toy_block"
+    fmus = tmp_path_factory.mktemp("fmus")
+    shutil.copytree(ROOT / "fmus" / "c_common", fmus / "c_common")
+    (fmus / "toy").mkdir()
+    (fmus / "toy_c").mkdir()
+    for name in ("toy_interface.py", "toy_fmu.py"):
+        shutil.copy(toy / name, fmus / "toy" / name)
+    for name in ("toy_c.c", "build.toml"):
+        shutil.copy(toy / name, fmus / "toy_c" / name)
+    out = tmp_path_factory.mktemp("built")
+    return {version: cbuild.build_fmu(fmus / "toy_c", out / f"toy_c{suffix}.fmu")
+            for version, suffix in (("2.0", ""), ("3.0", cbuild.FMI3_SUFFIX))}

@@ -1,35 +1,11 @@
 """The C builder and the shared glue with every variable type: a toy block (tests/c_blocks/
 toy_block) with Boolean, Integer and String parameters and Boolean and Integer outputs, built
 in FMI 2.0 and FMI 3.0, set and read through fmpy with each type's own calls."""
-import shutil
-from pathlib import Path
-
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
-
-from orchestrator.builder import cbuild
-
-ROOT = Path(__file__).resolve().parents[2]
-TOY = Path(__file__).parent / "toy_block"
-
-
-@pytest.fixture(scope="module")
-def toy_fmus(tmp_path_factory):
-    """The toy's FMI 2.0 and 3.0 builds, from a fmus/ folder of the toy and the shared glue."""
-    fmus = tmp_path_factory.mktemp("fmus")
-    shutil.copytree(ROOT / "fmus" / "c_common", fmus / "c_common")
-    (fmus / "toy").mkdir()
-    (fmus / "toy_c").mkdir()
-    for name in ("toy_interface.py", "toy_fmu.py"):
-        shutil.copy(TOY / name, fmus / "toy" / name)
-    for name in ("toy_c.c", "build.toml"):
-        shutil.copy(TOY / name, fmus / "toy_c" / name)
-    out = tmp_path_factory.mktemp("built")
-    return {version: cbuild.build_fmu(fmus / "toy_c", out / f"toy_c{suffix}.fmu")
-            for version, suffix in (("2.0", ""), ("3.0", cbuild.FMI3_SUFFIX))}
 
 
 class Toy:

@@ -5,7 +5,6 @@ the C toy block with every type) and for synthetic descriptions of every FMI 2.0
 what leaves a variable undefined refused, naming the file, the element and the value; and a
 reader that imports neither fmpy nor numpy nor attrs (`import fmpy` costs ~125 ms of start-up)."""
 import pickle
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -13,12 +12,10 @@ from pathlib import Path
 import pytest
 from fmpy import read_model_description
 
-from orchestrator.builder import cbuild
 from orchestrator.core.errors import SspError
 from orchestrator.core.modeldescription import model_description
 
 ROOT = Path(__file__).resolve().parents[2]
-TOY = ROOT / "tests" / "c_blocks" / "toy_block"
 
 DESCRIPTION_ATTRIBUTES = ("fmiVersion", "modelName", "guid", "instantiationToken", "description",
                           "author", "version", "copyright", "license", "generationTool",
@@ -89,25 +86,8 @@ def extracted(folder: Path, text: str) -> Path:
 # The FMUs the project builds
 # --------------------------------------------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def toy_fmus(tmp_path_factory):
-    """The C toy block (Boolean, Integer and String variables) built in FMI 2.0 and 3.0, as
-    tests/c_blocks/test_c_block_types.py builds it."""
-    fmus = tmp_path_factory.mktemp("fmus")
-    shutil.copytree(ROOT / "fmus" / "c_common", fmus / "c_common")
-    (fmus / "toy").mkdir()
-    (fmus / "toy_c").mkdir()
-    for name in ("toy_interface.py", "toy_fmu.py"):
-        shutil.copy(TOY / name, fmus / "toy" / name)
-    for name in ("toy_c.c", "build.toml"):
-        shutil.copy(TOY / name, fmus / "toy_c" / name)
-    out = tmp_path_factory.mktemp("built")
-    return [cbuild.build_fmu(fmus / "toy_c", out / f"toy_c{suffix}.fmu")
-            for suffix in ("", cbuild.FMI3_SUFFIX)]
-
-
 def test_every_built_fmu_reads_as_fmpy_reads_it(built, toy_fmus):
-    fmus = list(built["fmus"].values()) + list(toy_fmus)
+    fmus = list(built["fmus"].values()) + list(toy_fmus.values())
     versions = set()
     for fmu in fmus:
         ours = model_description(fmu)
