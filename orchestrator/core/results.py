@@ -104,7 +104,7 @@ class CsvWriter:
               kinds: list[type] | None = None) -> None:
         """Write the header: time, then each column headed `name [unit]` (name alone when it
         has no unit). `kinds`: Python's type of each column's values (float if not given),
-        as they are written: rows may come as float64 arrays (core/value_table.py)."""
+        as they are written: rows may come as doubles (core/value_table.py)."""
         self.columns = ["time", *columns]
         self._typed = [(i, kind) for i, kind in enumerate(kinds or ()) if kind is not float]
         units = [None] * len(columns) if units is None else units
@@ -118,7 +118,8 @@ class CsvWriter:
             raise self._error(f"cannot write {self.path.name}", error) from None
 
     def row(self, time: float, values) -> None:
-        """One row: a list of Python numbers, or a float64 array (typed by `kinds`)."""
+        """One row: Python numbers (a list, a memoryview of doubles or a float64 array, typed
+        by `kinds`)."""
         # A row is text at once (so a value's repr is final) but written in blocks: one
         # write per BLOCK_ROWS rows or flush interval, not one through the csv module per
         # row. repr of a number never needs the csv module's quoting, so the text is the same.

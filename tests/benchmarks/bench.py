@@ -41,8 +41,8 @@ the FMUs instantiated, the results written...), from the process's start, median
 breakdown of the stepping's time (inside each FMU's calls, in result writing, in the
 master's own code), as the run's child process does it and in one process; the fleets: N
 AUHs in one system (tests/benchmarks/fleet.py), cost per vehicle and step for N = 1, 2, 4, 8,
-16; with --scaling, the default run for 10^4 and 10^6 steps (a row a simulated second): cost
-per step and peak memory against run length.
+16 (the sizes taking turns, medians); with --scaling, the default run for 10^4 and 10^6
+steps (a row a simulated second): cost per step and peak memory against run length.
 
 The project's modules are compiled to bytecode first (compile_project), as they are once
 installed. Not a test: the figures depend on the machine and on what else it runs (the load
@@ -494,18 +494,27 @@ def print_table(title: str, table: dict) -> None:
               f"{cell(row['x_plain_per_step'], 9, '.2f')} {cell(row['x_plain_wall'], 9, '.2f')}")
 
 
-def fleets(circle: Path, sizes, stop_time: float, tmp: Path) -> dict:
+def fleets(circle: Path, sizes, stop_time: float, tmp: Path, repeats: int = 1) -> dict:
+    """Each fleet size run `repeats` times, the sizes taking turns round after round; the
+    medians (one run of each is too much at the mercy of the machine for a ratio)."""
     sys.path.insert(0, str(Path(__file__).parent))
     from fleet import make_fleet
+    archives = {size: make_fleet(circle, size, tmp / f"fleet{size}.ssp") for size in sizes}
+    runs = {size: [] for size in sizes}
+    for _ in range(repeats):
+        for size, archive in archives.items():
+            run = measured([sys.executable, __file__, "--contender", "fleet", str(archive),
+                            "-", str(stop_time)])
+            if run["ok"] and run.get("step_s"):
+                runs[size].append(run)
     found = {}
-    for size in sizes:
-        archive = make_fleet(circle, size, tmp / f"fleet{size}.ssp")
-        run = measured([sys.executable, __file__, "--contender", "fleet", str(archive), "-",
-                        str(stop_time)])
-        if run["ok"] and run.get("step_s"):
-            found[size] = {"wall_s": run["wall_s"], "us_per_step": 1e6 * run["step_s"],
-                           "us_per_vehicle_step": 1e6 * run["step_s"] / size,
-                           "peak_mib": run["peak_mib"]}
+    for size, done in runs.items():
+        if done:
+            step_s = statistics.median(run["step_s"] for run in done)
+            found[size] = {"wall_s": statistics.median(run["wall_s"] for run in done),
+                           "us_per_step": 1e6 * step_s,
+                           "us_per_vehicle_step": 1e6 * step_s / size,
+                           "peak_mib": max(run["peak_mib"] for run in done)}
     if 1 in found:
         for size, row in found.items():
             row["x_one_vehicle"] = row["us_per_step"] / found[1]["us_per_step"]
@@ -590,7 +599,7 @@ def main() -> None:
                                      str(archives["circle"]), SETS[0], str(stop)])
             print_breakdown(report[form], title)
         report["fleets"] = fleets(archives["circle"], FLEET_SIZES[:2] if args.quick else
-                                  FLEET_SIZES, min(stop, 20.0), Path(tmp))
+                                  FLEET_SIZES, min(stop, 20.0), Path(tmp), repeats)
         print_fleets(report["fleets"])
         if args.scaling:
             report["scaling"] = scaling(archives["circle"])
@@ -644,7 +653,7 @@ def print_moments(table: dict, names) -> None:
 
 
 def print_fleets(found: dict) -> None:
-    print("\nfleets (Gauss-Seidel, supervised; the stepping's cost):")
+    print("\nfleets (Gauss-Seidel, supervised; the stepping's cost, median):")
     print(f"  {'AUHs':>5} {'us/step':>9} {'us/(vehicle step)':>18} {'x one AUH':>10} "
           f"{'peak MiB':>9}")
     for size, row in found.items():
