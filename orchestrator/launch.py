@@ -1,8 +1,8 @@
 """The `orchestrator` command's entry point (`command`, the console script, and
 `python -m orchestrator`). For a supervised `simulate` it first starts the run's child
 process (core/run_child.start_spare, which imports little), so that the child's start-up
-(a fresh Python importing the core) overlaps this process's own imports; then
-it runs the command line (cli.main). Any other command goes straight to cli.main."""
+(a fresh Python importing the core) overlaps this process's own imports; then it runs the
+command line (cli.main). Any other command goes straight to cli.main."""
 import sys
 
 # What makes `simulate` run in this process, or not run at all: then no child is started.

@@ -44,11 +44,10 @@ from functools import cached_property
 from pathlib import Path
 
 from . import lazy
-
-np = lazy.module("numpy")   # imported at first use (core/lazy.py)
-
 from .errors import OutputError, ParameterError
 from .parameters import did_you_mean
+
+np = lazy.module("numpy")   # imported at first use (core/lazy.py)
 
 COMPLETE_NAME = "results.csv"
 INCOMPLETE_NAME = "results.incomplete.csv"

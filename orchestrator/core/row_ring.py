@@ -1,18 +1,12 @@
 """The rows of a supervised run (core/supervisor.py), on their way from the run's child process
 (core/run_host.py, or its step loop in C, core/native_loop.py) to the supervisor, which writes
-them: a ring of float64 rows in a file mapped into both processes. The writer's side uses no
-numpy (the child starts sooner without it); the reader's takes rows through it."""
-from __future__ import annotations
-
+them: a ring of float64 rows in a file mapped into both processes, read and written through
+a memoryview of its doubles (no numpy: the child starts sooner without it)."""
 import ctypes
 import mmap
 import time
 from array import array
 from pathlib import Path
-
-from . import lazy
-
-np = lazy.module("numpy")   # imported at first use (core/lazy.py)
 
 RING_BYTES = 1 << 20   # 1 MiB: some 2 000 rows of 61 numbers, far more than a
                        # run makes between two takes; mapped in both processes, it is in
@@ -38,8 +32,7 @@ class RowRing:
         # view; struct's little-endian packing writes byte by byte, and the other process
         # could read half a count).
         self._counts = memoryview(self._map)[:self._COUNTS_BYTES].cast("Q")
-        self._flat = None    # the ring's rows, its doubles one after the other (the writer's)
-        self._rows = None    # the same as a numpy array of rows (the reader's, made at need)
+        self._flat = None    # the ring's rows, their doubles one after the other
         self._capacity = 0
         self._width = 0
         self._written = 0    # the writer's own count
@@ -89,13 +82,16 @@ class RowRing:
         """The rows written since the last take, at most `max_rows` (the reader's side)."""
         if self._flat is None:
             return []
-        if self._rows is None:
-            self._rows = np.ndarray((self._capacity, self._width), dtype=np.float64,
-                                    buffer=self._map, offset=self._COUNTS_BYTES)
         written, read = self._counts[0], self._counts[1]
         if max_rows is not None:
             written = min(written, read + max_rows)
-        rows = self._rows[np.arange(read, written) % self._capacity].tolist()
+        rows, width = [], self._width
+        while read < written:   # at most two runs: to the ring's end, then from its start
+            first = read % self._capacity
+            count = min(written - read, self._capacity - first)
+            run = self._flat[first * width:(first + count) * width]
+            rows += run.cast("B").cast("d", [count, width]).tolist()   # a list per row
+            read += count
         self._counts[1] = written   # the reader writes only its own count
         return rows
 
@@ -104,8 +100,7 @@ class RowRing:
         return 0 if self._flat is None else self._counts[0] - self._counts[1]
 
     def close(self) -> None:
-        self._rows = None   # the map cannot close while an array uses it
-        self._header = None
+        self._header = None   # the map cannot close while a view of it is in use
         if self._flat is not None:
             self._flat.release()
         self._counts.release()

@@ -64,7 +64,7 @@ def run_supervised(system, values, settings, sink, *, recording, isolated=(), pr
             sent = True
         except OSError:   # it died before its job (it started early): told as a crash
             sent = False
-        # numpy, which taking and writing the rows needs, is imported now, while the child
+        # numpy, which the sinks that write the rows need, is imported now, while the child
         # loads its FMUs: imported once the first rows came, the ring would fill meanwhile
         lazy.load("numpy")
         if meanwhile is not None:

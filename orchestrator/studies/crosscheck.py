@@ -13,15 +13,11 @@ The inputs are those of a vehicle that starts 2 m outside the paper's 10 m circl
 onto it at 0.5 m/s with a sideslip that swings between -10 and +10 deg, so that every output
 of the guidance moves.
 """
-from __future__ import annotations
-
 import math
 import shutil
 from pathlib import Path
 
-from ..core import lazy
-
-np = lazy.module("numpy")   # imported at first use (core/lazy.py)
+import numpy as np
 
 from ..builder import build
 from ..core import pythonfmu_exit

@@ -13,10 +13,9 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from ..core import lazy
+from ..core.results import find_column
 
 np = lazy.module("numpy")   # imported at first use (core/lazy.py)
-
-from ..core.results import find_column
 
 
 @dataclass(frozen=True)
