@@ -8,11 +8,8 @@ Python importing the core (about 0.1 s; it needs neither numpy nor fmpy), then o
 command's own.
 """
 import atexit
-import os
 import shutil
 import signal
-import tempfile
-from pathlib import Path
 
 from . import scratch
 from .children import STOP_SIGNALS, end_child, start_child
@@ -25,7 +22,7 @@ class RunChild:
     before they exist (start_early)."""
 
     def __init__(self):
-        self.folder = Path(tempfile.mkdtemp(prefix=f"{scratch.PREFIX}record_{os.getpid()}_"))
+        self.folder = scratch.make_folder("record")
         self.record = self.ring = None
         self.ended = False
         # Signals wait until the child has its handlers (it unblocks them): one that came
