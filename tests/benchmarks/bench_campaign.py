@@ -1,26 +1,34 @@
-"""Benchmark: the campaign engine's throughput and its overhead per run.
+"""Benchmark: a campaign's throughput, its runs' cost against one `simulate`, its memory.
 
-    python tests/benchmarks/bench_campaign.py [--runs 16] [--stop-time 150]
+    python tests/benchmarks/bench_campaign.py [--runs 16] [--stop-time 150] [--rounds 2]
+        [--memory-runs 2000] [--memory-stop-time 5] [--skip scheduler,memory]
 
-Runs the same campaign (a grid of `--runs` values of guidance.k_eso on the circle, each run
-`--stop-time` seconds simulated, no results kept) twice, on a local Dask cluster of 1 worker
-process and of 2, each in a fresh output folder (nothing resumed). Prints for each:
-  - the campaign's wall time, from the call to the table written, the cluster's start and
-    stop included, and its throughput in runs per minute;
-  - the runs' own time: the sum of each task's wall time in its worker (loading the archive,
-    the simulation, the measures);
-  - the time a cluster of that size takes to start and stop with nothing to run, measured
-    apart;
-  - the overhead per run: (campaign wall time x workers - runs' own time) / runs, the worker
-    time not spent in a run, as a fraction of a run: in total, and without the cluster's
-    start and stop (what is left: scheduling, shipping the archive, collecting and storing
-    the rows, the table, and the last round where a worker may wait for the other);
-and the throughput ratio of 2 workers to 1, beside the machine's own: the same 150 s run as
-two `orchestrator simulate` processes side by side against one alone (what two cores give
-when other jobs share them), with the machine's load average (1 min) before
-and after each campaign: other processes on the same cores slow the runs of one campaign and
-not the other's. Not a test: the figures depend on the machine and
-on what else runs on it.
+Not a test: it prints figures and their ratios, each ratio against a baseline measured in the
+same run, with the machine's load average (1 min) beside them; the figures depend on the
+machine and on what else runs on it (other jobs on the same cores slow one measurement and
+not the next: hence rounds that alternate, and the better figure of the rounds).
+
+1. **Throughput** (`--rounds` rounds, each: one `orchestrator simulate --no-plots` process,
+   a `--runs`-run sweep of the circle on 1 local worker, the same on 2): the sweep is the
+   issue's, `guidance.Delta` over 2 .. 9 at the default set, `--stop-time` s simulated, no
+   results kept, a fresh output folder each time (nothing resumed). For each campaign: its
+   wall time (the call to the table written, the cluster's start and stop included), the
+   cluster's start and stop measured apart with nothing to run, the cost of a run (wall time
+   without the start and stop, times the workers, over the runs), the runs' own time (each
+   task's wall time in its worker) and the engine's overhead per run (the worker time not
+   spent in a run over the runs' own time: scheduling, shipping the archive, storing rows,
+   the table, the last round's idle worker). For the `simulate` process: its whole wall time
+   (start-up included) and its stepping (the run's child from "initialized" to "stepped",
+   core/timeline.py).
+   Targets: 2 workers >= 1.8 times the throughput of 1; a run of the 1-worker campaign at
+   most one `simulate` process (goal: at most its stepping); overhead under 5 %.
+2. **A Dask scheduler** on 127.0.0.1 (`dask scheduler`, and `dask worker` processes of one
+   thread each, started here): the same sweep on a cluster of 1 worker and of 2, taking
+   turns, the same figures and targets.
+3. **Memory** over a `--memory-runs`-run campaign of `--memory-stop-time` s runs on 2 local
+   workers: the resident memory of the campaign's processes (the workers, their nannies and
+   the runs' processes, each kind summed) every tenth of the campaign, and its growth from
+   the first sample to the last.
 """
 import argparse
 import os
@@ -29,76 +37,306 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import NamedTuple
 
-from orchestrator.core import campaign
+from orchestrator.core import campaign, campaign_spec
 from orchestrator.studies import sweep
 
 ROOT = Path(__file__).resolve().parents[2]
+PROCESS_KINDS = ("nanny", "worker", "run")
 
 
-def cluster_start_stop_s(workers: int) -> float:
-    started = time.perf_counter()
-    with campaign._client(campaign.Cluster(workers=workers)):
-        pass
-    return time.perf_counter() - started
+class CampaignFigures(NamedTuple):
+    where: str              # "local" or "scheduler"
+    workers: int
+    runs: int
+    wall_s: float           # the sweep call, the cluster's start and stop included
+    start_stop_s: float     # a cluster of that size started and stopped, nothing run
+    own_s: float            # the sum of the tasks' own wall times
+    load: tuple             # load average (1 min) before and after
+
+    @property
+    def per_run_s(self) -> float:
+        """Worker time per run, the cluster's start and stop excluded."""
+        return (self.wall_s - self.start_stop_s) * self.workers / self.runs
+
+    @property
+    def runs_per_min(self) -> float:
+        return 60 * self.runs / self.wall_s
+
+    @property
+    def overhead(self) -> float:
+        """The worker time not spent in a run, over the runs' own time (start+stop out)."""
+        return (self.per_run_s * self.runs - self.own_s) / self.own_s
 
 
-def one_campaign(archive: Path, runs: int, stop_time: float, workers: int) -> dict:
-    request = sweep.SweepRequest(str(archive), grids=(f"guidance.k_eso=0.1:2:{runs}",),
-                                 stop_time=stop_time)
-    load_before = os.getloadavg()[0]
+class SimulateFigures(NamedTuple):
+    wall_s: float       # the whole process, start-up included
+    stepping_s: float   # the run's child, "initialized" to "stepped"
+    load: tuple
+
+
+def load_average() -> float:
+    return os.getloadavg()[0]
+
+
+def sweep_request(archive: Path, runs: int, stop_time: float) -> sweep.SweepRequest:
+    return sweep.SweepRequest(str(archive), grids=(f"guidance.Delta=2:9:{runs}",),
+                              stop_time=stop_time, yes=True)
+
+
+def one_campaign(archive: Path, runs: int, stop_time: float, cluster: campaign.Cluster,
+                 start_stop_s: float) -> CampaignFigures:
+    request = sweep_request(archive, runs, stop_time)
+    before = load_average()
     with tempfile.TemporaryDirectory() as folder:
         started = time.perf_counter()
-        result = sweep.sweep(request, folder, cluster=campaign.Cluster(workers=workers),
-                             log=lambda _m: None, plots=False)
+        result = sweep.sweep(request, folder, cluster=cluster, log=lambda _m: None,
+                             plots=False)
         wall = time.perf_counter() - started
     statuses = {row["status"] for row in result.rows}
-    assert statuses == {"completed"}, statuses
+    if statuses != {"completed"}:
+        raise SystemExit(f"the campaign did not complete: {statuses}")
     own = sum(row["wall_time_s"] for row in result.rows)
-    start_stop = cluster_start_stop_s(workers)
-    mean_run = own / runs
-    overhead = (wall * workers - own) / runs
-    per_run = ((wall - start_stop) * workers - own) / runs
-    return {"workers": workers, "wall_s": wall, "load": (load_before, os.getloadavg()[0]), "runs_per_min": 60 * runs / wall,
-            "mean_run_s": mean_run, "start_stop_s": start_stop,
-            "overhead_fraction": overhead / mean_run, "per_run_fraction": per_run / mean_run}
+    workers = cluster.workers if cluster.scheduler is None else scheduler_workers(cluster)
+    return CampaignFigures("local" if cluster.scheduler is None else "scheduler", workers,
+                           runs, wall, start_stop_s, own, (before, load_average()))
 
 
-def parallel_ceiling(archive: Path, stop_time: float) -> float:
-    """2 x (one simulate alone) / (two side by side): the speed-up two processes get here."""
-    def simulate_processes(count: int) -> float:
-        with tempfile.TemporaryDirectory() as folder:
-            started = time.perf_counter()
-            processes = [subprocess.Popen(
-                [sys.executable, "-m", "orchestrator", "simulate", str(archive), "--no-plots",
-                 "--stop-time", str(stop_time), "-o", f"{folder}/{i}"],
-                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) for i in range(count)]
-            for process in processes:
-                process.wait()
-            return time.perf_counter() - started
-    return 2 * simulate_processes(1) / simulate_processes(2)
+def scheduler_workers(cluster: campaign.Cluster) -> int:
+    from distributed import Client
+    with Client(cluster.scheduler, timeout=10) as client:
+        return len(client.scheduler_info()["workers"])
+
+
+def start_stop_s(cluster: campaign.Cluster) -> float:
+    """A client of the cluster made and closed (a local cluster started and stopped)."""
+    signals = campaign._SignalCount()
+    try:
+        started = time.perf_counter()
+        with campaign._client(cluster, signals):
+            pass
+        return time.perf_counter() - started
+    finally:
+        signals.restore()
+
+
+def one_simulate(archive: Path, stop_time: float) -> SimulateFigures:
+    """One `orchestrator simulate --no-plots` process of the same run."""
+    before = load_average()
+    with tempfile.TemporaryDirectory() as folder:
+        timeline = Path(folder) / "timeline.txt"
+        started = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "orchestrator", "simulate", str(archive),
+                        "--no-plots", "--stop-time", repr(stop_time), "-o", f"{folder}/out"],
+                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                       env={**os.environ, "ORCHESTRATOR_TIMELINE": str(timeline)})
+        wall = time.perf_counter() - started
+        moments = {}
+        for line in timeline.read_text().splitlines():
+            stamp, _pid, moment = line.split(" ", 2)
+            moments.setdefault(moment, float(stamp))
+    return SimulateFigures(wall, moments["stepped"] - moments["initialized"],
+                           (before, load_average()))
+
+
+def best(figures: list, key) -> object:
+    return min(figures, key=key)
+
+
+def campaign_table(title: str, figures: list[CampaignFigures]) -> None:
+    print(f"\n{title}")
+    print(f"{'workers':>8} {'wall [s]':>9} {'runs/min':>9} {'per run [s]':>12} "
+          f"{'own run [s]':>12} {'start+stop [s]':>15} {'overhead':>9} {'load':>11}")
+    for f in figures:
+        print(f"{f.workers:>8} {f.wall_s:>9.2f} {f.runs_per_min:>9.2f} {f.per_run_s:>12.3f} "
+              f"{f.own_s / f.runs:>12.3f} {f.start_stop_s:>15.2f} {100 * f.overhead:>8.1f}% "
+              f"{f.load[0]:>5.1f},{f.load[1]:>5.1f}")
+
+
+def targets(one: CampaignFigures, two: CampaignFigures, alone: SimulateFigures | None) -> None:
+    """The issue's targets, each a ratio of figures of this run."""
+    ratio = two.runs_per_min / one.runs_per_min
+    print(f"  2 workers / 1 worker, throughput: {ratio:.2f} (target >= 1.8: "
+          f"{'met' if ratio >= 1.8 else 'not met'})")
+    if alone is not None:
+        process = one.per_run_s / alone.wall_s
+        stepping = one.per_run_s / alone.stepping_s
+        print(f"  a run of the 1-worker campaign / one simulate process: {process:.2f} "
+              f"(target <= 1: {'met' if process <= 1 else 'not met'}); / its stepping "
+              f"({alone.stepping_s:.3f} s): {stepping:.2f} (goal <= 1: "
+              f"{'met' if stepping <= 1 else 'not met'})")
+    worst = max(one.overhead, two.overhead)
+    print(f"  the engine's overhead per run: {100 * one.overhead:.1f} % (1 worker), "
+          f"{100 * two.overhead:.1f} % (2) (target < 5 %: "
+          f"{'met' if worst < 0.05 else 'not met'})")
+
+
+def throughput(archive: Path, args) -> None:
+    """Section 1: alternating rounds of simulate, 1 local worker, 2 local workers."""
+    ones, twos, alone = [], [], []
+    for _round in range(args.rounds):
+        alone.append(one_simulate(archive, args.stop_time))
+        for workers, figures in ((1, ones), (2, twos)):
+            cluster = campaign.Cluster(workers=workers)
+            figures.append(one_campaign(archive, args.runs, args.stop_time, cluster,
+                                        start_stop_s(cluster)))
+    print(f"\n1. {args.runs} runs of the circle, {args.stop_time:g} s simulated each, "
+          f"{args.rounds} alternating rounds")
+    print(f"{'simulate --no-plots':>20}: " + "; ".join(
+        f"whole process {s.wall_s:.3f} s, stepping {s.stepping_s:.3f} s "
+        f"(load {s.load[0]:.1f},{s.load[1]:.1f})" for s in alone))
+    campaign_table("every round, local workers", [f for pair in zip(ones, twos) for f in pair])
+    one, two = best(ones, lambda f: f.wall_s), best(twos, lambda f: f.wall_s)
+    simulated = best(alone, lambda s: s.wall_s)
+    print(f"the better round of each: simulate {simulated.wall_s:.3f} s whole, stepping "
+          f"{best(alone, lambda s: s.stepping_s).stepping_s:.3f} s")
+    campaign_table("the better round of each", [one, two])
+    targets(one, two, simulated._replace(
+        stepping_s=best(alone, lambda s: s.stepping_s).stepping_s))
+
+
+class DaskProcesses(NamedTuple):
+    address: str
+    processes: list
+
+
+def start_dask(folder: Path, name: str, workers: int) -> DaskProcesses:
+    """A `dask scheduler` on 127.0.0.1 and `workers` `dask worker` processes of 1 thread."""
+    scheduler_file = folder / f"{name}.json"
+    bin_folder = Path(sys.executable).parent
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    processes = [subprocess.Popen([str(bin_folder / "dask"), "scheduler", "--host",
+                                   "127.0.0.1", "--port", "0", "--no-dashboard",
+                                   "--scheduler-file", str(scheduler_file)], **quiet)]
+    deadline = time.monotonic() + 60
+    while not scheduler_file.is_file():
+        if time.monotonic() > deadline:
+            raise SystemExit("the Dask scheduler did not start")
+        time.sleep(0.1)
+    import json
+    address = json.loads(scheduler_file.read_text())["address"]
+    processes.append(subprocess.Popen(
+        [str(bin_folder / "dask"), "worker", address, "--nthreads", "1", "--nworkers",
+         str(workers), "--no-dashboard", "--host", "127.0.0.1"], **quiet))
+    cluster = campaign.Cluster(scheduler=address)
+    while scheduler_workers(cluster) < workers:
+        if time.monotonic() > deadline:
+            raise SystemExit("the Dask workers did not start")
+        time.sleep(0.2)
+    return DaskProcesses(address, processes)
+
+
+def on_scheduler(archive: Path, args) -> None:
+    """Section 2: the same sweep on a scheduler of 1 worker and one of 2, taking turns."""
+    with tempfile.TemporaryDirectory() as folder:
+        started = [start_dask(Path(folder), f"cluster{n}", n) for n in (1, 2)]
+        try:
+            figures = {1: [], 2: []}
+            for _round in range(args.rounds):
+                for workers, dask_cluster in zip((1, 2), started):
+                    cluster = campaign.Cluster(scheduler=dask_cluster.address)
+                    figures[workers].append(one_campaign(archive, args.runs, args.stop_time,
+                                                         cluster, start_stop_s(cluster)))
+        finally:
+            for dask_cluster in started:
+                for process in reversed(dask_cluster.processes):
+                    process.terminate()
+                    process.wait(timeout=30)
+    print(f"\n2. the same on a Dask scheduler on 127.0.0.1 with 1 and 2 `dask worker` "
+          f"processes")
+    campaign_table("every round", [f for pair in zip(figures[1], figures[2]) for f in pair])
+    one, two = (best(figures[n], lambda f: f.wall_s) for n in (1, 2))
+    campaign_table("the better round of each", [one, two])
+    targets(one, two, None)
+
+
+class MemorySampler:
+    """The campaign's progress display (campaign.Progress's methods), sampling the resident
+    memory of the master's descendants, by kind, every `every` runs."""
+
+    def __init__(self, total: int, every: int):
+        self.total, self.every = total, every
+        self.done = 0
+        self.samples: list[tuple[int, dict, float]] = []
+
+    def __call__(self, total: int) -> "MemorySampler":
+        return self
+
+    def running(self, _count: int) -> None:
+        pass
+
+    def finished(self, _label: str, row: dict, log) -> None:
+        if row["status"] != "completed":
+            log(f"  a run {row['status']}: {row.get('error')}")
+        self.done += 1
+        if self.done == 1 or self.done % self.every == 0:
+            self.samples.append((self.done, resident_mib(), load_average()))
+
+    def close(self) -> None:
+        pass
+
+
+def resident_mib() -> dict:
+    """The resident memory [MiB] of this process's descendants: Dask's nannies, its worker
+    processes and the runs' processes, each kind summed."""
+    import psutil
+    kinds = dict.fromkeys(PROCESS_KINDS, 0.0)
+    for process in psutil.Process().children(recursive=True):
+        try:
+            line = " ".join(process.cmdline())
+            rss = process.memory_info().rss / 2**20
+        except psutil.Error:
+            continue
+        kind = "nanny" if "nanny" in line else "run" if "orchestrator.core" in line else \
+            "worker"
+        kinds[kind] += rss
+    return kinds
+
+
+def memory(archive: Path, args) -> None:
+    """Section 3: resident memory over a long campaign of short runs."""
+    request = sweep_request(archive, args.memory_runs, args.memory_stop_time)
+    points = campaign_spec.points(list(request.grids), [], None)
+    sampler = MemorySampler(len(points), max(1, len(points) // 10))
+    with tempfile.TemporaryDirectory() as folder:
+        plan = sweep.plan(archive, request, points, Path(folder))
+        started = time.perf_counter()
+        outcome = campaign.run_campaign(plan, sweep.run_one, store=None,
+                                        cluster=campaign.Cluster(workers=2),
+                                        log=print, progress=sampler)
+        wall = time.perf_counter() - started
+    done = sum(row["status"] == "completed" for row in outcome.rows)
+    print(f"\n3. memory over {len(points)} runs of {args.memory_stop_time:g} s on 2 local "
+          f"workers: {done} completed in {wall:.1f} s ({60 * len(points) / wall:.1f} runs/min)")
+    print(f"{'runs done':>10} " + " ".join(f"{kind + ' [MiB]':>12}" for kind in PROCESS_KINDS)
+          + f" {'total [MiB]':>12} {'load':>6}")
+    for count, kinds, load in sampler.samples:
+        print(f"{count:>10} " + " ".join(f"{kinds[k]:>12.1f}" for k in PROCESS_KINDS)
+              + f" {sum(kinds.values()):>12.1f} {load:>6.1f}")
+    first, last = (sum(s[1].values()) for s in (sampler.samples[1], sampler.samples[-1]))
+    print(f"  growth from run {sampler.samples[1][0]} to run {sampler.samples[-1][0]}: "
+          f"{100 * (last / first - 1):+.1f} % (target: flat)")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=16)
     parser.add_argument("--stop-time", type=float, default=150.0)
+    parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--memory-runs", type=int, default=2000)
+    parser.add_argument("--memory-stop-time", type=float, default=5.0)
+    parser.add_argument("--skip", default="", help="sections to skip: throughput, "
+                        "scheduler, memory (comma-separated)")
     args = parser.parse_args()
+    skipped = set(filter(None, args.skip.split(",")))
     archive = sweep.ensure_built(ROOT / "ssp" / "circle.ssp", ROOT, log=lambda _m: None)
-    figures = [one_campaign(archive, args.runs, args.stop_time, workers) for workers in (1, 2)]
-    print(f"{args.runs} runs of the circle, {args.stop_time:g} s simulated each")
-    print(f"{'workers':>8} {'wall [s]':>9} {'runs/min':>9} {'mean run [s]':>13} "
-          f"{'cluster start+stop [s]':>23} {'overhead':>9} {'without start+stop':>19} "
-          f"{'load before, after':>19}")
-    for f in figures:
-        load = f"{f['load'][0]:.1f}, {f['load'][1]:.1f}"
-        print(f"{f['workers']:>8} {f['wall_s']:>9.1f} {f['runs_per_min']:>9.2f} "
-              f"{f['mean_run_s']:>13.2f} {f['start_stop_s']:>23.2f} "
-              f"{100 * f['overhead_fraction']:>8.1f}% {100 * f['per_run_fraction']:>18.1f}% "
-              f"{load:>19}")
-    print(f"throughput, 2 workers / 1 worker: "
-          f"{figures[1]['runs_per_min'] / figures[0]['runs_per_min']:.2f}; two simulate "
-          f"processes side by side / one: {parallel_ceiling(archive, args.stop_time):.2f}")
+    print(f"load average at the start: {os.getloadavg()}; {os.cpu_count()} CPUs")
+    for name, section in (("throughput", throughput), ("scheduler", on_scheduler),
+                          ("memory", memory)):
+        if name not in skipped:
+            section(archive, args)
+    print(f"\nload average at the end: {os.getloadavg()}")
 
 
 if __name__ == "__main__":
