@@ -7,9 +7,10 @@
 
 The names below are loaded on first use, so that importing `orchestrator.core` loads the
 core alone (docs/architecture.md); so is `__version__` (importlib.metadata costs some 25 ms,
-which a run's child process, core/run_host.py, does not need).
+which a run's child process, core/process/worker.py, does not need).
 """
-_API = {"simulate": "api", "inspect": "api", "validate": "api", "build_all": "builder.build",
+_API = {"simulate": "api", "inspect": "api", "validate": "api", "RunOptions": "api",
+        "build_all": "builder.build",
         "OrchestratorError": "core.errors", "ParameterError": "core.errors",
         "SimulationError": "core.errors", "SspError": "core.errors"}
 __all__ = sorted(_API)

@@ -5,12 +5,13 @@ from pathlib import Path
 
 from .core import checks, modeldescription, parameters, ssp
 from .core.errors import OrchestratorError, ParameterError
-from .core.run import default_output_dir, experiment_settings
+from .core.run import experiment_settings
+from .core.run_options import RunOptions, default_output_dir
 from .core.scratch import scratch_folder
 from .studies.run import DEFAULT_SETTLING_TIME, ensure_built, simulate
 
-__all__ = ["DEFAULT_SETTLING_TIME", "default_output_dir", "ensure_built", "experiment_settings",
-           "inspect", "simulate", "validate"]
+__all__ = ["DEFAULT_SETTLING_TIME", "RunOptions", "default_output_dir", "ensure_built",
+           "experiment_settings", "inspect", "simulate", "validate"]
 
 
 def inspect(path, log=print) -> dict:

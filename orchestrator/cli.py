@@ -14,41 +14,14 @@ from pathlib import Path
 
 from . import api
 from .builder import build
-from .core import isolation, master
+from .core import master
 from .core.errors import OrchestratorError
-from .core.run import default_output_dir
-from .core.watchdog import DEFAULT_STEP_TIMEOUT_S
+from .core.run_options import RunOptions, default_output_dir
+from .core.process import isolation
+from .core.progress import StepProgress
+from .core.process.watchdog import DEFAULT_STEP_TIMEOUT_S
 from .studies import measures
 from .studies.run import DEFAULT_SETTLING_TIME
-
-
-class Progress:
-    """A progress bar (tqdm) on a terminal, with elapsed time, ETA and simulated time;
-    nothing in a pipe or on CI."""
-
-    def __init__(self, stream=sys.stderr):
-        self.stream = stream
-        self.enabled = stream.isatty() and not os.environ.get("CI")
-        self._bar = None
-
-    def __call__(self, done: int, total: int, time_s: float | None = None) -> None:
-        if not self.enabled:
-            return
-        if self._bar is None:
-            from tqdm import tqdm
-            self._bar = tqdm(total=total, file=self.stream, unit="step", leave=True,
-                             dynamic_ncols=True, mininterval=0.2,
-                             bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} steps "
-                                        "[{elapsed} elapsed, {remaining} left{postfix}]")
-        bar = self._bar
-        bar.update(done - bar.n)
-        if time_s is not None and bar.n == bar.last_print_n:   # just redrawn: cheap enough
-            bar.set_postfix_str(f"t = {time_s:.2f} s", refresh=False)
-        if done >= total:
-            if time_s is not None:
-                bar.set_postfix_str(f"t = {time_s:.2f} s", refresh=False)
-            bar.close()
-            self._bar = None
 
 
 def _log(message: str) -> None:
@@ -72,25 +45,27 @@ def cmd_build(args) -> int:
     return 0
 
 
+def run_options(args) -> RunOptions:
+    """The run's options as `simulate`'s command line gives them: made here once."""
+    return RunOptions(
+        parameter_set=args.parameter_set, start_time=args.start_time,
+        stop_time=args.stop_time, step_size=args.step_size, algorithm=args.algorithm,
+        overrides=tuple(args.set or ()), output_interval=args.output_interval,
+        output_variables=args.output_variables, step_timeout=args.step_timeout,
+        isolate=_isolate(args.isolate), supervise=not args.in_process)
+
+
 def cmd_simulate(args) -> int:
+    options = run_options(args)
     # the settling time changes the summary's measures: a run of another one is another run
     settling = None if args.settling_time == DEFAULT_SETTLING_TIME else args.settling_time
-    output = args.output or default_output_dir(
-        Path(args.ssp), args.parameter_set, args.set or [], start_time=args.start_time,
-        stop_time=args.stop_time, step_size=args.step_size, algorithm=args.algorithm,
-        output_interval=args.output_interval, output_variables=args.output_variables,
-        settling_time=settling)
+    output = args.output or options.default_output_dir(Path(args.ssp), settling_time=settling)
     try:
         outcome = api.simulate(
-            args.ssp, args.parameter_set, start_time=args.start_time,
-            stop_time=args.stop_time, step_size=args.step_size,
-            algorithm=args.algorithm, overrides=args.set or [], output_dir=output,
-            make_plots=not args.no_plots, html_report=False if args.no_report else None,
-            settling_time=args.settling_time, progress=Progress(), log=_log,
-            stop_request=args.stop_request, project=_project(args),
-            step_timeout=args.step_timeout, output_interval=args.output_interval,
-            output_variables=args.output_variables, isolate=_isolate(args.isolate),
-            supervise=not args.in_process)
+            args.ssp, options=options, output_dir=output, make_plots=not args.no_plots,
+            html_report=False if args.no_report else None,
+            settling_time=args.settling_time, progress=StepProgress(), log=_log,
+            stop_request=args.stop_request, project=_project(args))
     except OrchestratorError as error:
         if error.results is not None:   # the run failed: show what it computed
             print(measures.format_summary(error.results.summary))
@@ -359,8 +334,9 @@ def _simulate_options(p) -> None:
                    "output annotation, else every output and connected input)")
     p.add_argument("--step-timeout", type=float, default=DEFAULT_STEP_TIMEOUT_S, metavar="S",
                    help="the wall time one FMI call may take before the FMU is taken as hung "
-                   f"and the run is stopped, keeping its results (default {DEFAULT_STEP_TIMEOUT_S:g}"
-                   " s; 0: no limit, but a signal still stops a hung call after 2 s)")
+                   "and the run is stopped, keeping its results (default "
+                   f"{DEFAULT_STEP_TIMEOUT_S:g} s; 0: no limit, but a signal still stops a hung "
+                   "call after 2 s)")
     p.add_argument("--isolate", default="auto", metavar="auto|all|none|NAMES",
                    help="run FMUs in child processes, so that one that crashes is reported "
                    "and the results so far kept: auto (default) isolates the FMUs that cannot "
@@ -389,12 +365,18 @@ def _cluster_options(p) -> None:
                    "need the project installed, the archive is sent to them")
 
 
+# one --grid grammar for every campaign (core/campaign_spec.parse_grid)
+GRID_METAVAR = "COMPONENT.VARIABLE=VALUES"
+GRID_HELP = ("values V1,V2,... or a range a:b:n (n values, ends included) or a:b:n:log "
+             "(geometric)")
+
+
 def _stability_options(p) -> None:
     from .studies import stability
     _run_options(p, start_time=False, settling_time=False)
-    p.add_argument("--grid", action="append", required=True,
-                   metavar="COMPONENT.VARIABLE=V1,V2,...", help="an axis of the map (one or "
-                   "two), e.g. --grid guidance.k_eso=0.05,0.1,0.2")
+    p.add_argument("--grid", action="append", required=True, metavar=GRID_METAVAR,
+                   help=f"an axis of the map (one or two): {GRID_HELP}, e.g. --grid "
+                   "guidance.k_eso=0.05,0.1,0.2 or guidance.k_eso=0.05:0.4:8")
     p.add_argument("--mark", metavar="SET,SET,...", help="parameter sets to compute and mark "
                    "on the map where their values put them, e.g. case3,case4,case5,case6")
     p.add_argument("--perturb", default=stability.DEFAULT_PERTURBATION,
@@ -422,9 +404,8 @@ def _stability_options(p) -> None:
 def _sweep_options(p) -> None:
     from .studies import sweep
     _run_options(p, start_time=False)
-    p.add_argument("--grid", action="append", metavar="COMPONENT.VARIABLE=VALUES",
-                   help="values V1,V2,... or a range a:b:n (n values, ends included) or "
-                   "a:b:n:log (geometric); repeatable: the Cartesian product")
+    p.add_argument("--grid", action="append", metavar=GRID_METAVAR,
+                   help=f"{GRID_HELP}; repeatable: the Cartesian product")
     p.add_argument("--random", action="append", metavar="COMPONENT.VARIABLE=DISTRIBUTION",
                    help="uniform(a,b) or normal(mu,sigma), drawn --samples times; repeatable")
     p.add_argument("--samples", type=int, help="random draws (with --random)")

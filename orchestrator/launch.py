@@ -1,7 +1,7 @@
 """The `orchestrator` command's entry point (`command`, the console script, and
 `python -m orchestrator`). For a supervised `simulate` it first starts the run's child
-process (core/run_child.start_spare, which imports little), so that the child's start-up
-(a fresh Python importing the core) overlaps this process's own imports; then it runs the
+process (core/process/worker_handle.start_spare, which imports little), so that the child's
+start-up (a fresh Python importing the core) overlaps this process's own imports; then it runs the
 command line (cli.main). Any other command goes straight to cli.main."""
 import sys
 
@@ -40,8 +40,8 @@ def main() -> int:
     timeline.mark("command started")
     argv = sys.argv[1:]
     if makes_supervised_run(argv):
-        from .core import run_child
-        run_child.start_spare()
+        from .core.process import worker_handle
+        worker_handle.start_spare()
         timeline.mark("child started")
     from .cli import main as command_line
     timeline.mark("command imported")

@@ -23,30 +23,27 @@ a terminal, which reaches the whole process group, is handled by the master alon
 import hashlib
 import json
 import logging
-import math
 import os
 import signal
-import sys
 import threading
 import time as clock
 import uuid
-from multiprocessing import resource_tracker
 from contextlib import contextmanager
+from multiprocessing import resource_tracker
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, NamedTuple
 
-from . import pythonfmu_exit
-from .errors import ClusterError, ClusterLost, OrchestratorError, OutputError, ParameterError
+from .campaign_worker import (COMPLETED, FAILED, INTERRUPTED, TaskResult, archive_content,
+                              execute, to_json)
+from .errors import ClusterError, ClusterLost, OutputError, ParameterError
+from .progress import CampaignProgress
 from .results import LOCK_NAME, STORE_FOLDER, FolderLock, replaced_whole
-from .scratch import scratch_folder
 
-COMPLETED, FAILED, INTERRUPTED = "completed", "failed", "interrupted"
 _STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 CONNECT_TIMEOUT_S = 10.0   # to reach a scheduler of --scheduler
 _CONNECT_GRACE_S = 5.0     # then what Dask takes to give up, before it is abandoned
 _POLL_S = 0.1            # how often the master looks at finished runs and signals
-_STOP_POLL_S = 0.25      # how often a running task asks whether the campaign was stopped
 # A local worker process is replaced after this many runs: each run maps its FMUs' libraries
 # anew (about 0.5 MB per run for three pythonfmu FMUs, measured), never unmapped.
 RECYCLE_AFTER_RUNS = 200
@@ -109,23 +106,14 @@ def run_key(digest: str, settings: dict) -> str:
     return hashlib.sha256(text.encode("utf-8", "surrogateescape")).hexdigest()[:24]
 
 
-def json_ready(value):
-    """`value` as JSON stores it (numpy numbers and arrays as Python numbers and lists), so
-    that a row just computed and a row read back from the store are the same."""
-    return json.loads(json.dumps(value, default=_to_json))
-
-
-def _to_json(value):
-    if hasattr(value, "tolist"):   # numpy arrays and scalars
-        return value.tolist()
-    if isinstance(value, Path):
-        return str(value)
-    raise TypeError(f"{type(value).__name__} is not JSON serializable")
-
-
 class Store:
     """The finished runs of a campaign: `<folder>/<key>.json`, each written whole (to a
     temporary name, then renamed) so that a campaign killed while writing leaves no half row."""
+
+    @classmethod
+    def of_campaign(cls, folder) -> "Store":
+        """The store of the campaign whose output folder is `folder`."""
+        return cls(Path(folder) / STORE_FOLDER)
 
     def __init__(self, folder: Path):
         self.folder = Path(folder)
@@ -143,126 +131,11 @@ class Store:
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
             partial = self.folder / f"{key}.json.partial"
-            partial.write_text(json.dumps(row, default=_to_json) + "\n")
+            partial.write_text(json.dumps(row, default=to_json) + "\n")
             os.replace(partial, self.folder / f"{key}.json")
         except OSError as error:
             raise OutputError(f"cannot store a finished run: {error}", file=self.folder) \
                 from None
-
-
-# ----------------------------------------------------------------------------------------------
-# In the worker process
-# ----------------------------------------------------------------------------------------------
-
-class ClusterStopRequest:
-    """A stop request (as master.StopRequest: `signal_name`) set by the campaign's master: it
-    reads the campaign's Dask Variable at most every 0.25 s, so a run stops within a fraction
-    of a second of a Ctrl-C, between two steps."""
-
-    def __init__(self, variable_name: str):
-        self._name = variable_name
-        self._variable = None
-        self._checked = -math.inf
-        self._value = None
-
-    @property
-    def signal_name(self):
-        now = clock.monotonic()
-        if self._value is None and now - self._checked >= _STOP_POLL_S:
-            self._checked = now
-            try:
-                if self._variable is None:
-                    from distributed import Variable
-                    self._variable = Variable(self._name)
-                self._value = self._variable.get(timeout=10) or None
-            except Exception:   # noqa: BLE001 - the scheduler is gone: nobody wants the result
-                self._value = "the loss of the Dask scheduler"
-        return self._value
-
-
-@dataclass
-class TaskContext:
-    """What a task gets: the archive (a file of this worker's), the run's settings and
-    outputs (PlannedRun), its stop request, and whether this worker shares the master's disk
-    (a local cluster)."""
-    archive: str
-    settings: dict
-    outputs: dict
-    stop_request: ClusterStopRequest
-    shared_disk: bool
-    files: dict = field(default_factory=dict)   # path at the master -> bytes, sent back
-
-    @property
-    def key(self) -> str:
-        """The run's key (run_key): what names its files, whatever campaign it is in."""
-        return self.outputs["key"]
-
-    @contextmanager
-    def output_folder(self, folder: str):
-        """Where the task writes a run's files meant for `folder`: `folder` itself when the
-        worker shares the master's disk; else a scratch folder whose files are sent back and
-        written at `folder` by the master."""
-        if self.shared_disk:
-            yield Path(folder)
-            return
-        with scratch_folder("campaign-run") as scratch:
-            try:
-                yield Path(scratch)
-            finally:
-                for path in sorted(Path(scratch).rglob("*")):
-                    if path.is_file():
-                        self.files[str(Path(folder) / path.relative_to(scratch))] = \
-                            path.read_bytes()
-
-
-_archives: dict[str, str] = {}   # this worker's copies of the archives, by digest
-_archive_folder = None
-
-
-def _worker_archive(content: bytes, digest: str, name: str) -> str:
-    """This worker's copy of an archive, written once per process."""
-    global _archive_folder
-    if digest not in _archives:
-        if _archive_folder is None:
-            _archive_folder = scratch_folder("campaign")   # removed at exit or by the next run
-        path = Path(_archive_folder.name) / digest[:16] / name
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_bytes(content)
-        _archives[digest] = str(path)
-    return _archives[digest]
-
-
-def _archive_content(content: bytes) -> bytes:
-    return content
-
-
-class TaskResult(NamedTuple):
-    row: dict
-    files: dict
-
-
-def _execute(task, content: bytes, digest: str, archive: str, settings: dict, outputs: dict,
-             stop_variable: str, shared_disk: bool) -> TaskResult:
-    """The body of every task, in the worker process: the run's row, never an exception.
-    `archive` is the archive's path at the master: errors name it, not this worker's copy."""
-    pythonfmu_exit.install()   # this process loads FMUs: guard its exit (pythonfmu_exit.py)
-    stop = ClusterStopRequest(stop_variable)
-    if stop.signal_name:
-        return TaskResult({"status": INTERRUPTED, "error": "cancelled before it started"}, {})
-    started = clock.monotonic()
-    context = TaskContext(_worker_archive(content, digest, Path(archive).name), settings,
-                          outputs, stop, shared_disk)
-    try:
-        row = dict(task(context))
-    except OrchestratorError as error:   # e.g. bad input only this run's values show
-        row = {"status": FAILED, "error": str(error)}
-    except Exception as error:   # noqa: BLE001 - the task's defect: this run's error
-        row = {"status": FAILED, "error": f"internal error: {type(error).__name__}: {error}"}
-    if isinstance(row.get("error"), str):
-        row["error"] = row["error"].replace(context.archive, archive)
-    row.setdefault("status", COMPLETED)
-    row.setdefault("wall_time_s", clock.monotonic() - started)
-    return TaskResult(json_ready(row), context.files)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -438,7 +311,7 @@ def run_campaign(plan: list[PlannedRun], task: Callable, *, store: Store | None,
                  cluster: Cluster, log=print, progress=None) -> CampaignResult:
     """Run every run of `plan` whose key `store` does not hold, `task(TaskContext) -> row` on
     the cluster; store each finished run as it arrives; return every row in the plan's order.
-    `progress(total)` makes the progress display (default: `Progress`)."""
+    `progress(total)` makes the progress display (default: progress.CampaignProgress)."""
     cluster.check()
     keys = _keyed(plan, task)
     known = store.rows() if store is not None else {}
@@ -459,7 +332,7 @@ def run_campaign(plan: list[PlannedRun], task: Callable, *, store: Store | None,
             with _client(cluster, signals) as client:
                 if client is not None:
                     lost = _execute_all(client, task, todo, cluster, store, finished,
-                                        signals, log, (progress or Progress)(len(todo)))
+                                        signals, log, (progress or CampaignProgress)(len(todo)))
     finally:
         signals.restore()
     unfinished = {"status": INTERRUPTED, "error": "not started" if lost is None else
@@ -480,10 +353,10 @@ def _submit(client, task, todo: dict, cluster: Cluster, stop_variable: str) -> d
             # a task that holds the bytes, not scattered data: if the workers holding its
             # result die, the scheduler computes it again from the bytes it keeps
             content = Path(run.archive).read_bytes()
-            scattered[run.archive] = (client.submit(_archive_content, content, pure=False),
+            scattered[run.archive] = (client.submit(archive_content, content, pure=False),
                                       hashlib.sha256(content).hexdigest())
         content_future, digest = scattered[run.archive]
-        future = client.submit(_execute, task, content_future, digest,
+        future = client.submit(execute, task, content_future, digest,
                                str(run.archive), run.settings, {**run.outputs, "key": key},
                                stop_variable,
                                cluster.scheduler is None, key=f"run-{key}", pure=False)
@@ -608,48 +481,3 @@ def _collect(future, pending: _Pending, store, finished, progress, log) -> None:
         store.put(pending.key, row)
     finished[pending.key] = row
     progress.finished(pending.run.label, row, log)
-
-
-class Progress:
-    """A progress bar (tqdm) on a terminal with finished, failed, running and remaining runs
-    and the time left; one plain line per finished run when stderr is not a terminal."""
-
-    def __init__(self, total: int, stream=sys.stderr):
-        self.total = total
-        self.done = self.failed = 0
-        self._running = 0
-        self.bar = None
-        if stream.isatty() and not os.environ.get("CI"):
-            from tqdm import tqdm
-            self.bar = tqdm(total=total, file=stream, unit="run", dynamic_ncols=True)
-
-    def _postfix(self) -> None:
-        if self.bar is not None:
-            running = min(self._running, self.total - self.done)
-            self.bar.set_postfix_str(f"{self.failed} failed, {running} running, "
-                                     f"{self.total - self.done - running} not started",
-                                     refresh=False)
-
-    def running(self, count: int) -> None:
-        self._running = count
-        self._postfix()
-        if self.bar is not None:
-            self.bar.refresh()
-
-    def finished(self, label: str, row: dict, log) -> None:
-        self.done += 1
-        self.failed += row["status"] == FAILED
-        line = f"  [{self.done:{len(str(self.total))}d}/{self.total}] {label}: {row['status']}" \
-               f"{' (' + row['error'] + ')' if row.get('error') else ''}" \
-               f" ({row.get('wall_time_s', 0.0):.1f} s)"
-        if self.bar is None:
-            log(line)
-            return
-        if row["status"] != COMPLETED:
-            self.bar.write(line, file=self.bar.fp)
-        self._postfix()
-        self.bar.update(1)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()

@@ -16,7 +16,7 @@ value coerces (`parameters.coerce_value`). Inputs no connection feeds are warnin
 """
 from .errors import OrchestratorError, ParameterError, SspError
 from .fmi_versions import SUPPORTED_VERSIONS
-from .isolation import pythonfmu_conflicts
+from .process.isolation import pythonfmu_conflicts
 from .modeldescription import model_description, variable_unit
 from .parameters import coerce_value, did_you_mean
 from .system import ParameterValue, System
@@ -45,7 +45,8 @@ class Findings:
 
 def check_system(system: System, values: list[ParameterValue], isolate="auto") -> Findings:
     """Check connectors, connections and parameter values against the FMUs; raise the first
-    error found; return the warnings and notes. `isolate` as core.isolation.isolation_plan."""
+    error found; return the warnings and notes. `isolate` as
+    core.process.isolation.isolation_plan."""
     return _check(system, values, Findings(collect=False), isolate)
 
 
@@ -134,8 +135,8 @@ def _fmu_variables(system: System, descriptions: dict, findings: Findings) -> di
 
 def _check_pythonfmu_sharing(system: System, descriptions: dict, findings: Findings,
                              isolate) -> None:
-    """pythonfmu FMUs that cannot share pythonfmu's one interpreter (core/isolation.py): each
-    runs in a process of its own (a note), unless isolation is off (an error naming both)."""
+    """pythonfmu FMUs that cannot share pythonfmu's one interpreter (core/process/isolation.py):
+    each runs in a process of its own (a note), unless isolation is off (an error naming both)."""
     for conflict in pythonfmu_conflicts(system, descriptions):
         if isolate == "none":
             findings.error(SspError(f"{conflict.reason}; run without --isolate none so that "

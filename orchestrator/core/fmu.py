@@ -101,7 +101,7 @@ class FmuInstance:
         self.messages: list[tuple[str, str]] = []  # (status name, text)
         self.binding = None    # the FMU's functions and instance (core/fmi_versions.py)
         self.worst_status = 0  # the worst status an FMI call returned (FMI 2.0 status codes)
-        self.watchdog = None   # a core.watchdog.CallWatchdog, when the master has one
+        self.watchdog = None   # a core.process.watchdog.CallWatchdog, when the master has one
 
     # -- life cycle ------------------------------------------------------------------------
     def instantiate(self) -> None:
@@ -132,7 +132,8 @@ class FmuInstance:
 
     @property
     def watchdog(self):
-        """The CallWatchdog or CallRecord (core/watchdog.py) told of every FMI call, or None."""
+        """The CallWatchdog or CallRecord (core/process/watchdog.py) told of every FMI call, or
+        None."""
         return self._watchdog
 
     @watchdog.setter

@@ -31,7 +31,6 @@ from typing import NamedTuple
 from . import timeline
 from .errors import InitializationRefused, ParameterError, RunInterrupted, SimulationError
 from .fmu import Batch, FmuInstance
-from .isolation import IsolatedFmu
 from .modeldescription import variable_unit
 from .native_loop import Call, native_loop
 from .parameters import coerce_value
@@ -258,14 +257,15 @@ def python_step(calls: list[Call], wirings: dict[str, _Wiring]):
 
 def run(system: System, values: list[ParameterValue], settings: Settings, writer,
         progress=None, stop_request: StopRequest | None = None, watchdog=None,
-        isolated=(), unzip_root: Path | None = None) -> int:
+        instance_classes=None, unzip_root: Path | None = None) -> int:
     """Simulate; write a row to `writer` at each communication point it asks for
     (`writer.due(k)`, a results.Recorder; a writer without `due` gets every point): the run's
     table of values (core/value_table.py), a memoryview of float64 valid during the call only,
     after `writer.start(columns, units, kinds)`. Returns the steps done;
     `progress(steps_done, total_steps, time_s)` is called after each step (the C loop of
     core/native_loop: after each chunk of steps, some milliseconds apart).
-    The components named in `isolated` run in processes of their own (core/isolation.py).
+    `instance_classes` maps a component to the class of its instance (default FmuInstance),
+    e.g. process.isolation.IsolatedFmu for one in a process of its own.
     The FMUs are unpacked into `unzip_root`, the caller's to remove, or else into a folder
     of this run's.
 
@@ -283,7 +283,7 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
         try:
             for name in order:
                 component = system.components[name]
-                kind = IsolatedFmu if name in isolated else FmuInstance
+                kind = (instance_classes or {}).get(name, FmuInstance)
                 instances[name] = kind(name, component.fmu_path, Path(unzip_root),
                                        label=f"{system.archive}: {component.source}")
                 instances[name].watchdog = watchdog

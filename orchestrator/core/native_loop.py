@@ -258,7 +258,7 @@ class NativeLoop:
 
 class SharedRing:
     """Rows straight into the ring of a supervised run (row_ring.RowRing, through the
-    child's sink run_host.RowPipe): a row there survives a crash of the run's process; the C
+    child's sink worker.RowPipe): a row there survives a crash of the run's process; the C
     loop waits for the supervisor when the ring is full."""
 
     def __init__(self, pipe, columns):

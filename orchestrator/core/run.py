@@ -2,7 +2,6 @@
 master, stream the results to CSV and write `summary.json`. Generic: what a run *means* (its
 measures) is a function the caller passes in."""
 import hashlib
-import json
 import os
 import platform
 import sys
@@ -11,11 +10,12 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import NamedTuple
 
-from . import (checks, isolation, master, parameters, results, run_child, scratch, ssp,
-               supervisor, timeline)
-from .errors import OrchestratorError, OutputError, ParameterError, SimulationError
+from . import checks, master, parameters, results, scratch, ssp, timeline
+from .errors import OrchestratorError, OutputError, SimulationError
 from .modeldescription import model_description
-from .watchdog import CallWatchdog
+from .process import isolation, supervisor, worker_handle
+from .process.watchdog import CallWatchdog
+from .run_options import RunOptions
 
 
 def experiment_settings(system, *, start_time=None, stop_time=None, step_size=None,
@@ -35,42 +35,6 @@ def experiment_settings(system, *, start_time=None, stop_time=None, step_size=No
     return settings
 
 
-def check_step_timeout(step_timeout_s) -> None:
-    """A step timeout is None, 0 (no limit) or a finite number of seconds > 0."""
-    if step_timeout_s is not None and not (master.is_finite_number(step_timeout_s)
-                                           and step_timeout_s >= 0):
-        raise ParameterError("the step timeout must be a finite number of seconds >= 0 "
-                             "(0: no limit)", file="command line", element="--step-timeout",
-                             value=step_timeout_s)
-
-
-def default_output_dir(archive: Path, parameter_set, overrides=(), **options) -> Path:
-    """results/<archive>[-<set>], and a digest of the overrides and of the options given
-    (start_time, stop_time, step_size, algorithm other than Gauss-Seidel) when there are any:
-    runs that differ never share a default folder."""
-    name = Path(archive).stem + (f"-{parameter_set}" if parameter_set else "")
-    if options.get("algorithm") == "gauss-seidel":
-        options.pop("algorithm")
-    given = {key: value for key, value in sorted(options.items()) if value is not None}
-    if overrides or given:
-        text = json.dumps([list(overrides), given], sort_keys=True)
-        name += "-" + hashlib.sha256(text.encode("utf-8", "surrogateescape")).hexdigest()[:8]
-    return Path("results") / name
-
-
-def override_texts(overrides) -> list[str]:
-    """Overrides as `component.variable=value` texts: from a list of such texts, or from a
-    dict {"component.variable": value} (fmpy's start_values); a bool becomes true/false."""
-    if isinstance(overrides, Mapping):
-        def text(value):
-            return ("true" if value else "false") if isinstance(value, bool) else \
-                repr(value) if isinstance(value, float) else str(value)
-        return [f"{name}={text(value)}" for name, value in overrides.items()]
-    if isinstance(overrides, str):   # one override given bare, not in a list
-        return [overrides]
-    return list(overrides)
-
-
 def recording_for(system, output_interval=None, output_variables=None) -> results.Recording:
     """What to record: each given value, else the SSD's own default (an output annotation
     on ssd:DefaultExperiment, see docs/ssp-reading.md), else every column at every step."""
@@ -84,22 +48,15 @@ def recording_for(system, output_interval=None, output_variables=None) -> result
         interval=output_interval if output_interval is not None else experiment.output_interval)
 
 
-def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None,
-                stop_time=None, step_size=None, algorithm="gauss-seidel", overrides=(),
-                measures=None, progress=None, log=print, stop_request=None,
-                step_timeout=None, output_interval=None, output_variables=None,
-                stale_files=(), isolate="auto", supervise=True,
-                measured_columns=None, finish=None,
+def run_archive(archive, options: RunOptions = RunOptions(), *, output_dir=None,
+                measures=None, measured_columns=None, progress=None, log=print,
+                stop_request=None, stale_files=(), finish=None,
                 command_options=()) -> results.Results:
-    """Run `archive`; write results.csv (results.incomplete.csv if the run did not reach its
-    stop time) and summary.json into `output_dir`, or keep the results in memory only when
-    `output_dir` is None; return the Results.
-
-    `overrides` are `component.variable=value` texts or a dict {name: value}. What is
-    recorded: `output_variables` (patterns of component.variable, e.g. "plant.*"; time is
-    always kept) every `output_interval` [s] (a whole number of steps), each defaulting to the
-    SSD's output annotation, else every column at every step. `stale_files`: the names of
-    the caller's own files (plots) to remove from the folder with the previous results.
+    """Run `archive` as `options` (core/run_options.py) ask; write results.csv
+    (results.incomplete.csv if the run did not reach its stop time) and summary.json into
+    `output_dir`, or keep the results in memory only when `output_dir` is None; return the
+    Results. `stale_files`: the names of the caller's own files (plots) to remove from the
+    folder with the previous results.
 
     `measures(columns) -> dict` adds the caller's measures to the summary;
     `measured_columns(name) -> bool` says which columns it reads (every column of a
@@ -109,10 +66,11 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
     OrchestratorError for bad input; a run that fails raises SimulationError (or
     InitializationRefused, RunInterrupted) with `error.results` holding what it computed.
 
-    With `step_timeout` [s], an FMI call that does not return within it (and in a supervised
-    run, with or without it, one still under way 2 s after a signal) ends the run: the rows so far are kept under
-    their incomplete name, summary.json says which component hung and when, the scratch
-    folders are removed, and the error's exit code is 3 (130 after a signal).
+    With `options.step_timeout` [s], an FMI call that does not return within it (and in a
+    supervised run, with or without it, one still under way 2 s after a signal) ends the run:
+    the rows so far are kept under their incomplete name, summary.json says which component
+    hung and when, the scratch folders are removed, and the error's exit code is 3 (130 after
+    a signal).
 
     `command_options`: the caller's own options of the run (words of its command line, e.g.
     what its measures take), added to the command the summary records to rerun it.
@@ -121,49 +79,55 @@ def run_archive(archive, parameter_set=None, *, output_dir=None, start_time=None
     failed) while its folder is still locked: the caller's own files of the run (plots) are
     written under the run's lock, never beside another run's results.
 
-    `isolate` says which components run in processes of their own (core/isolation.py):
-    "auto" (those that cannot share the master's process), "all", "none" or a list of names.
+    `options.isolate` says which components run in processes of their own
+    (core/process/isolation.py): "auto" (those that cannot share the master's process), "all",
+    "none" or a list of names.
 
-    With `supervise` (the default) the master runs in a child process that this one watches
-    (core/supervisor.py): an FMU that crashes or hangs ends only the child, and the run ends
-    with its results so far, its summary and an error saying where and when, in this process,
-    which lives on (a notebook's kernel too). Without it, the master runs here (what profilers
-    and debuggers need); a hung FMU then ends this process (core.watchdog, _emergency_stop),
-    and a crashing one takes it down."""
+    With `options.supervise` (the default) the master runs in a child process that this one
+    watches (core/process/supervisor.py): an FMU that crashes or hangs ends only the child, and
+    the run ends with its results so far, its summary and an error saying where and when, in
+    this process, which lives on (a notebook's kernel too). Without it, the master runs here
+    (what profilers and debuggers need); a hung FMU then ends this process
+    (core.process.watchdog, _emergency_stop), and a crashing one takes it down."""
     archive = Path(archive)
-    overrides = override_texts(overrides)
-    check_step_timeout(step_timeout)
     scratch.remove_stale()   # what killed runs left behind
     # the child starts now: its start-up overlaps the reading and checking below
-    child = run_child.start_early() if supervise else None
+    child = worker_handle.start_early() if options.supervise else None
     try:
         with scratch.scratch_folder("ssp") as workdir:
-            system = ssp.load_ssp(archive, Path(workdir), case=parameter_set)
+            system = ssp.load_ssp(archive, Path(workdir), case=options.parameter_set)
             timeline.mark("archive read")
-            values = parameters.resolve_parameters(system, parameter_set, overrides)
-            findings = checks.check_system(system, values, isolate)
+            values = parameters.resolve_parameters(system, options.parameter_set,
+                                                   list(options.overrides))
+            findings = checks.check_system(system, values, _isolate_mode(options.isolate))
             timeline.mark("archive checked")
             for warning in findings.warnings:
                 log(f"warning: {warning}")
             for note in findings.notes:
                 log(f"note: {note}")
-            isolated = isolation.isolation_plan(system, isolate)
-            settings = experiment_settings(system, start_time=start_time, stop_time=stop_time,
-                                           step_size=step_size, algorithm=algorithm)
-            recording = recording_for(system, output_interval, output_variables)
+            isolated = isolation.isolation_plan(system, _isolate_mode(options.isolate))
+            settings = experiment_settings(
+                system, start_time=options.start_time, stop_time=options.stop_time,
+                step_size=options.step_size, algorithm=options.algorithm)
+            recording = recording_for(system, options.output_interval, options.output_variables)
             recording.stride(settings.step_size)   # a bad interval is refused before any FMU
-            run = _RunSpec(archive, system, values, settings, parameter_set, overrides,
-                           recording, tuple(stale_files), tuple(sorted(isolated)), supervise,
-                           measured_columns, tuple(command_options))
+            run = _RunSpec(archive, system, values, settings, options, recording,
+                           tuple(stale_files), tuple(sorted(isolated)), measured_columns,
+                           tuple(command_options))
             if output_dir is None:
-                return _run(run, None, measures, progress, stop_request, step_timeout, child)
+                return _run(run, None, measures, progress, stop_request, child)
             folder = Path(output_dir).absolute()   # an FMU may change the working folder
             with results.FolderLock(folder):
                 return _finished(_run, finish, run, folder, measures, progress, stop_request,
-                                 step_timeout, child)
+                                 child)
     finally:
         if child is not None:
             child.discard()   # no run took it (bad input): it ends
+
+
+def _isolate_mode(isolate):
+    """The isolation's mode or its list of names, as isolation_plan and the checks take it."""
+    return isolate if isinstance(isolate, str) else list(isolate)
 
 
 def _finished(run_it, finish, *arguments) -> results.Results:
@@ -249,19 +213,19 @@ def reproducing_command(run) -> str:
     and the same summary (every option that changes either, the caller's own included)."""
     import shlex
     words = ["orchestrator", "simulate", str(run.archive)]
-    if run.parameter_set:
-        words += ["-p", run.parameter_set]
+    if run.options.parameter_set:
+        words += ["-p", run.options.parameter_set]
     settings = run.settings
     words += ["--start-time", repr(settings.start_time), "--stop-time",
               repr(settings.stop_time), "--step-size", repr(settings.step_size),
               "--algorithm", settings.algorithm]
-    for text in run.overrides:
+    for text in run.options.overrides:
         words += ["--set", text]
     if run.recording.interval is not None:
         words += ["--output-interval", repr(run.recording.interval)]
     if run.isolated:
         words += ["--isolate", ",".join(run.isolated)]
-    if not run.supervise:
+    if not run.options.supervise:
         words += ["--in-process"]
     words += run.command_options
     if run.recording.variables:   # last: its patterns take every word up to the next option
@@ -272,7 +236,7 @@ def reproducing_command(run) -> str:
 def _emergency_stop(writer, folder: Path, summary: dict, started: float, reason: str,
                     exit_code: int) -> None:
     """End the process from the watchdog's thread while the main thread is stuck in an FMU
-    (see core/watchdog.py): keep the rows, say what happened, leave nothing behind."""
+    (see core/process/watchdog.py): keep the rows, say what happened, leave nothing behind."""
     path = writer.close(complete=False)
     summary.update(wall_time_s=clock.monotonic() - started, complete=False,
                    simulated_time_s=0.0 if writer.last_time is None else
@@ -338,19 +302,21 @@ def _ended(run, sink, failure, path: Path | None) -> _Ended:
                   kept if run.measured_columns is not None else columns, kept.get("time"))
 
 
-def _run_here(run, folder, summary, started, progress, stop_request, step_timeout):
+def _run_here(run, folder, summary, started, progress, stop_request):
     """The master in this process (an _Ended). A hung FMU ends the process through the
     watchdog (_emergency_stop)."""
     sink = _sink(run, folder)
     settings = run.settings
     writer = results.Recorder(sink, run.recording, settings.step_size, settings.step_count())
     failure, reached_stop = None, False
+    step_timeout = run.options.step_timeout
     watchdog = None if step_timeout is None else CallWatchdog(
         step_timeout or None, stop_request, lambda reason, code: _emergency_stop(
             writer, folder, summary, started, reason, code))
     try:
         master.run(run.system, run.values, settings, writer, progress=progress,
-                   stop_request=stop_request, watchdog=watchdog, isolated=run.isolated)
+                   stop_request=stop_request, watchdog=watchdog,
+                   instance_classes=isolation.instance_classes(run.isolated))
         reached_stop = True
     except OrchestratorError as error:   # an FMU's failure, a refusal, a full disk...
         failure = error
@@ -364,15 +330,15 @@ def _run_here(run, folder, summary, started, progress, stop_request, step_timeou
     return _ended(run, sink, failure, path)
 
 
-def _run_supervised(run, folder, progress, stop_request, step_timeout, child, meanwhile):
-    """The master in a watched child (core/supervisor.py; `child`, started early, or a new
+def _run_supervised(run, folder, progress, stop_request, child, meanwhile):
+    """The master in a watched child (core/process/supervisor.py; `child`, started early, or a new
     one), its rows written here (an _Ended); `meanwhile()` is called once the child has its
     job."""
     sink = _sink(run, folder)
     outcome = supervisor.run_supervised(
         run.system, run.values, run.settings, sink, recording=run.recording,
         isolated=run.isolated, progress=progress, stop_request=stop_request,
-        step_timeout=step_timeout, child=child, meanwhile=meanwhile)
+        step_timeout=run.options.step_timeout, child=child, meanwhile=meanwhile)
     return _ended(run, sink, outcome.failure, outcome.path)
 
 
@@ -382,12 +348,10 @@ class _RunSpec(NamedTuple):
     system: object   # core.system.System
     values: list
     settings: master.Settings
-    parameter_set: str | None
-    overrides: list[str]
+    options: RunOptions
     recording: results.Recording
     stale_files: tuple[str, ...]
     isolated: tuple[str, ...] = ()   # components in processes of their own
-    supervise: bool = True           # the master in a watched child process
     measured_columns: object = None  # which columns the measures read (see run_archive)
     command_options: tuple[str, ...] = ()   # the caller's options, for the summary's command
 
@@ -397,26 +361,26 @@ class _RunSpec(NamedTuple):
 
 
 def _run(run: _RunSpec, folder: Path | None, measures, progress, stop_request,
-         step_timeout=None, child=None) -> results.Results:
+         child=None) -> results.Results:
     """The run itself, in its locked output folder, or in memory when `folder` is None (see
     run_archive)."""
     archive, settings = run.archive, run.settings
-    summary = {"ssp": str(archive), "parameter_set": run.parameter_set,
+    options = run.options
+    summary = {"ssp": str(archive), "parameter_set": options.parameter_set,
                "algorithm": settings.algorithm, "start_time_s": settings.start_time,
                "stop_time_s": settings.stop_time, "step_size_s": settings.step_size,
-               "overrides": list(run.overrides), **run.recording.describe(),
-               "isolated": list(run.isolated), "supervised": run.supervise}
+               "overrides": list(options.overrides), **run.recording.describe(),
+               "isolated": list(run.isolated), "supervised": options.supervise}
 
     def add_provenance():   # digests and versions, some 30 ms: while the child loads the FMUs
-        summary.update(provenance(archive, run.system, run.parameter_set, run.values),
+        summary.update(provenance(archive, run.system, options.parameter_set, run.values),
                        command=reproducing_command(run))
     started = clock.monotonic()
-    if run.supervise:
-        ended = _run_supervised(run, folder, progress, stop_request, step_timeout, child,
-                                add_provenance)
+    if options.supervise:
+        ended = _run_supervised(run, folder, progress, stop_request, child, add_provenance)
     else:
         add_provenance()
-        ended = _run_here(run, folder, summary, started, progress, stop_request, step_timeout)
+        ended = _run_here(run, folder, summary, started, progress, stop_request)
     failure, path = ended.failure, ended.path
     timeline.mark("results written")
     summary["wall_time_s"] = clock.monotonic() - started

@@ -8,15 +8,8 @@ never ignored. The rules are in docs/ssp-reading.md. Resolving the parameter set
 """
 from __future__ import annotations
 
-import importlib.util
-import lzma
 import posixpath
-import re
-import stat
-import zipfile
-import zlib
 from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
@@ -24,20 +17,14 @@ from lxml import etree
 
 from .errors import ParameterError, SspError
 from .parameters import component_for, convert_text
-from .system import (Component, Connection, Connector, Experiment, ParameterSet,
-                     ParameterValue, System)
-from .xmlsafe import DEFAULT_LIMITS, MIB, ArchiveLimits, read_xml_file
+from .ssp_archive import extract
+from .ssp_xml import (NS_OSP, NS_SSC, NS_SSD, NS_SSV, SSD_SCHEMA, SSV_SCHEMA, describe_element,
+                      qualified_name, tag, validate_against_schema)
+from .system import (Component, Connection, Connector, Experiment, ParameterSet, ParameterValue,
+                     System)
+from .xmlsafe import DEFAULT_LIMITS, ArchiveLimits, read_xml_file
 
 SSD_NAME = "SystemStructure.ssd"
-
-NS_SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
-NS_SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
-NS_SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
-NS_SSM = "http://ssp-standard.org/SSP1/SystemStructureParameterMapping"
-NS_SSB = "http://ssp-standard.org/SSP1/SystemStructureSignalDictionary"
-NS_OSP = "http://opensimulationplatform.com/SSP/OSPAnnotations"
-PREFIXES = {NS_SSD: "ssd", NS_SSC: "ssc", NS_SSV: "ssv", NS_SSM: "ssm", NS_SSB: "ssb",
-            NS_OSP: "osp"}
 
 OSP_ANNOTATION_TYPE = "com.opensimulationplatform"
 # The run's default recording, an annotation of ssd:DefaultExperiment (docs/ssp-reading.md):
@@ -49,202 +36,6 @@ FMU_MIME_TYPE = "application/x-fmu-sharedlibrary"
 PARAMETER_SET_MIME_TYPE = "application/x-ssp-parameter-set"
 SCALAR_TYPES = ("Real", "Integer", "Boolean", "String")
 
-_CHUNK_BYTES = 1 * MIB
-# What reading a corrupt entry raises: bad CRC or header, truncated data, bad deflate/bzip2/lzma
-# stream, unsupported compression or encryption.
-_ENTRY_READ_ERRORS = (zipfile.BadZipFile, EOFError, OSError, RuntimeError, NotImplementedError,
-                      ValueError, zlib.error, lzma.LZMAError)
-
-
-def _tag(namespace: str, local: str) -> str:
-    return f"{{{namespace}}}{local}"
-
-
-def _qname(element) -> str:
-    """`ssd:Component` for an lxml element (prefix from the SSP namespaces)."""
-    qname = etree.QName(element)
-    prefix = PREFIXES.get(qname.namespace)
-    return f"{prefix}:{qname.localname}" if prefix else qname.localname
-
-
-def describe_element(element) -> str:
-    """A short human locator: `ssd:Connector name="u" in ssd:Component name="a" (line 12)`."""
-    def one(el) -> str:
-        name = el.get("name")
-        return f'{_qname(el)} name="{name}"' if name is not None else _qname(el)
-
-    text = one(element)
-    parent = element.getparent()
-    while parent is not None and parent.get("name") is None:
-        parent = parent.getparent()
-    if parent is not None and parent.getparent() is not None:  # not the document root
-        text += f" in {one(parent)}"
-    return f"{text} (line {element.sourceline})"
-
-
-def _readable_schema_message(message: str) -> str:
-    for namespace, prefix in PREFIXES.items():
-        message = message.replace(f"{{{namespace}}}", f"{prefix}:")
-    return message
-
-
-# --------------------------------------------------------------------------------------------
-# Hardened XML
-# --------------------------------------------------------------------------------------------
-
-def _schema_folder() -> Path:
-    """fmpy's folder of SSP 1.0 schemas, found without importing fmpy (some 100 ms, which a
-    run's start would wait for)."""
-    spec = importlib.util.find_spec("fmpy")
-    if spec is None or not spec.submodule_search_locations:
-        raise SspError("fmpy, whose SSP 1.0 schemas validate the archive, is not installed",
-                       file="fmpy")
-    return Path(next(iter(spec.submodule_search_locations))).resolve() / "ssp" / "schema"
-
-
-@lru_cache(maxsize=None)
-def _schema(file_name: str) -> etree.XMLSchema:
-    """One of fmpy's SSP 1.0 XSDs, loaded from disk (its imports resolve beside it, no network)."""
-    path = _schema_folder() / file_name
-    if not path.is_file():
-        raise SspError("SSP schema not found in the fmpy installation", file=str(path))
-    parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False)
-    return etree.XMLSchema(etree.parse(str(path), parser))
-
-
-SSD_SCHEMA = "SystemStructureDescription.xsd"
-SSV_SCHEMA = "SystemStructureParameterValues.xsd"
-_MAX_REPORTED_VIOLATIONS = 3
-
-
-_NAMED_ELEMENT = re.compile(r"Element '(\{[^}]*\}[^']+|[^'{]+)'")
-
-
-def _element_at(root, line: int, message: str):
-    """The element a schema error is about: on `line`, with the tag the message names if any."""
-    on_line = [el for el in root.iter() if isinstance(el.tag, str) and el.sourceline == line]
-    named = _NAMED_ELEMENT.search(message)
-    if named:
-        for element in on_line:
-            if element.tag == named.group(1):
-                return element
-    return on_line[0] if on_line else None
-
-
-def validate_against_schema(root, schema_file: str, file: str) -> None:
-    """Raise SspError with the first violations (line and message) if `root` is not valid."""
-    schema = _schema(schema_file)
-    if schema.validate(root):
-        return
-    errors = list(schema.error_log)[:_MAX_REPORTED_VIOLATIONS]
-    first = errors[0]
-    offender = _element_at(root, first.line, first.message)
-    details = "; ".join(f"line {e.line}: {_readable_schema_message(e.message)}" for e in errors)
-    value = None
-    if offender is not None and _qname(offender).startswith("ssv:"):
-        value = offender.get("value")
-    raise SspError(f"violates the SSP 1.0 schema ({schema_file}): {details}", file=file,
-                   element=describe_element(offender) if offender is not None
-                   else f"line {first.line}", value=value)
-
-
-# --------------------------------------------------------------------------------------------
-# Archive extraction
-# --------------------------------------------------------------------------------------------
-
-_DRIVE_LETTER = re.compile(r"^[A-Za-z]:")
-
-
-def unsafe_entry_reason(name: str) -> str | None:
-    """Why an archive entry name may not be extracted, or None when it is safe."""
-    if not name:
-        return "empty entry name"
-    if "\x00" in name:
-        return "NUL character in entry name"
-    if "\\" in name:
-        return "backslash in entry name"
-    if name.startswith("/"):
-        return "absolute entry path"
-    if _DRIVE_LETTER.match(name):
-        return "drive letter in entry path"
-    if ".." in name.split("/"):
-        return "'..' component in entry path"
-    if not _name_parts(name):
-        return "entry names no file"
-    return None
-
-
-def _extract(archive: Path, workdir: Path, limits: ArchiveLimits,
-             wanted: set[str] | None = None) -> set[str]:
-    """Extract `archive` under `workdir`, refusing unsafe names and enforcing `limits`. Every
-    entry is checked; only those named in `wanted` (normalized names; None: all) are written.
-    Returns the normalized names of all entries."""
-    label = str(archive)
-    try:
-        zip_file = zipfile.ZipFile(archive)
-    except zipfile.BadZipFile:
-        raise SspError("not a zip archive (an .ssp must be a zip file)", file=label) from None
-    except OSError as error:
-        raise SspError(f"cannot read the archive: {error.strerror}", file=label) from None
-    with zip_file:
-        entries = zip_file.infolist()
-        if len(entries) > limits.max_entries:
-            raise SspError(f"too many entries (limit {limits.max_entries})", file=label,
-                           element="entry count", value=len(entries))
-        declared_total = 0
-        targets: set[str] = set()
-        for info in entries:
-            name = info.orig_filename
-            reason = unsafe_entry_reason(name)
-            if reason is None and stat.S_ISLNK(info.external_attr >> 16):
-                reason = "symbolic link entry"
-            if reason is None and info.flag_bits & 0x1:
-                reason = "encrypted entry"
-            if reason is None and info.file_size > limits.max_entry_bytes:
-                reason = (f"entry declares {info.file_size} bytes, above the per-entry limit of "
-                          f"{limits.max_entry_bytes}")
-            normalized = posixpath.normpath(name)
-            if reason is None and normalized in targets:
-                reason = "duplicate entry"
-            if reason is not None:
-                raise SspError(f"archive entry refused: {reason}", file=label,
-                               element=f"entry {name!r}", value=name)
-            targets.add(normalized)
-            declared_total += info.file_size
-        if declared_total > limits.max_total_bytes:
-            raise SspError(f"entries declare {declared_total} bytes in total, above the limit of "
-                           f"{limits.max_total_bytes}", file=label, element="total size",
-                           value=declared_total)
-
-        workdir.mkdir(parents=True, exist_ok=True)
-        root = workdir.resolve()
-        written_total = 0
-        for info in entries:
-            name = info.orig_filename
-            if wanted is not None and posixpath.normpath(name) not in wanted:
-                continue
-            target = root.joinpath(*_name_parts(name))
-            if not target.parent.resolve().is_relative_to(root):
-                raise SspError("archive entry escapes the working directory", file=label,
-                               element=f"entry {name!r}", value=name)
-            try:
-                if info.is_dir():
-                    target.mkdir(parents=True, exist_ok=True)
-                    continue
-                target.parent.mkdir(parents=True, exist_ok=True)
-                written_total += _copy_entry(zip_file, info, target, written_total, limits,
-                                             label)
-            except SspError:
-                if target.is_file():
-                    target.unlink()
-                raise
-            except _ENTRY_READ_ERRORS as error:
-                if target.is_file():
-                    target.unlink()
-                raise SspError(f"corrupt or unwritable archive entry: {error}", file=label,
-                               element=f"entry {name!r}", value=name) from None
-    return targets
-
 
 def _referenced_entries(ssd_path: Path, label: str, limits: ArchiveLimits) -> set[str]:
     """The archive entries the SSD refers to (components' and parameter bindings' `source=`),
@@ -252,35 +43,11 @@ def _referenced_entries(ssd_path: Path, label: str, limits: ArchiveLimits) -> se
     `resolve_source` to refuse, with its message, when the SSD is read."""
     root = read_xml_file(ssd_path, f"{label}/{ssd_path.name}", limits)
     names = set()
-    for element in root.iter(_tag(NS_SSD, "Component"), _tag(NS_SSD, "ParameterBinding")):
+    for element in root.iter(tag(NS_SSD, "Component"), tag(NS_SSD, "ParameterBinding")):
         parts = urlsplit(element.get("source") or "")
         if parts.path and not (parts.scheme or parts.netloc or parts.query or parts.fragment):
             names.add(posixpath.normpath(unquote(parts.path)))
     return names
-
-
-def _name_parts(name: str) -> list[str]:
-    return [part for part in name.split("/") if part not in ("", ".")]
-
-
-def _copy_entry(zip_file, info, target: Path, written_before: int, limits: ArchiveLimits,
-                label: str) -> int:
-    """Write one entry to `target`, counting the bytes actually decompressed; return the count."""
-    name = info.orig_filename
-    written = 0
-    with zip_file.open(info) as source, open(target, "wb") as sink:
-        while chunk := source.read(_CHUNK_BYTES):
-            written += len(chunk)
-            if written > limits.max_entry_bytes:
-                raise SspError(f"entry holds more than the per-entry limit of "
-                               f"{limits.max_entry_bytes} bytes", file=label,
-                               element=f"entry {name!r}", value=written)
-            if written_before + written > limits.max_total_bytes:
-                raise SspError(f"archive holds more than the total limit of "
-                               f"{limits.max_total_bytes} bytes", file=label,
-                               element=f"entry {name!r}", value=written_before + written)
-            sink.write(chunk)
-    return written
 
 
 # --------------------------------------------------------------------------------------------
@@ -342,11 +109,11 @@ def resolve_source(source: str, context: _Context, file: str, element: str) -> t
 
 
 def _children(element, namespace: str, local: str):
-    return element.iterchildren(_tag(namespace, local))
+    return element.iterchildren(tag(namespace, local))
 
 
 def _child(element, namespace: str, local: str):
-    return element.find(_tag(namespace, local))
+    return element.find(tag(namespace, local))
 
 
 def _scalar_type_element(element, file: str):
@@ -477,7 +244,7 @@ def _read_experiment(root, file: str) -> Experiment:
                 output = _read_output_annotation(annotation, file)
             if annotation.get("type") != OSP_ANNOTATION_TYPE:
                 continue
-            for algorithm in annotation.iter(_tag(NS_OSP, "FixedStepAlgorithm")):
+            for algorithm in annotation.iter(tag(NS_OSP, "FixedStepAlgorithm")):
                 if algorithm.get("baseStepSize") is None:
                     raise SspError("osp:FixedStepAlgorithm has no baseStepSize", file=file,
                                    element=describe_element(algorithm))
@@ -497,7 +264,7 @@ def _read_experiment(root, file: str) -> Experiment:
 def _read_output_annotation(annotation, file: str) -> dict:
     """The default recording of an output annotation: {output_interval, output_variables}."""
     found = {}
-    for output in annotation.iter(_tag(NS_OUTPUT, "Output")):
+    for output in annotation.iter(tag(NS_OUTPUT, "Output")):
         if output.get("interval") is not None:
             interval = _float_attribute(output, "interval", file)
             if interval <= 0.0:
@@ -519,7 +286,7 @@ def _read_parameter_set(set_element, file: str, source: str, component: str | No
     """Values of one schema-valid `ssv:ParameterSet` bound to `component` or to the system."""
     if etree.QName(set_element) != etree.QName(NS_SSV, "ParameterSet"):
         raise SspError("parameter source is not an ssv:ParameterSet", file=file,
-                       element=describe_element(set_element), value=_qname(set_element))
+                       element=describe_element(set_element), value=qualified_name(set_element))
     parameter_set = ParameterSet(name=set_element.get("name"), component=component, source=source)
     parameters = _child(set_element, NS_SSV, "Parameters")
     for parameter in _children(parameters, NS_SSV, "Parameter"):
@@ -704,12 +471,12 @@ def load_ssp(archive: Path, workdir: Path, *, limits: ArchiveLimits | None = Non
         root = archive.resolve()
         variants = _case_ssds(p.name for p in root.glob("*.ssd"))
     else:   # the SSDs first, then only what one refers to: an unused member is never unpacked
-        names = _extract(archive, Path(workdir), limits, wanted={SSD_NAME, case_ssd})
+        names = extract(archive, Path(workdir), limits, wanted={SSD_NAME, case_ssd})
         variants = _case_ssds(names)
         root = Path(workdir).resolve()
     ssd_name = case_ssd if case in variants else SSD_NAME
     if not archive.is_dir() and (root / ssd_name).is_file():
-        _extract(archive, Path(workdir), limits,
+        extract(archive, Path(workdir), limits,
                  wanted=_referenced_entries(root / ssd_name, str(archive), limits))
     return _read_ssd(_Context(archive=archive, root=root, limits=limits, ssd_name=ssd_name,
                               problems=problems), archive, variants)

@@ -15,7 +15,7 @@
      STEP  fmi2DoStep(t, t_next - t) / fmi3DoStep;
      GET   fmi2Get<Type> / fmi3Get<Type>, the values checked for finiteness (Real), copied to
            the table when the buffer is not a view of it.
-   Each call is told to the call record as CallRecord.begin and end do (core/supervisor.py):
+   Each call is told to the call record as CallRecord.begin and end do (core/process/supervisor.py):
    the call's number and time, then the count made odd; the count made even after it.
 
    The loop stops at the first call that returns above Warning or the first output that is

@@ -10,7 +10,7 @@ buffers of their own and are copied to or from the table; as doubles they are ex
 integers are 32-bit; `kinds` says how to write them). So a step allocates nothing, and a row
 of results is the array itself (`values`, a memoryview of its doubles).
 
-It uses no numpy: the run's child process (core/run_host.py) steps in C (core/native_loop.py)
+It uses no numpy: the run's child process (core/process/worker.py) steps in C (core/native_loop.py)
 and starts sooner without it (numpy's import is some 70 ms).
 """
 import ctypes

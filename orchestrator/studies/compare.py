@@ -17,8 +17,10 @@ from pathlib import Path
 from typing import NamedTuple
 
 from ..core import campaign, checks, parameters, results, ssp
+from ..core.campaign_worker import TaskContext
 from ..core.modeldescription import model_description
 from ..core.run import experiment_settings
+from ..core.run_options import RunOptions
 from ..core.scratch import scratch_folder
 from . import html_report, measures
 from .guidance_laws import law_codes, law_parameter
@@ -91,16 +93,15 @@ SERIES = {key: measures.Column(key, component) for key, component in (
     ("x_e", "guidance"), ("y_e", "guidance"), ("tau_N", "autopilot"))}
 
 
-def execute(context: campaign.TaskContext) -> dict:
+def execute(context: TaskContext) -> dict:
     """Run one law (a task of the campaign, in a worker process): its summary, measures and
     series; its results.csv and summary.json in the law's folder."""
     run = context.settings
     outcome = {"law": run["law"], "folder": context.outputs["folder"]}
     try:
         with context.output_folder(context.outputs["folder"]) as folder:
-            done = simulate(context.archive, run["parameter_set"], stop_time=run["stop_time"],
-                            step_size=run["step_size"], algorithm=run["algorithm"],
-                            overrides=run["overrides"], output_dir=folder,
+            done = simulate(context.archive, options=RunOptions.from_settings(run),
+                            output_dir=folder,
                             make_plots=run["plots"], settling_time=run["settling_time"],
                             log=lambda _message: None, stop_request=context.stop_request)
     except (SimulationError, InitializationRefused) as error:   # RunInterrupted included
@@ -169,7 +170,7 @@ def compare(ssp_path, laws=None, *, parameter_set=None, overrides=(), output_dir
                     algorithm=algorithm, settling_time=settling_time, plots=plots)
     with campaign.campaign_folder(folder):
         result = campaign.run_campaign(runs, execute, cluster=cluster, log=log,
-                                       store=campaign.Store(folder / campaign.STORE_FOLDER))
+                                       store=campaign.Store.of_campaign(folder))
         campaign.remove_stale_runs(folder, laws)   # an earlier comparison's other laws
         return _written(result, runs, folder, ssp_path, archive, guidance, laws, {
             "parameter_set": parameter_set, "overrides": list(overrides),

@@ -8,6 +8,7 @@ from ..builder import build
 from ..core import results
 from ..core.errors import OrchestratorError
 from ..core.run import run_archive
+from ..core.run_options import RunOptions
 from . import measures
 
 DEFAULT_SETTLING_TIME = 50.0  # s: the circle's transient is over well before (paper Fig. 5)
@@ -28,40 +29,42 @@ RUN_FILES = ("trajectory.png", "errors.png", "sideslip.png", "control.png", "tra
              "report.html")
 
 
-def simulate(ssp_path, parameter_set=None, *, stop_time=None, step_size=None,
-             start_time=None, algorithm="gauss-seidel", overrides=(), output_dir=None,
-             make_plots=True, settling_time=DEFAULT_SETTLING_TIME, progress=None,
-             log=print, stop_request=None, project=None, step_timeout=None,
-             output_interval=None, output_variables=None, html_report=None,
-             isolate="auto", supervise=True) -> results.Results:
+def simulate(ssp_path, parameter_set=None, *, options: RunOptions | None = None,
+             output_dir=None, make_plots=True, settling_time=DEFAULT_SETTLING_TIME,
+             html_report=None, progress=None, log=print, stop_request=None, project=None,
+             **run_options) -> results.Results:
     """Run an SSP archive and return its Results (columns in memory, units, summary).
+
+    The run's options are `options` (a core.run_options.RunOptions) with the keywords of
+    that record given here applied over them: start_time, stop_time, step_size [s],
+    algorithm, overrides (["component.variable=value", ...] or {"component.variable":
+    value}), output_interval [s] and output_variables (patterns, e.g. ["vehicle.*",
+    "guidance.y_e"]: what is recorded, by default the SSD's output annotation, else everything
+    at every step; the measures are taken over the recorded rows), step_timeout [s],
+    isolate (which components run in processes of their own: "auto", "all", "none" or a
+    list of names) and supervise (the master in a child process this one watches, so that a
+    crashing or hung FMU ends the run cleanly; False runs it here).
 
     Files are written only into an `output_dir`: results.csv, summary.json, the PNG plots
     (`make_plots`) and report.html (`html_report`, default: with the plots); the files of a
-    previous run there are removed once the input is checked. Without `output_dir` nothing is written.
-    `overrides`: ["component.variable=value", ...] or {"component.variable": value}.
-    `output_variables` (patterns, e.g. ["vehicle.*", "guidance.y_e"]) and `output_interval`
-    [s] choose what is recorded (default: the SSD's output annotation, else everything at
-    every step); the measures are taken over the recorded rows.
+    previous run there are removed once the input is checked. Without `output_dir` nothing
+    is written.
 
     Raises OrchestratorError (bad input) or SimulationError (the run failed: the results up to
     the failure are in results.incomplete.csv, summary.json says so, and `error.results`
-    holds them). `isolate`: which components run in processes of their own
-    (core/isolation.py: "auto", "all", "none" or a list of component names). `supervise`:
-    the master runs in a child process this one watches (core/supervisor.py), so that a
-    crashing or hung FMU ends the run cleanly; False runs it here.
+    holds them).
     """
+    options = (options or RunOptions()).replace(**run_options)
+    if parameter_set is not None:
+        options = options.replace(parameter_set=parameter_set)
     measures.check_settling_time(settling_time)
     archive = ensure_built(Path(ssp_path), project, log=log)
     folder = None if output_dir is None else Path(output_dir)
     return run_archive(
-        archive, parameter_set, start_time=start_time, stop_time=stop_time,
-        step_size=step_size, algorithm=algorithm, overrides=overrides, progress=progress,
-        log=log, stop_request=stop_request, step_timeout=step_timeout,
-        output_interval=output_interval, output_variables=output_variables,
+        archive, options, progress=progress, log=log, stop_request=stop_request,
         measures=lambda columns: measures.summarize(columns, settling_time),
         measured_columns=measures.summarized_column, output_dir=folder,
-        stale_files=RUN_FILES, isolate=isolate, supervise=supervise,
+        stale_files=RUN_FILES,
         command_options=command_options(settling_time, make_plots, html_report),
         finish=None if folder is None else functools.partial(
             _write_run_files, make_plots=make_plots, html_report=html_report))

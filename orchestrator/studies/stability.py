@@ -41,11 +41,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..core import campaign, parameters, results, ssp
+from ..core import campaign, campaign_spec, parameters, results, ssp
+from ..core.campaign_worker import TaskContext
 from ..core.errors import OrchestratorError, ParameterError, RunInterrupted
 from ..core.master import is_finite_number
 from ..core.modeldescription import model_description
 from ..core.run import experiment_settings, run_archive
+from ..core.run_options import RunOptions
 from ..core.scratch import scratch_folder
 from .mode_fit import fit_dominant_mode
 from .run import ensure_built
@@ -122,20 +124,18 @@ class StabilityPoint:
 
 
 def parse_grid(text: str) -> GridAxis:
-    """'guidance.k_eso=0.1,0.2' -> GridAxis('guidance.k_eso', (0.1, 0.2))."""
-    name, _, values = text.partition("=")
-    name = name.strip()
+    """An axis in the grammar of every campaign's --grid (core/campaign_spec.parse_grid:
+    V1,V2,..., a:b:n or a:b:n:log), its values as numbers: 'guidance.k_eso=0.1,0.2' or
+    'guidance.k_eso=0.1:0.2:2' -> GridAxis('guidance.k_eso', (0.1, 0.2))."""
+    axis = campaign_spec.parse_grid(text)
     try:
-        numbers = tuple(float(v) for v in values.split(",") if v.strip())
+        numbers = tuple(float(value) for value in axis.values)
     except ValueError:
-        raise ParameterError("values must be numbers separated by commas", element="--grid",
+        raise ParameterError("a map's values must be numbers", element="--grid",
                              value=text) from None
-    if "." not in name or not numbers:
-        raise ParameterError("must read component.variable=v1,v2,...", element="--grid",
-                             value=text)
-    if not all(math.isfinite(v) for v in numbers) or len(set(numbers)) != len(numbers):
-        raise ParameterError("values must be finite and distinct", element="--grid", value=text)
-    return GridAxis(name, numbers)
+    if not all(math.isfinite(v) for v in numbers):
+        raise ParameterError("a map's values must be finite", element="--grid", value=text)
+    return GridAxis(axis.name, numbers)
 
 
 def parse_perturbation(text: str) -> tuple[str, float]:
@@ -273,13 +273,14 @@ def _observed(columns: dict, variable: str) -> np.ndarray:
 
 
 def _run(point: StabilityPoint, overrides: tuple, folder: Path, stop_request) -> dict:
-    return run_archive(point.archive, point.parameter_set, output_dir=folder,
-                       stop_time=point.stop_time, step_size=point.step_size,
-                       algorithm=point.algorithm, overrides=overrides, log=lambda _m: None,
+    options = RunOptions(parameter_set=point.parameter_set, stop_time=point.stop_time,
+                         step_size=point.step_size, algorithm=point.algorithm,
+                         overrides=overrides)
+    return run_archive(point.archive, options, output_dir=folder, log=lambda _m: None,
                        stop_request=stop_request).columns
 
 
-def execute(context: campaign.TaskContext) -> dict:
+def execute(context: TaskContext) -> dict:
     """One point of the map (a task of the campaign, in a worker process)."""
     fields = dict(context.settings, archive=context.archive)
     fields["overrides"] = tuple(fields["overrides"])
@@ -410,7 +411,7 @@ def stability(ssp_path, axes: list[GridAxis], *, output_dir, parameter_set=None,
                  for point in everything]
     with campaign.campaign_folder(folder):   # one campaign in it at a time
         result = campaign.run_campaign(plan_runs, execute, cluster=cluster, log=log,
-                                       store=campaign.Store(folder / campaign.STORE_FOLDER))
+                                       store=campaign.Store.of_campaign(folder))
         interrupted = result.interrupted
         outcomes = [_outcome_of(row, point) for row, point in zip(result.rows, everything)]
         for outcome in outcomes:

@@ -14,9 +14,11 @@ from pathlib import Path
 from typing import NamedTuple
 
 from ..core import campaign, campaign_spec, checks, parameters, results, ssp
+from ..core.campaign_worker import TaskContext
 from ..core.errors import (InitializationRefused, OrchestratorError,
                            ParameterError, RunInterrupted, SimulationError)
 from ..core.run import experiment_settings
+from ..core.run_options import RunOptions
 from ..core.scratch import scratch_folder
 from . import measures
 from .run import DEFAULT_SETTLING_TIME, ensure_built, simulate
@@ -46,7 +48,7 @@ class SweepRequest(NamedTuple):
     yes: bool = False
 
 
-def run_one(context: campaign.TaskContext) -> dict:
+def run_one(context: TaskContext) -> dict:
     """One run of the sweep, in a worker process: its row (status, error, measures)."""
     root = context.outputs.get("results_root")
     if root is None:
@@ -56,13 +58,11 @@ def run_one(context: campaign.TaskContext) -> dict:
         return _measured_run(context, target)
 
 
-def _measured_run(context: campaign.TaskContext, folder: Path) -> dict:
+def _measured_run(context: TaskContext, folder: Path) -> dict:
     settings = context.settings
     row = {"status": campaign.COMPLETED}
     try:
-        done = simulate(context.archive, settings["parameter_set"],
-                        stop_time=settings["stop_time"], step_size=settings["step_size"],
-                        algorithm=settings["algorithm"], overrides=settings["overrides"],
+        done = simulate(context.archive, options=RunOptions.from_settings(settings),
                         output_dir=folder, make_plots=False,
                         settling_time=settings["settling_time"], log=lambda _m: None,
                         stop_request=context.stop_request)
@@ -139,7 +139,7 @@ def _sweep_in(folder: Path, archive: Path, request: SweepRequest, points: list[d
     where = cluster.scheduler or f"{cluster.workers} local worker processes"
     log(f"sweep of {len(points)} runs of {request.ssp} on {where}")
     outcome = campaign.run_campaign(plan(archive, request, points, folder), run_one,
-                                    store=campaign.Store(folder / campaign.STORE_FOLDER),
+                                    store=campaign.Store.of_campaign(folder),
                                     cluster=cluster, log=log)
     swept = list(points[0])
     campaign.remove_stale_runs(folder / RUNS_FOLDER, {row["key"] for row in outcome.rows})

@@ -319,7 +319,7 @@ CHILD_FORM_CHUNK_STEPS = 500   # the ring holds 2148 rows of the circle's 61 col
 
 def child_form_run(archive: str, case: str, stop_time: float, out: Path, progress,
                    timers: PartTimers) -> None:
-    """The master as the run's child process runs it (core/run_host.run_job): rows into a
+    """The master as the run's child process runs it (core/process/worker.run_job): rows into a
     RowRing, the CallRecord told of every FMI call. This process also plays the supervisor,
     taking the rows every 100 steps (the C loop: at the end of each chunk of steps) and
     writing them, timed as SUPERVISOR_PART. The C loop waits for room in a full ring, which
@@ -327,9 +327,9 @@ def child_form_run(archive: str, case: str, stop_time: float, out: Path, progres
     than the ring's rows, so that a chunk never fills it."""
     from orchestrator.core import master, native_loop, parameters, results, ssp
     from orchestrator.core.run import experiment_settings
-    from orchestrator.core.row_ring import RowRing
-    from orchestrator.core.run_host import RowPipe
-    from orchestrator.core.watchdog import CallRecord
+    from orchestrator.core.process.row_ring import RowRing
+    from orchestrator.core.process.worker import RowPipe
+    from orchestrator.core.process.watchdog import CallRecord
     system = ssp.load_ssp(Path(archive), out / "system", case=case)
     values = parameters.resolve_parameters(system, case, [])
     settings = experiment_settings(system, stop_time=stop_time)

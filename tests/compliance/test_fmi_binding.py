@@ -32,7 +32,7 @@ PARAMETERS = {"psi0": 0.3, "current_speed": 0.2}
 def test_loading_an_fmu_imports_no_fmpy():
     """A fresh interpreter that imports the modules a run's child drives FMUs with."""
     probe = ("import sys, orchestrator.core.fmu, orchestrator.core.fmi_versions, "
-             "orchestrator.core.isolation, orchestrator.core.fmu_host; "
+             "orchestrator.core.process.isolation, orchestrator.core.process.fmu_host; "
              "print(sorted(m for m in sys.modules if m.split('.')[0] == 'fmpy'))")
     found = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                            check=True).stdout.strip()

@@ -11,6 +11,7 @@ import pytest
 from orchestrator.core import master, native_loop
 from orchestrator.core.errors import RunInterrupted, SimulationError
 from orchestrator.core.run import run_archive
+from orchestrator.core.run_options import RunOptions
 
 pytestmark = pytest.mark.skipif(shutil.which(native_loop.COMPILER) is None,
                                 reason="no C compiler: the Python loop is the only one")
@@ -34,10 +35,11 @@ def both_loops(monkeypatch, archive, **options):
     """The Results of the Python loop and of the C loop, in this process."""
     spy = LoopSpy(monkeypatch)
     monkeypatch.setenv(native_loop.ENVIRONMENT, "python")
-    python = run_archive(archive, log=lambda _m: None, supervise=False, **options)
+    options = RunOptions(supervise=False, **options)
+    python = run_archive(archive, options, log=lambda _m: None)
     assert spy.runs == 0
     monkeypatch.delenv(native_loop.ENVIRONMENT)
-    native = run_archive(archive, log=lambda _m: None, supervise=False, **options)
+    native = run_archive(archive, options, log=lambda _m: None)
     assert spy.runs == 1, "the C loop did not run"
     return python, native
 
@@ -75,8 +77,8 @@ def test_the_same_csv_bytes_in_a_supervised_run(built, monkeypatch, tmp_path):
     texts = []
     for loop in ("python", "auto"):
         monkeypatch.setenv(native_loop.ENVIRONMENT, loop)
-        run = run_archive(built["ssp"]["circle"], output_dir=tmp_path / loop, stop_time=8.0,
-                          log=lambda _m: None)
+        run = run_archive(built["ssp"]["circle"], RunOptions(stop_time=8.0),
+                          output_dir=tmp_path / loop, log=lambda _m: None)
         texts.append(run.csv_path.read_bytes())
     assert texts[0] == texts[1]
     assert texts[0].count(b"\n") == 1 + 801
@@ -143,8 +145,8 @@ def test_a_refused_step_stops_both_loops_with_the_same_error_and_rows(built, mon
                                           ctypes.c_double, ctypes.c_int), refusing)
 
     def run():
-        return run_archive(built["ssp"]["circle"], stop_time=5.0, log=lambda _m: None,
-                           supervise=False)
+        return run_archive(built["ssp"]["circle"], RunOptions(stop_time=5.0, supervise=False),
+                           log=lambda _m: None)
     failure = same_failure_in_both_loops(monkeypatch, run)
     assert "at t = 2 s: fmi2DoStep returned Error" in failure.message
     assert failure.results["time"][-1] == pytest.approx(2.0)
@@ -171,8 +173,8 @@ def test_a_non_finite_output_stops_both_loops_with_the_same_error_and_rows(built
 
     def run():
         calls["n"] = 0
-        return run_archive(built["ssp"]["circle"], stop_time=5.0, log=lambda _m: None,
-                           supervise=False)
+        return run_archive(built["ssp"]["circle"], RunOptions(stop_time=5.0, supervise=False),
+                           log=lambda _m: None)
     failure = same_failure_in_both_loops(monkeypatch, run)
     assert "is not finite (nan)" in failure.message and failure.element.startswith("guidance.")
     assert 1.0 < failure.results["time"][-1] < 2.0
@@ -188,8 +190,8 @@ def test_a_stop_request_ends_the_c_loop_within_a_chunk(built, monkeypatch):
             stop(signal.SIGTERM)
     spy = LoopSpy(monkeypatch)
     with pytest.raises(RunInterrupted) as stopped:
-        run_archive(built["ssp"]["circle"], stop_time=100.0, log=lambda _m: None,
-                    supervise=False, stop_request=stop, progress=progress)
+        run_archive(built["ssp"]["circle"], RunOptions(stop_time=100.0, supervise=False),
+                    log=lambda _m: None, stop_request=stop, progress=progress)
     assert spy.runs == 1
     assert "interrupted by SIGTERM after" in stopped.value.message
     rows = stopped.value.results["time"]
@@ -203,8 +205,8 @@ def test_without_a_compiler_the_python_loop_runs(built, monkeypatch, tmp_path):
     monkeypatch.setattr(native_loop, "COMPILER", str(tmp_path / "no-such-compiler"))
     monkeypatch.setattr(native_loop, "_cache_folders", lambda: [tmp_path / "cache"])
     spy = LoopSpy(monkeypatch)
-    run = run_archive(built["ssp"]["circle"], stop_time=1.0, log=lambda _m: None,
-                      supervise=False)
+    run = run_archive(built["ssp"]["circle"], RunOptions(stop_time=1.0, supervise=False),
+                      log=lambda _m: None)
     assert spy.runs == 0 and native_loop.library() is None
     assert len(run["time"]) == 101
     monkeypatch.setattr(native_loop, "_library", None)   # for the tests after this one

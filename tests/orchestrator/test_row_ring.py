@@ -1,9 +1,9 @@
-"""What a supervised run's child shares with its supervisor (core/supervisor.py): the ring of
-rows (a writer process and a reader taking as it goes lose no row, keep their order, and wrap
-round the ring many times, the writer waiting while it is full), the call record (the call
-under way, named, with the time it was first seen), how the rows are written (the CSV
-gives integers and booleans as the FMUs gave them, though the rows travel as float64), and
-the pipes that carry the job and the replies."""
+"""What a supervised run's worker shares with its supervisor (core/process/supervisor.py): the
+ring of rows (a writer process and a reader taking as it goes lose no row, keep their order, and
+wrap round the ring many times, the writer waiting while it is full), the call record (the call
+under way, named, with the time it was first seen), how the rows are written (the CSV gives
+integers and booleans as the FMUs gave them, though the rows travel as float64), and the pipes that
+carry the job and the replies."""
 import os
 import struct
 import subprocess
@@ -15,16 +15,16 @@ import numpy as np
 import pytest
 
 from orchestrator.core import results
-from orchestrator.core.children import MessagePipe
-from orchestrator.core.row_ring import RING_BYTES, RowRing
-from orchestrator.core.watchdog import CallRecord
+from orchestrator.core.process.lifecycle import MessagePipe
+from orchestrator.core.process.row_ring import RING_BYTES, RowRing
+from orchestrator.core.process.watchdog import CallRecord
 
 WIDTH = 3   # the time and two values: a float and an integer (a boolean is 0 or 1)
 WRITER = """
 import sys
 from pathlib import Path
 import numpy as np
-from orchestrator.core.row_ring import RowRing
+from orchestrator.core.process.row_ring import RowRing
 ring = RowRing(Path(sys.argv[1]))
 ring.set_width(int(sys.argv[2]))
 for k in range(int(sys.argv[3])):

@@ -13,9 +13,11 @@ import pytest
 
 import orchestrator
 from orchestrator import launch
-from orchestrator.core import results, run_child, timeline
+from orchestrator.core import results, timeline
+from orchestrator.core.process import worker_handle
 from orchestrator.core.errors import OutputError, ParameterError, SimulationError
 from orchestrator.core.run import run_archive
+from orchestrator.core.run_options import RunOptions
 from orchestrator.studies import measures
 from orchestrator.studies.run import DEFAULT_SETTLING_TIME
 
@@ -104,8 +106,8 @@ def test_a_run_refused_before_it_starts_ends_its_early_child(built, tmp_path, mo
     monkeypatch.setattr(tempfile, "tempdir", str(scratch_root))
     before = _children()
     with pytest.raises(ParameterError, match="no_such_parameter"):
-        run_archive(built["ssp"]["circle"], overrides=["guidance.no_such_parameter=1"],
-                    stop_time=0.1, **QUIET)
+        run_archive(built["ssp"]["circle"], RunOptions(
+            overrides=("guidance.no_such_parameter=1",), stop_time=0.1), **QUIET)
     assert _children() == before
     assert list(scratch_root.iterdir()) == []
 
@@ -115,29 +117,29 @@ def test_the_commands_spare_child_is_the_one_the_run_takes(built, monkeypatch):
     the run takes that child and starts no other."""
     started = []
 
-    class Counted(run_child.RunChild):
+    class Counted(worker_handle.WorkerHandle):
         def __init__(self):
             started.append(self)
             super().__init__()
-    monkeypatch.setattr(run_child, "RunChild", Counted)
-    run_child.start_spare()
+    monkeypatch.setattr(worker_handle, "WorkerHandle", Counted)
+    worker_handle.start_spare()
     run = orchestrator.simulate(built["ssp"]["circle"], stop_time=0.1, make_plots=False,
                                 **QUIET)
     assert run.summary["complete"] and len(started) == 1 and started[0].ended
-    assert run_child._spare == []
+    assert worker_handle._spare == []
 
 
 def test_an_early_child_that_died_before_its_job_is_a_failed_run(built, monkeypatch):
     """A child that was started early and died before the run sent its job (killed, say)
     ends the run as a crash of the run's process (exit code 3), not as an internal error."""
-    start_early = run_child.start_early
+    start_early = worker_handle.start_early
 
     def killed_early():
         child = start_early()
         child.process.kill()
         child.process.wait()
         return child
-    monkeypatch.setattr(run_child, "start_early", killed_early)
+    monkeypatch.setattr(worker_handle, "start_early", killed_early)
     with pytest.raises(SimulationError, match="ended unexpectedly .killed by SIGKILL") as error:
         orchestrator.simulate(built["ssp"]["circle"], stop_time=0.1, make_plots=False,
                               **QUIET)
@@ -216,11 +218,11 @@ def test_a_run_child_whose_supervisor_stopped_listening_ends_quietly(built, tmp_
     gone (its end of the pipe closed), the child frees its FMUs and ends with
     ORPHANED_EXIT, printing no traceback."""
     from orchestrator.core import parameters, ssp
-    from orchestrator.core.children import ORPHANED_EXIT
+    from orchestrator.core.process.lifecycle import ORPHANED_EXIT
     from orchestrator.core.modeldescription import described
     from orchestrator.core.run import experiment_settings, recording_for
     system = ssp.load_ssp(built["ssp"]["circle"], tmp_path / "ssp")
-    child = run_child.RunChild()
+    child = worker_handle.WorkerHandle()
     child.open_files()
     job = (system, parameters.resolve_parameters(system, None, []),
            experiment_settings(system, stop_time=1.0), recording_for(system), [],

@@ -54,10 +54,21 @@ def test_a_window_too_short_is_undecided():
 
 
 @pytest.mark.parametrize("text", ["guidance.k_eso", "k_eso=1,2", "guidance.k_eso=1,x",
-                                  "guidance.k_eso=1,1", "guidance.k_eso=nan"])
+                                  "guidance.k_eso=1,1", "guidance.k_eso=nan",
+                                  "guidance.k_eso=1:2:0", "guidance.k_eso=0:1:3:log"])
 def test_a_bad_grid_is_refused(text):
     with pytest.raises(ParameterError, match="--grid"):
         stability.parse_grid(text)
+
+
+def test_a_map_takes_the_grid_grammar_of_every_campaign():
+    """The ranges of `sweep` name a map's axis too, with the same values."""
+    ranged = stability.parse_grid("guidance.k_eso=0.1:0.4:4")
+    assert ranged.name == "guidance.k_eso" and ranged.values[0] == 0.1 and ranged.values[-1] == 0.4
+    assert ranged.values == pytest.approx((0.1, 0.2, 0.3, 0.4), rel=1e-12)
+    logged = stability.parse_grid("guidance.k_eso=0.01:1:3:log")
+    assert logged.name == "guidance.k_eso" and logged.values[0] == 0.01
+    assert logged.values[-1] == 1.0 and logged.values[1] == pytest.approx(0.1, rel=1e-12)
 
 
 # ------------------------------------------------------------------ through the FMUs

@@ -279,13 +279,13 @@ def drawn_charts(page: Path) -> dict:
 
 def test_the_progress_bar_shows_elapsed_eta_and_simulated_time():
     import io
-    from orchestrator.cli import Progress
+    from orchestrator.core.progress import StepProgress
 
     class Terminal(io.StringIO):
         def isatty(self):
             return True
     terminal = Terminal()
-    progress = Progress(terminal)
+    progress = StepProgress(terminal)
     if not progress.enabled:   # CI set: the bar is off by design
         pytest.skip("CI is set")
     for step in range(1, 501):
@@ -293,7 +293,7 @@ def test_the_progress_bar_shows_elapsed_eta_and_simulated_time():
     shown = terminal.getvalue().rsplit("\r", 1)[-1]
     assert "500/500 steps" in shown and "elapsed" in shown and "left" in shown
     assert "t = 5.00 s" in shown
-    piped = Progress(io.StringIO())
+    piped = StepProgress(io.StringIO())
     piped(1, 2, 0.5)
     assert not piped.enabled
 

@@ -281,7 +281,7 @@ def run_child_of(pid: int) -> int:
     from robust_support import descendants
     for child in descendants(pid):
         try:
-            if b"orchestrator.core.run_host" in Path(f"/proc/{child}/cmdline").read_bytes():
+            if b"orchestrator.core.process.worker" in Path(f"/proc/{child}/cmdline").read_bytes():
                 return child
         except OSError:
             continue
@@ -658,7 +658,8 @@ def test_a_disk_that_fills_while_plotting_is_bad_output_and_the_summary_says_so(
 def test_a_remote_runs_files_on_a_full_disk_are_an_output_error_naming_them(small_disk):
     """A remote worker's files come back with its row and are written by the master: on a
     full disk, an OutputError naming the file (not an internal error), nothing half."""
-    from orchestrator.core import campaign
+    from orchestrator.core import campaign, campaign_worker
+    from orchestrator.core.progress import CampaignProgress
     disk = small_disk(100)
     target = disk / "runs" / "k1" / "results.csv"
 
@@ -667,9 +668,9 @@ def test_a_remote_runs_files_on_a_full_disk_are_an_output_error_naming_them(smal
 
         @staticmethod
         def result():
-            return campaign.TaskResult({"status": campaign.COMPLETED},
-                                       {str(target): b"0.0,1.0\r\n" * 40_000})
+            return campaign_worker.TaskResult({"status": campaign.COMPLETED},
+                                              {str(target): b"0.0,1.0\r\n" * 40_000})
     pending = campaign._Pending("k1", campaign.PlannedRun("k1", Path("a.ssp"), {}))
     with pytest.raises(OutputError, match="results.csv.*No space left"):
-        campaign._collect(Finished(), pending, None, {}, campaign.Progress(1), print)
+        campaign._collect(Finished(), pending, None, {}, CampaignProgress(1), print)
     assert not target.exists() and list(target.parent.iterdir()) == []

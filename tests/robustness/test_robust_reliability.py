@@ -14,7 +14,7 @@ sys.path.append(str(Path(__file__).parent))  # robust_support (pytest runs impor
 from robust_support import finish, last_time, leftover_temporary_folders, run_cli, start  # noqa: E402
 
 from orchestrator.core.errors import ParameterError  # noqa: E402
-from orchestrator.core.run import default_output_dir  # noqa: E402
+from orchestrator.core.run_options import default_output_dir  # noqa: E402
 
 
 def one_error_line(run, *fragments, code=2):
@@ -345,8 +345,8 @@ def test_a_crashing_isolated_fmu_is_reported_and_the_rows_kept(faulty_ssp, tmp_p
 def orphaned_fmu_hosts() -> list[str]:
     """FMU host processes whose master is gone (re-parented to init, PID 1)."""
     import subprocess
-    found = subprocess.run(["pgrep", "-f", "orchestrator.core.fmu_host"], capture_output=True,
-                           text=True).stdout.split()
+    found = subprocess.run(["pgrep", "-f", "orchestrator.core.process.fmu_host"],
+                           capture_output=True, text=True).stdout.split()
     orphans = []
     for pid in found:
         try:

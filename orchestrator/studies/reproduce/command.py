@@ -57,7 +57,7 @@ def _reproduce_in(folder: Path, project, quick: bool, cluster: campaign.Cluster,
     log(f"reproduce ({'quick' if quick else 'full'}): {len(specs)} simulations on "
         f"{scheduler or f'{workers} local worker processes'}")
     runs = run_all(specs, cluster, paths, log=log,
-                   store=campaign.Store(folder / campaign.STORE_FOLDER))
+                   store=campaign.Store.of_campaign(folder))
     outcomes = runs.outcomes
     plant = plant_parameters(project.build_dir)
     boundary = boundary_study(paths["circle"], plant, folder, workers=workers,

@@ -4,7 +4,9 @@ import time as clock
 from pathlib import Path
 from typing import NamedTuple
 from ...core import campaign
+from ...core.campaign_worker import TaskContext
 from ...core.errors import RunInterrupted, SimulationError
+from ...core.run_options import RunOptions
 from ...core.scratch import scratch_folder
 from .. import measures
 from ..run import simulate
@@ -24,7 +26,7 @@ def spec_settings(spec: RunSpec) -> dict:
             "step_size": spec.step_size, "series": spec.series, "stop_time": spec.stop_time}
 
 
-def execute(context: campaign.TaskContext) -> dict:
+def execute(context: TaskContext) -> dict:
     """Run one simulation in a scratch folder (a task of the campaign, in a worker process);
     return its metrics (and series if asked)."""
     spec = context.settings
@@ -32,9 +34,8 @@ def execute(context: campaign.TaskContext) -> dict:
     outcome = {"complete": True}
     with scratch_folder("reproduce") as folder:   # a killed run's is removed by the next run
         try:
-            run = simulate(context.archive, spec["parameter_set"], step_size=spec["step_size"],
-                           stop_time=spec.get("stop_time"),
-                           overrides=spec["overrides"], output_dir=Path(folder),
+            run = simulate(context.archive, options=RunOptions.from_settings(spec),
+                           output_dir=Path(folder),
                            make_plots=False, log=lambda _message: None,
                            stop_request=context.stop_request)
         except RunInterrupted as error:   # Ctrl-C: not a result

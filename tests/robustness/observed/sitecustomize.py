@@ -152,7 +152,7 @@ def observe(log_path: str, inject: str) -> None:
                                              float(from_time))
         fmu.FmuInstance.native_function = _injecting_native(fmu.FmuInstance, component,
                                                             int(status), float(from_time))
-    atexit.register(_write_record, log_path)   # cli.exit_after and run_host run these
+    atexit.register(_write_record, log_path)   # cli.exit_after and process/worker.py run these
 
 
 if os.environ.get("ROBUST_DRIVER_LOG"):

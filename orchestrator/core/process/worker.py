@@ -1,13 +1,13 @@
-"""The child process of a supervised run (core/supervisor.py): it runs the master and sends
+"""The child process of a supervised run (core/process/supervisor.py): it runs the master and sends
 each row to its supervisor, which writes them, while it watches.
 
-`python -m orchestrator.core.run_host REQUESTS REPLIES LIFELINE RECORD RING`: three inherited
-file descriptors, the call record's file and the rows' ring's file. It receives one job (system, parameter values,
-settings, recording, isolated components), opens the two files, runs it, sends its rows and
-progress, replies ("done", error or None) and ends; it ends at once if its requests end before
-a job comes (a child started early that no run took). Ctrl-C, SIGTERM and SIGHUP ask its
-master to stop between steps; when the supervisor is gone the lifeline reads end-of-file and
-this process ends at once.
+`python -m orchestrator.core.process.worker REQUESTS REPLIES LIFELINE RECORD RING`: three inherited
+file descriptors, the call record's file and the rows' ring's file. It receives one job (system,
+parameter values, settings, recording, isolated components), opens the two files, runs it, sends
+its rows and progress, replies ("done", error or None) and ends; it ends at once if its requests
+end before a job comes (a child started early that no run took). Ctrl-C, SIGTERM and SIGHUP ask its
+master to stop between steps; when the supervisor is gone the lifeline reads end-of-file and this
+process ends at once.
 """
 import importlib
 import shutil
@@ -16,11 +16,12 @@ import sys
 import time
 from pathlib import Path
 
-from . import master, results, scratch, timeline
-from .children import (ORPHANED_EXIT, STOP_SIGNALS, MessagePipe, exit_child, portable,
-                       watch_lifeline)
-from .errors import OrchestratorError, SimulationError
-from .modeldescription import take_described
+from .. import master, results, scratch, timeline
+from ..errors import OrchestratorError, SimulationError
+from ..modeldescription import take_described
+from . import isolation
+from .lifecycle import ORPHANED_EXIT, STOP_SIGNALS, exit_child, watch_lifeline
+from .pipes import MessagePipe, portable
 from .row_ring import RowRing
 from .watchdog import CallRecord
 
@@ -49,8 +50,8 @@ class _Progress:
 
 class RowPipe:
     """The sink of this process's results.Recorder: each row goes, as float64 numbers, into
-    the supervisor's ring (core/row_ring.py), which takes, formats and writes the rows while
-    this process computes on; a row written there survives a crash of this process."""
+    the supervisor's ring (core/process/row_ring.py), which takes, formats and writes the rows
+    while this process computes on; a row written there survives a crash of this process."""
 
     def __init__(self, replies: MessagePipe, ring: RowRing):
         self.replies = replies
@@ -87,7 +88,8 @@ def run_job(job, record: CallRecord, ring: RowRing, replies: MessagePipe, stop_r
         writer = results.Recorder(RowPipe(replies, ring), recording, settings.step_size,
                                   settings.step_count())
         master.run(system, values, settings, writer, progress=_Progress(replies),
-                   stop_request=stop_request, watchdog=record, isolated=set(isolated),
+                   stop_request=stop_request, watchdog=record,
+                   instance_classes=isolation.instance_classes(isolated),
                    unzip_root=unzip_root)
         return None
     except OrchestratorError as error:
@@ -118,7 +120,7 @@ def main(argv: list[str]) -> int:
     watch_lifeline(lifeline_fd)
     requests = MessagePipe(requests_fd)
     replies = MessagePipe(replies_fd)
-    try:   # started before its run (run_child.start_early): the files come with the job
+    try:   # started before its run (worker_handle.start_early): the files come with the job
         warm_up_while_waiting(requests)
         job = requests.recv()
         timeline.mark("job received")
@@ -132,7 +134,7 @@ def main(argv: list[str]) -> int:
     except OSError:   # the supervisor is gone (ended, killed): no one left to tell
         return ORPHANED_EXIT
     finally:   # removed once the reply is sent: while the supervisor writes the last rows
-        shutil.rmtree(unzip_root, ignore_errors=True)   # (what is left: RunChild.end)
+        shutil.rmtree(unzip_root, ignore_errors=True)   # (what is left: WorkerHandle.end)
     return 0
 
 

@@ -1,6 +1,6 @@
-"""The rows of a supervised run (core/supervisor.py), on their way from the run's child process
-(core/run_host.py, or its step loop in C, core/native_loop.py) to the supervisor, which writes
-them: a ring of float64 rows in a file mapped into both processes, read and written through
+"""The rows of a supervised run (process/supervisor.py), on their way from the run's worker
+process (process/worker.py, or its step loop in C, core/native_loop.py) to the supervisor, which
+writes them: a ring of float64 rows in a file mapped into both processes, read and written through
 a memoryview of its doubles (no numpy: the child starts sooner without it)."""
 import ctypes
 import mmap

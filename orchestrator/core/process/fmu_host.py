@@ -1,18 +1,19 @@
-"""The child process of an isolated FMU (core/isolation.py): it hosts one FmuInstance and
+"""The child process of an isolated FMU (core/process/isolation.py): it hosts one FmuInstance and
 answers the master's requests, one reply per request, over two pipes.
 
-Run as `python -m orchestrator.core.fmu_host REQUESTS REPLIES LIFELINE` (three inherited file
-descriptors). The process is in a session of its own, so a Ctrl-C at the terminal reaches only
-the master, which stops between steps and then frees this FMU like any other. When the master
-is gone (ended, killed), the lifeline pipe reads end-of-file and this process ends at once,
-even while its FMU hangs in a call: nothing outlives the run.
+Run as `python -m orchestrator.core.process.fmu_host REQUESTS REPLIES LIFELINE` (three inherited
+file descriptors). The process is in a session of its own, so a Ctrl-C at the terminal reaches only
+the master, which stops between steps and then frees this FMU like any other. When the master is
+gone (ended, killed), the lifeline pipe reads end-of-file and this process ends at once, even while
+its FMU hangs in a call: nothing outlives the run.
 """
 import sys
 from pathlib import Path
 
-from .children import MessagePipe, exit_child, portable, watch_lifeline
-from .errors import OrchestratorError
-from .fmu import Batch, FmuInstance
+from ..errors import OrchestratorError
+from ..fmu import Batch, FmuInstance
+from .lifecycle import exit_child, watch_lifeline
+from .pipes import MessagePipe, portable
 
 class Host:
     """The requests an isolated FMU answers: each method is one request of the protocol."""

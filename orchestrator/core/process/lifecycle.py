@@ -1,81 +1,34 @@
-"""What the master's child processes (core/isolation.py's FMU hosts, core/supervisor.py's run
-host) and their parents share: the child's environment, the lifeline that ends a child whose
-parent is gone, and how a child's end is told."""
+"""A child process's life, as the master's children (process/fmu_host.py for an isolated FMU,
+process/worker.py for a supervised run) and their parents share it: the child's environment,
+its start with its pipes (process/pipes.py), the lifeline that ends a child whose parent is
+gone, and how a child's end is told."""
 import os
-import pickle
 import select
 import signal
-import struct
 import subprocess
 import sys
 import threading
 from pathlib import Path
 from typing import NamedTuple
 
+from .pipes import MessagePipe
+
 # The exit status of a child whose parent went away (EX_SOFTWARE of sysexits.h).
 ORPHANED_EXIT = 70
 # What asks a run's child to stop between two steps: its parent blocks them while it starts
-# the child (core/run_child.py), which unblocks them once its handlers are set (run_host.py).
+# the child (process/worker_handle.py), which unblocks them once its handlers are set
+# (process/worker.py).
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 def child_environment() -> dict:
     """This process's environment, with the folder holding the `orchestrator` package first
     on the import path (the child must import the same code, installed or not)."""
-    package_root = str(Path(__file__).resolve().parents[2])
+    package_root = str(Path(__file__).resolve().parents[3])
     environment = dict(os.environ)
     environment["PYTHONPATH"] = os.pathsep.join(
         [package_root] + [p for p in environment.get("PYTHONPATH", "").split(os.pathsep) if p])
     return environment
-
-
-class MessagePipe:
-    """One end of a pipe that carries pickled messages, each after its length (8 bytes),
-    between a parent and its child: send, recv, poll and close, as multiprocessing's
-    Connection offers them, without that module's imports (some 17 ms at each start of
-    each process). recv raises EOFError when the other end is closed, even in the middle
-    of a message (a child killed as it wrote); send raises OSError (BrokenPipeError) when
-    the reader is gone."""
-
-    _LENGTH = struct.Struct("!Q")
-
-    def __init__(self, fd: int):
-        self.fd = fd
-
-    def send(self, message) -> None:
-        data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
-        view = memoryview(self._LENGTH.pack(len(data)) + data)
-        while view:
-            view = view[os.write(self.fd, view):]
-
-    def recv(self):
-        length, = self._LENGTH.unpack(self._read(self._LENGTH.size))
-        return pickle.loads(self._read(length))
-
-    def _read(self, size: int) -> bytes:
-        chunks, left = [], size
-        while left:
-            chunk = os.read(self.fd, min(left, 1 << 20))
-            if not chunk:
-                raise EOFError("the other end of the pipe is closed")
-            chunks.append(chunk)
-            left -= len(chunk)
-        return b"".join(chunks)
-
-    def poll(self, timeout_s: float = 0.0) -> bool:
-        """Whether a message (or the end of the pipe) is there to read, waiting up to
-        `timeout_s` [s] for one."""
-        return bool(select.select([self.fd], [], [], timeout_s)[0])
-
-    def close(self) -> None:
-        """Close this end (once; closing again does nothing)."""
-        if self.fd is not None:
-            fd, self.fd = self.fd, None
-            os.close(fd)
-
-    def __del__(self):
-        if getattr(self, "fd", None) is not None:
-            self.close()
 
 
 class Child(NamedTuple):
@@ -175,8 +128,3 @@ def how_it_ended(code: int) -> str:
         except ValueError:
             return f"killed by signal {-code}"
     return f"exit code {code}"
-
-
-def portable(value):
-    """A value that can travel back in a reply (an error's value may be anything)."""
-    return value if isinstance(value, (type(None), bool, int, float, str)) else repr(value)

@@ -1,33 +1,33 @@
-"""A run's master in a child process that this process supervises (core/run_host.py), so that
+"""A run's master in a child process that this process supervises (core/process/worker.py), so that
 nothing an FMU does can end the run without a word: an FMU that crashes (a segmentation fault,
 `os._exit`, killing its process), hangs, or ignores a signal takes down at most the child. This
 process then says which component, in which FMI call and at what simulated time, keeps every
 row, writes the summary and removes what the child left in the temporary folder.
 
-The child writes each row as binary numbers into a ring in a mapped file (core/row_ring.py,
+The child writes each row as binary numbers into a ring in a mapped file (core/process/row_ring.py,
 no system call per row); this process takes them every DRAIN_S and formats and writes them
 (the CSV, or the table in memory) while the child computes on, so that the text of the
 results costs the master little, and a row written survives a crash of the child.
 
 The child publishes the FMI call under way in a small file mapped into both processes
 (`CallRecord`), written at every call without a system call; this process polls it as
-core/watchdog.py polls an in-process run, with the same step timeout and signal grace. A signal
-this process receives (Ctrl-C, SIGTERM, SIGHUP) is passed on to the child, whose master stops
-between two steps as it would in this process. Progress comes back as messages.
+core/process/watchdog.py polls an in-process run, with the same step timeout and signal grace. A
+signal this process receives (Ctrl-C, SIGTERM, SIGHUP) is passed on to the child, whose master
+stops between two steps as it would in this process. Progress comes back as messages.
 """
 import signal
 import time
 from pathlib import Path
 from typing import NamedTuple
 
-from . import lazy, timeline
-from .children import how_it_ended
-from .errors import (InitializationRefused, OrchestratorError, OutputError, ParameterError,
-                     RunInterrupted, SimulationError, SspError)
-from .modeldescription import described
+from .. import lazy, timeline
+from ..errors import (InitializationRefused, OrchestratorError, OutputError, ParameterError,
+                      RunInterrupted, SimulationError, SspError)
+from ..modeldescription import described
+from .lifecycle import how_it_ended
 from .row_ring import RowRing
-from .run_child import RunChild
 from .watchdog import POLL_S, SIGNAL_GRACE_S, expiry
+from .worker_handle import WorkerHandle
 
 DRAIN_S = 0.005        # how often the supervisor takes the rows written (the fewer
                        # left when the child is done, the sooner the file is whole)
@@ -47,13 +47,13 @@ class Outcome(NamedTuple):
 def run_supervised(system, values, settings, sink, *, recording, isolated=(), progress=None,
                    stop_request=None, step_timeout=None, child=None,
                    meanwhile=None) -> Outcome:
-    """Run the master in a child process (`child`, from run_child.start_early, or a new
+    """Run the master in a child process (`child`, from worker_handle.start_early, or a new
     one); the rows it sends are written to `sink` (a results.CsvWriter in a folder the caller
     has locked, or a MemoryTable) here, while the child computes the next ones. See the
     module docstring. `meanwhile()`, if given, is called once the job is handed over, while
     the child loads the FMUs: what the caller needs only after the run, done off its start."""
     failure = reply = None
-    child = child or RunChild()
+    child = child or WorkerHandle()
     try:
         child.open_files()
         job = (system, values, settings, recording, sorted(isolated),
@@ -138,7 +138,7 @@ class _Rows:
                 self.sink.row(row[0], row[1:])
 
 
-def _supervise(child: RunChild, sink, progress, stop_request, step_timeout):
+def _supervise(child: WorkerHandle, sink, progress, stop_request, step_timeout):
     """Write the child's rows, pass on progress and signals, watch its FMI calls, until its
     last reply. (reply or None, a failure of this side or None)."""
     forwarded = None   # the signal passed on to the child
@@ -217,7 +217,7 @@ def _stopped_verdict(pid: int, stopped_s: float, call, step_timeout, forwarded):
     return None
 
 
-def _forward(child: RunChild, signal_name: str) -> str:
+def _forward(child: WorkerHandle, signal_name: str) -> str:
     try:
         child.process.send_signal(getattr(signal, signal_name))
     except (ProcessLookupError, OSError):

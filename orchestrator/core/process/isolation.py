@@ -1,6 +1,6 @@
 """FMUs in child processes that the master supervises (the design of OSP's proxy-fmu).
 
-An isolated component runs in a process of its own (core/fmu_host.py); the master drives it
+An isolated component runs in a process of its own (core/process/fmu_host.py); the master drives it
 through `IsolatedFmu`, which offers what `FmuInstance` offers. So
 - an FMU that crashes (a segmentation fault, `os._exit`, killing its own process) ends its own
   process, not the master's: the master reports the component, the call and the simulated
@@ -19,11 +19,11 @@ from pathlib import Path
 from time import monotonic
 from typing import NamedTuple
 
-from .children import end_child, how_it_ended, start_child
-from .errors import OrchestratorError, ParameterError, SimulationError
-from .fmi_versions import standard_of
-from .fmu import Batch, batches_of
-from .modeldescription import model_description, pythonfmu_modules
+from ..errors import OrchestratorError, ParameterError, SimulationError
+from ..fmi_versions import standard_of
+from ..fmu import Batch, batches_of
+from ..modeldescription import model_description, pythonfmu_modules
+from .lifecycle import end_child, how_it_ended, start_child
 
 ISOLATION_MODES = ("auto", "all", "none")
 _EXIT_WAIT_S = 5.0   # how long a freed child may take to end before it is killed
@@ -89,6 +89,11 @@ def pythonfmu_conflicts(system, descriptions: dict) -> list[Isolated]:
     return conflicts
 
 
+def instance_classes(isolated) -> dict[str, type]:
+    """The class of each isolated component's instance, for master.run."""
+    return {name: IsolatedFmu for name in isolated}
+
+
 class IsolatedFmu:
     """An FMU in a child process, driven like an FmuInstance (see the module docstring)."""
 
@@ -115,7 +120,7 @@ class IsolatedFmu:
 
     def _start(self) -> None:
         try:   # a session of its own: a Ctrl-C at the terminal reaches only the master
-            child = start_child("orchestrator.core.fmu_host", new_session=True)
+            child = start_child("orchestrator.core.process.fmu_host", new_session=True)
         except OSError as error:
             raise SimulationError(f"cannot start the process of the isolated FMU: {error}",
                                   file=self.label, element=self.name) from None
@@ -125,7 +130,7 @@ class IsolatedFmu:
     def _request(self, operation: str, arguments: tuple, what: str, time=None):
         watchdog = self.watchdog
         if watchdog is not None:
-            watchdog.call = (what, self.name, time, monotonic())   # see core/watchdog.py
+            watchdog.call = (what, self.name, time, monotonic())   # see core/process/watchdog.py
         try:
             self._requests.send((operation, arguments))
             reply = self._replies.recv()

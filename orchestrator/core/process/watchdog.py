@@ -9,7 +9,7 @@ call has not returned `SIGNAL_GRACE_S` later, the watchdog ends the run from its
 the main thread is then inside the FMU, not in the master's code, so the results file can be
 closed under its incomplete name, summary.json written with the component, the time and the
 reason, and the process ended (`on_expire`). Nothing of the FMU's is touched. The call record
-itself (`CallRecord`) is shared with a supervised run's supervisor (core/supervisor.py).
+itself (`CallRecord`) is shared with a supervised run's supervisor (core/process/supervisor.py).
 """
 import ctypes
 import math
@@ -65,7 +65,7 @@ class CallWatchdog:
         return self.record.read()
 
     @call.setter
-    def call(self, value) -> None:   # core/isolation.py tells of its calls so
+    def call(self, value) -> None:   # core/process/isolation.py tells of its calls so
         self.record.call = value
 
     def _watch(self) -> None:
@@ -172,7 +172,7 @@ class CallRecord:
         return self.read()
 
     @call.setter
-    def call(self, value) -> None:   # as CallWatchdog.call is set (core/isolation.py)
+    def call(self, value) -> None:   # as CallWatchdog.call is set (core/process/isolation.py)
         if value is None:
             self.end()
         else:

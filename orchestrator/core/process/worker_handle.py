@@ -1,4 +1,4 @@
-"""The child process of a supervised run as its supervisor (core/supervisor.py) holds it: its
+"""The supervisor's handle on its run's worker process (process/worker.py): the worker's
 pipes, its call record and its rows' ring, in a folder of its own; started when its run comes
 or before (start_early, start_spare), ended whatever happened.
 
@@ -11,12 +11,12 @@ import atexit
 import shutil
 import signal
 
-from . import scratch
-from .children import STOP_SIGNALS, end_child, start_child
-from .errors import SimulationError
+from .. import scratch
+from ..errors import SimulationError
+from .lifecycle import STOP_SIGNALS, end_child, start_child
 
 
-class RunChild:
+class WorkerHandle:
     """The child process, its pipes, its call record and its rows' ring (in a folder of
     their own). The child opens the two files once it has its job, so that it can start
     before they exist (start_early)."""
@@ -29,7 +29,7 @@ class RunChild:
         # while it imports would end it with a traceback, not stop it between steps.
         blocked = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
         try:
-            child = start_child("orchestrator.core.run_host", str(self.folder / "call"),
+            child = start_child("orchestrator.core.process.worker", str(self.folder / "call"),
                                 str(self.folder / "rows"))
         except OSError as error:
             shutil.rmtree(self.folder, ignore_errors=True)
@@ -66,15 +66,15 @@ class RunChild:
             self.end()
 
 
-_spare: list[RunChild] = []   # a child started before the command's imports (start_spare)
+_spare: list[WorkerHandle] = []   # a child started before the command's imports (start_spare)
 
 
-def start_early() -> RunChild:
+def start_early() -> WorkerHandle:
     """A run's child started before its run, so that its start-up (a fresh Python importing
     the core, some 0.1 s) overlaps what this process does first (reading and checking
     the archive): give it to run_supervised, and `discard()` it if no run takes it. The
     command's spare (start_spare), if there is one, is this child."""
-    return _spare.pop() if _spare else RunChild()
+    return _spare.pop() if _spare else WorkerHandle()
 
 
 def start_spare() -> None:
@@ -82,6 +82,6 @@ def start_spare() -> None:
     child now, before this process imports what the run needs, so that the two start-ups
     overlap; the first start_early takes it, and this process's end discards it if none
     did."""
-    child = RunChild()
+    child = WorkerHandle()
     _spare.append(child)
     atexit.register(child.discard)
