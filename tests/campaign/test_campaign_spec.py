@@ -79,11 +79,21 @@ def test_a_value_list_with_one_value_twice_is_refused(texts):
 @given(st.text(max_size=40))
 @settings(max_examples=300)
 def test_any_text_is_a_grid_or_a_parameter_error(text):
-    for parse in (spec.parse_grid, spec.parse_random):
+    """Whatever is typed, the parser gives a well-formed axis or distribution, or refuses it
+    naming its option and the text: never another exception, never a half-read spec."""
+    for parse, option in ((spec.parse_grid, "--grid"), (spec.parse_random, "--random")):
         try:
-            parse("c.v=" + text)
-        except ParameterError:
-            pass
+            parsed = parse("c.v=" + text)
+        except ParameterError as error:
+            assert error.element == option and error.value == "c.v=" + text
+            continue
+        assert parsed.name == "c.v"
+        if option == "--grid":
+            assert parsed.values and all(v and v == v.strip() for v in parsed.values)
+            assert len(set(parsed.values)) == len(parsed.values)
+        else:
+            assert parsed.kind in ("uniform", "normal")
+            assert math.isfinite(parsed.first) and math.isfinite(parsed.second)
 
 
 @pytest.mark.parametrize("option, text, fragment", [

@@ -8,23 +8,31 @@ run is 10 s (1000 steps: the vehicle is well under way and every loop has acted)
 case 1 s (100 steps), enough for a case's parameters, applied at initialization, to show:
 `test_each_case_is_a_different_run` checks that each case's trajectory differs from the
 default's by far more than the 1e-9 agreement, so a host that ignored the case would fail.
-Ecos applies only the sets named as it is told: a run in which it would leave out a set that
+
+The pairs a host cannot run are left out when the tests are collected, so that a skip means
+something: libcosim 0.0.6 crashes on FMI 3.0 FMUs and OMSimulator 3.0.0 refuses them
+(tests/compliance/test_cross_importer.py), so they get the FMI 2.0 archives only; Ecos
+applies only the sets named as it is told, so a run in which it would leave out a set that
 changes a start value (the pool's, whose vehicle set all cases share under the name "pool") is
-skipped, saying which set.
+left out of its list. Collecting them builds the archives (what the `built` fixture would do
+first anyway).
 """
 import csv
+import functools
 import json
+import re
 import os
 import subprocess
 import sys
 import sysconfig
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from orchestrator import api
-from orchestrator.builder import build
+from orchestrator.builder import build, cbuild
 from orchestrator.builder.project import Project
 from orchestrator.core import parameters, ssp
 from orchestrator.core.modeldescription import model_description
@@ -96,7 +104,36 @@ def cases_of(name: str) -> list[tuple[str, str | None]]:
 
 
 ALL_CASES = [pair for name in SYSTEMS for pair in cases_of(name)]
-ids = [f"{name}-{case or 'default'}" for name, case in ALL_CASES]
+
+
+def uses_fmi3(name: str) -> bool:
+    """Whether a system's source SSD names an FMI 3.0 build (cbuild's <block>_fmi3.fmu)."""
+    text = (ROOT / "ssp" / name / ssp.SSD_NAME).read_text()
+    return any(cbuild.standard_of(Path(fmu)).version == "3.0"
+               for fmu in re.findall(r'source="resources/([^"/]+\.fmu)"', text))
+
+
+@functools.cache
+def built_archives() -> dict:
+    return build.build_stale(Project.at(ROOT), log=lambda _m: None)
+
+
+def ecos_runs(name: str, case: str | None) -> bool:
+    """Whether Ecos, given the case's set name, applies every set of the run that changes a
+    start value (Case.sets_ecos_skips), on the archives as the project builds them."""
+    archive = built_archives()[name]
+    with tempfile.TemporaryDirectory() as workdir:
+        run = Case(archive, case, Path(workdir))
+        return not run.sets_ecos_skips(case or run.default_set)
+
+
+def pairs(runnable) -> list:
+    """The (system, case) pairs `runnable(name, case)` accepts, as pytest parameters."""
+    return [pytest.param(name, case, id=f"{name}-{case or 'default'}")
+            for name, case in ALL_CASES if runnable(name, case)]
+
+
+FMI2_PAIRS = pairs(lambda name, _case: not uses_fmi3(name))
 
 
 def _agree(ours: np.ndarray, theirs: np.ndarray, run: Case) -> None:
@@ -107,17 +144,22 @@ def _agree(ours: np.ndarray, theirs: np.ndarray, run: Case) -> None:
 
 @pytest.fixture
 def make_case(built, tmp_path):
-    def make(name, case, runs_fmi3=False):
-        run = Case(built["ssp"][name], case, tmp_path / "ssp")
-        if run.fmi_versions != {"2.0"} and not runs_fmi3:
-            # libcosim 0.0.6 crashes on FMI 3.0 FMUs and OMSimulator 3.0.0 refuses them
-            # (tests/compliance/test_cross_importer.py); Ecos runs them
-            pytest.skip(f"{name}: FMI {sorted(run.fmi_versions)} FMUs; this host runs FMI 2.0")
-        return run
+    def make(name, case):
+        return Case(built["ssp"][name], case, tmp_path / "ssp")
     return make
 
 
-@pytest.mark.parametrize("name, case", ALL_CASES, ids=ids)
+def test_the_pairs_left_out_are_the_fmi3_archives_and_ecos_sets():
+    """What collection leaves out: the FMI 3.0 archives for libcosim and OMSimulator (every
+    FMU of circle_fmi3 is an FMI 3.0 build), the pool's cases for Ecos; the rest run."""
+    assert uses_fmi3("circle_fmi3") and not uses_fmi3("circle")
+    left_out = {name for name, _case in ALL_CASES} - {p.values[0] for p in FMI2_PAIRS}
+    assert left_out == {name for name in SYSTEMS if uses_fmi3(name)} and left_out
+    assert all(p.values[0] != "pool" for p in ECOS_PAIRS)
+    assert any(p.values[0] == "circle_fmi3" for p in ECOS_PAIRS)
+
+
+@pytest.mark.parametrize("name, case", FMI2_PAIRS)
 def test_libcosim_runs_each_case_unchanged_and_agrees(make_case, tmp_path, name, case):
     run = make_case(name, case)
     arguments = ["--case", case] if case else []
@@ -125,7 +167,7 @@ def test_libcosim_runs_each_case_unchanged_and_agrees(make_case, tmp_path, name,
     _agree(run.orchestrator_rows(tmp_path / "ours"), theirs, run)
 
 
-@pytest.mark.parametrize("name, case", ALL_CASES, ids=ids)
+@pytest.mark.parametrize("name, case", FMI2_PAIRS)
 def test_omsimulator_runs_each_case_unchanged_and_agrees(make_case, omsimulator_env, tmp_path,
                                                          name, case):
     run = make_case(name, case)
@@ -135,13 +177,13 @@ def test_omsimulator_runs_each_case_unchanged_and_agrees(make_case, omsimulator_
     _agree(run.orchestrator_rows(tmp_path / "ours"), theirs, run)
 
 
-@pytest.mark.parametrize("name, case", ALL_CASES, ids=ids)
+ECOS_PAIRS = pairs(ecos_runs)
+
+
+@pytest.mark.parametrize("name, case", ECOS_PAIRS)
 def test_ecos_runs_each_case_unchanged_and_agrees(make_case, tmp_path, name, case):
-    run = make_case(name, case, runs_fmi3=True)
+    run = make_case(name, case)
     given = case or run.default_set
-    skipped = run.sets_ecos_skips(given)
-    if skipped:
-        pytest.skip(f"Ecos, given {given!r}, does not apply {', '.join(skipped)}")
     theirs = run.host_rows("ecospy_run.py", run.archive, given, run.stop, run.step)
     _agree(run.orchestrator_rows(tmp_path / "ours"), theirs, run)
 
@@ -192,7 +234,7 @@ def test_the_native_circles_run_150_s_in_the_hosts_as_in_the_jacobi_master(make_
     where the orchestrator's Jacobi run ends, within 1e-9 (m for the positions) at every
     communication point (OMSimulator's command line: tests/compliance/test_omsimulator.py,
     the C host: test_c_host.py)."""
-    run = make_case(name, None, runs_fmi3=host == "ecos")
+    run = make_case(name, None)
     run.stop = 150.0
     theirs = run.host_rows("libcosim_run.py", run.archive, run.stop, run.step) \
         if host == "libcosim" else \

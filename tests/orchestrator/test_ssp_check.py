@@ -1,4 +1,5 @@
 """check_system against the FMUs' modelDescription, coerce_value and validate_fmu."""
+import math
 import sys
 import zipfile
 from pathlib import Path
@@ -213,9 +214,17 @@ def test_bound_from_the_declared_type(fmus, tmp_path):  # noqa: F811
 
 
 def test_bounds_are_inclusive(fmus, tmp_path):  # noqa: F811
+    """Each bound itself is accepted, in a set and as an override, with no more warnings than
+    the system has anyway; the next float beyond it is refused naming the variable."""
     low, high = BOUNDS["gain"]
     system = load(tmp_path, fmus.block, sink_b=[("gain", "Real", high), ("count", "Integer", "0")])
-    checked(system, None, [f"sink.gain={low}"])
+    plain = checked(system)
+    assert checked(system, None, [f"sink.gain={low}"]) == plain
+    assert checked(system, None, [f"sink.gain={high}"]) == plain
+    for beyond, side in ((math.nextafter(float(low), -math.inf), "below"),
+                         (math.nextafter(float(high), math.inf), "above")):
+        message = parameter_error(system, [f"sink.gain={beyond!r}"])
+        assert f"{side} the FMU's" in message and "sink.gain" in message
 
 
 def variable(fmu, name):
