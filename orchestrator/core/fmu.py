@@ -7,6 +7,7 @@ prepared once. Every message the FMU logs is kept (with its status), so that a f
 reported with the FMU's own words.
 """
 import ctypes
+import os
 import stat
 import zipfile
 from pathlib import Path
@@ -40,9 +41,29 @@ def _unsafe_because(member: zipfile.ZipInfo) -> str | None:
     return None
 
 
+UNPACKED_MARK = ".orchestrator-unpacked"   # an unpacked FMU's folder: which file, whole
+
+
+def _identity(fmu_path: Path) -> str:
+    """The FMU file as it is now: its path, size and time of change (UNPACKED_MARK's text)."""
+    status = os.stat(fmu_path)
+    return f"{Path(fmu_path).resolve()}\n{status.st_size}\n{status.st_mtime_ns}\n"
+
+
 def unpack(fmu_path: Path, folder: Path) -> Path:
     """Unpack the FMU archive into `folder` and return it. Every member is checked before
-    anything is written, so that a refused archive writes nothing (UnsafeMember)."""
+    anything is written, so that a refused archive writes nothing (UnsafeMember). A folder
+    holding this very file unpacked whole (its mark, written last, names the file, its size
+    and its time of change) is taken as it is: a process that runs the same FMU again (a
+    campaign's kept run process, core/process/warm.py) loads the same library from the same
+    path, and never writes over a library it has loaded."""
+    mark = Path(folder) / UNPACKED_MARK
+    identity = _identity(fmu_path)
+    try:
+        if mark.read_text() == identity:
+            return folder
+    except OSError:
+        pass   # not unpacked there yet
     with zipfile.ZipFile(fmu_path) as archive:
         members = archive.infolist()
         for member in members:
@@ -50,6 +71,7 @@ def unpack(fmu_path: Path, folder: Path) -> Path:
             if problem is not None:
                 raise UnsafeMember(f"member {member.filename!r}: {problem}")
         archive.extractall(folder, members)
+    mark.write_text(identity)
     return folder
 
 
