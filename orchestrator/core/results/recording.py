@@ -115,23 +115,27 @@ class Recording:
     """What a run records: time, then the columns whose `component.variable` name matches one
     of `variables` (shell-style patterns, `plant.*`; none given: every column), every
     `interval` seconds (a whole number of communication steps; None: every step). The stop
-    time is always recorded."""
+    time is always recorded. `columns` (exact names, e.g. those a run's measures read) are
+    recorded besides the patterns' (no pattern: those alone); a name that is no column of the
+    run is not recorded, and is no error."""
 
     variables: tuple[str, ...] = ()
     interval: float | None = None
+    columns: frozenset[str] | None = None
 
     def selected(self, columns: list[str], source: str = "--output-variables") -> list[int]:
         """The indices of the recorded columns, in the run's column order. A pattern that
         matches no column is a ParameterError (with the closest name)."""
-        if not self.variables:
+        if not self.variables and self.columns is None:
             return list(range(len(columns)))
+        exact = self.columns or frozenset()
         for pattern in self.variables:
             if pattern != "time" and not fnmatch.filter(columns, pattern):
                 raise ParameterError(f"matches no output or connected input of the system"
                                      f"{did_you_mean(pattern, columns)}", file=source,
                                      element="output variable", value=pattern)
-        return [i for i, name in enumerate(columns)
-                if any(fnmatch.fnmatchcase(name, pattern) for pattern in self.variables)]
+        return [i for i, name in enumerate(columns) if name in exact
+                or any(fnmatch.fnmatchcase(name, pattern) for pattern in self.variables)]
 
     def stride(self, step_size: float, source: str = "--output-interval") -> int:
         """Communication steps between two recorded rows."""
@@ -150,8 +154,12 @@ class Recording:
                                  file=source, element="output interval", value=interval)
         return whole
 
+    def named(self) -> list[str]:
+        """The patterns, then the exact names (as --output-variables would take them)."""
+        return [*self.variables, *sorted(self.columns or ())]
+
     def describe(self) -> dict:
-        return {"output_variables": list(self.variables) or "all",
+        return {"output_variables": self.named() or ("all" if self.columns is None else []),
                 "output_interval_s": self.interval}
 
 
