@@ -223,10 +223,10 @@ def test_a_run_child_whose_supervisor_stopped_listening_ends_quietly(built, tmp_
     from orchestrator.core.run import experiment_settings, recording_for
     system = ssp.load_ssp(built["ssp"]["circle"], tmp_path / "ssp")
     child = worker_handle.WorkerHandle()
-    child.open_files()
-    job = (system, parameters.resolve_parameters(system, None, []),
-           experiment_settings(system, stop_time=1.0), recording_for(system), [],
-           described(c.fmu_path for c in system.components.values()))
+    job = worker_handle.Job(system, parameters.resolve_parameters(system, None, []),
+                            experiment_settings(system, stop_time=1.0), recording_for(system),
+                            [], described(c.fmu_path for c in system.components.values()),
+                            *child.open_files())
     child.replies.close()   # the supervisor stops listening
     child.requests.send(job)
     assert child.end() == ORPHANED_EXIT

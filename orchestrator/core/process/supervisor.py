@@ -27,7 +27,7 @@ from ..modeldescription import described
 from .lifecycle import how_it_ended
 from .row_ring import RowRing
 from .watchdog import POLL_S, SIGNAL_GRACE_S, expiry
-from .worker_handle import WorkerHandle
+from .worker_handle import Job, WorkerHandle
 
 DRAIN_S = 0.005        # how often the supervisor takes the rows written (the fewer
                        # left when the child is done, the sooner the file is whole)
@@ -42,22 +42,29 @@ class Outcome(NamedTuple):
     """How the child's run ended."""
     failure: OrchestratorError | None   # None: it reached the stop time
     path: Path | None                   # the results file (the sink's), under its due name
+    kept: WorkerHandle | None = None    # the child, waiting for another job (keep_child)
 
 
 def run_supervised(system, values, settings, sink, *, recording, isolated=(), progress=None,
                    stop_request=None, step_timeout=None, child=None,
-                   meanwhile=None) -> Outcome:
+                   meanwhile=None, keep_child=False) -> Outcome:
     """Run the master in a child process (`child`, from worker_handle.start_early, or a new
     one); the rows it sends are written to `sink` (a results.CsvWriter in a folder the caller
     has locked, or a MemoryTable) here, while the child computes the next ones. See the
     module docstring. `meanwhile()`, if given, is called once the job is handed over, while
-    the child loads the FMUs: what the caller needs only after the run, done off its start."""
+    the child loads the FMUs: what the caller needs only after the run, done off its start.
+    With `keep_child`, a child whose run reached its stop time and that says it is as fit
+    for another as a fresh one (process/worker.serve) is not ended but waits for its next
+    job (`Outcome.kept`, the child's handle); any other is ended, as every child is without
+    it."""
     failure = reply = None
     child = child or WorkerHandle()
+    kept = False
     try:
-        child.open_files()
-        job = (system, values, settings, recording, sorted(isolated),
-               described(c.fmu_path for c in system.components.values()))
+        record_path, ring_path = child.open_files()
+        job = Job(system, values, settings, recording, sorted(isolated),
+                  described(c.fmu_path for c in system.components.values()),
+                  record_path, ring_path, keep_child)
         try:
             child.requests.send(job)
             timeline.mark("job sent")
@@ -72,13 +79,15 @@ def run_supervised(system, values, settings, sink, *, recording, isolated=(), pr
         if sent:
             reply, failure = _supervise(child, sink, progress, stop_request, step_timeout)
         last_call = child.record.read(whole_only=False)
+        kept = keep_child and failure is None and reply is not None and reply[1] is None \
+            and reply[2]
     finally:
-        code = child.end()
+        code = child.close_files() if kept else child.end()
     if reply is not None:
         failure = _failure_of(reply)
     elif failure is None:
         failure = _crash_error(last_call, code)
-    return Outcome(failure, sink.close(complete=failure is None))
+    return Outcome(failure, sink.close(complete=failure is None), child if kept else None)
 
 
 def _crash_error(call, code: int) -> SimulationError:

@@ -1,24 +1,28 @@
-"""The child process of a supervised run (core/process/supervisor.py): it runs the master and sends
-each row to its supervisor, which writes them, while it watches.
+"""The child process of a supervised run (core/process/supervisor.py): it runs the master and
+sends each row to its supervisor, which writes them, while it watches.
 
-`python -m orchestrator.core.process.worker REQUESTS REPLIES LIFELINE RECORD RING`: three inherited
-file descriptors, the call record's file and the rows' ring's file. It receives one job (system,
-parameter values, settings, recording, isolated components), opens the two files, runs it, sends
-its rows and progress, replies ("done", error or None) and ends; it ends at once if its requests
-end before a job comes (a child started early that no run took). Ctrl-C, SIGTERM and SIGHUP ask its
-master to stop between steps; when the supervisor is gone the lifeline reads end-of-file and this
-process ends at once.
+`python -m orchestrator.core.process.worker REQUESTS REPLIES LIFELINE`: three inherited file
+descriptors. It receives a job (worker_handle.Job: system, parameter values, settings,
+recording, isolated components, the paths of the job's call record and rows' ring), opens the
+two files, runs it, sends its rows and progress, replies ("done", error or None, whether it
+can serve another job) and ends; a job that asks to keep the process (a campaign's,
+process/warm.py) has it wait for the next one instead, if its run reached its stop time and
+left no thread behind. It ends at once if its requests end before a job comes (a child
+started early that no run took), and when they end after its last job. Ctrl-C, SIGTERM and
+SIGHUP ask its master to stop between steps; when the supervisor is gone the lifeline reads
+end-of-file and this process ends at once.
 """
 import importlib
 import shutil
 import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
 from .. import master, results, scratch, timeline
 from ..errors import OrchestratorError, SimulationError
-from ..modeldescription import take_described
+from ..modeldescription import described, take_described
 from . import isolation
 from .lifecycle import ORPHANED_EXIT, STOP_SIGNALS, exit_child, watch_lifeline
 from .pipes import MessagePipe, portable
@@ -82,23 +86,68 @@ class RowPipe:
 def run_job(job, record: CallRecord, ring: RowRing, replies: MessagePipe, stop_request,
             unzip_root: Path) -> tuple | None:
     """Run the master, recording as the job says; the error's fields, or None."""
-    system, values, settings, recording, isolated, descriptions = job
-    take_described(descriptions)   # read and checked by the supervisor: not read again
+    take_described(job.descriptions)   # read and checked by the supervisor: not read again
+    settings = job.settings
     try:
-        writer = results.Recorder(RowPipe(replies, ring), recording, settings.step_size,
+        writer = results.Recorder(RowPipe(replies, ring), job.recording, settings.step_size,
                                   settings.step_count())
-        master.run(system, values, settings, writer, progress=_Progress(replies),
+        master.run(job.system, job.values, settings, writer, progress=_Progress(replies),
                    stop_request=stop_request, watchdog=record,
-                   instance_classes=isolation.instance_classes(isolated),
+                   instance_classes=isolation.instance_classes(job.isolated),
                    unzip_root=unzip_root)
         return None
     except OrchestratorError as error:
         failure = error
     except Exception as error:   # noqa: BLE001 - whatever it is, the run did not end
         failure = SimulationError(f"the run stopped on an unexpected {type(error).__name__}: "
-                                  f"{error}", file=system.archive)
+                                  f"{error}", file=job.system.archive)
     return (type(failure).__name__, failure.message, failure.file, failure.element,
             portable(failure.value))
+
+
+class _Unpacked:
+    """Where this process unpacks its jobs' FMUs: for a job that keeps the process, a folder
+    per set of FMU files (by component, path, time of change and size), kept while the
+    process lives, so that a job of the same FMUs loads the same libraries from the same
+    paths (core/fmu.unpack finds them unpacked there); else a folder of the job's own."""
+
+    def __init__(self):
+        self.root = None
+        self.folders: dict[tuple, Path] = {}
+
+    def folder_for(self, job) -> Path:
+        if not job.keep:
+            return scratch.make_folder("fmus")
+        if self.root is None:
+            self.root = scratch.make_folder("fmus")
+        key = tuple(sorted((name, *next(iter(described([component.fmu_path]))))
+                           for name, component in job.system.components.items()))
+        return self.folders.setdefault(key, self.root / str(len(self.folders)))
+
+    def remove(self) -> None:
+        if self.root is not None:
+            shutil.rmtree(self.root, ignore_errors=True)
+
+
+def serve(job, replies: MessagePipe, stop_request, unpacked: _Unpacked) -> int | None:
+    """Run one job and reply; None if this process serves another (only if the job asked to
+    keep it, its run reached the stop time, every FMU terminated and freed, and it left no
+    thread of its own behind, an FMU's still running), else the process's exit status."""
+    threads = threading.active_count()
+    unzip_root = unpacked.folder_for(job)
+    record, ring = CallRecord(Path(job.record_path)), RowRing(Path(job.ring_path))
+    outcome = run_job(job, record, ring, replies, stop_request, unzip_root)
+    reusable = job.keep and outcome is None and threading.active_count() == threads
+    try:
+        replies.send(("done", outcome, reusable))
+    except OSError:   # the supervisor is gone (ended, killed): no one left to tell
+        return ORPHANED_EXIT
+    finally:
+        record.close()
+        ring.close()
+        if not job.keep:   # removed once the reply is sent: while the supervisor writes
+            shutil.rmtree(unzip_root, ignore_errors=True)   # the last rows
+    return None if reusable else 0
 
 
 def warm_up_while_waiting(requests: MessagePipe) -> None:
@@ -120,22 +169,21 @@ def main(argv: list[str]) -> int:
     watch_lifeline(lifeline_fd)
     requests = MessagePipe(requests_fd)
     replies = MessagePipe(replies_fd)
-    try:   # started before its run (worker_handle.start_early): the files come with the job
-        warm_up_while_waiting(requests)
-        job = requests.recv()
-        timeline.mark("job received")
-    except EOFError:   # no run took this process
-        return ORPHANED_EXIT
-    record = CallRecord(Path(argv[4]))
-    unzip_root = scratch.make_folder("fmus")
-    outcome = run_job(job, record, RowRing(Path(argv[5])), replies, stop_request, unzip_root)
+    warm_up_while_waiting(requests)   # started before its run (worker_handle.start_early)
+    unpacked, served = _Unpacked(), 0
     try:
-        replies.send(("done", outcome))
-    except OSError:   # the supervisor is gone (ended, killed): no one left to tell
-        return ORPHANED_EXIT
-    finally:   # removed once the reply is sent: while the supervisor writes the last rows
-        shutil.rmtree(unzip_root, ignore_errors=True)   # (what is left: WorkerHandle.end)
-    return 0
+        while True:
+            try:
+                job = requests.recv()
+                timeline.mark("job received")
+            except EOFError:   # no run took this process, or no more runs come
+                return 0 if served else ORPHANED_EXIT
+            served += 1
+            status = serve(job, replies, stop_request, unpacked)
+            if status is not None:
+                return status   # what is left: WorkerHandle.end
+    finally:
+        unpacked.remove()
 
 
 if __name__ == "__main__":

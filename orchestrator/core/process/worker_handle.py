@@ -10,10 +10,27 @@ command's own.
 import atexit
 import shutil
 import signal
+from typing import NamedTuple
 
 from .. import scratch
 from ..errors import SimulationError
 from .lifecycle import STOP_SIGNALS, end_child, start_child
+
+
+class Job(NamedTuple):
+    """What the worker runs: the master's system, values, settings and recording, the
+    components isolated, the modelDescriptions the supervisor read (modeldescription.
+    described), the paths of the job's call record and ring, and whether the worker waits
+    for another job after this one (a campaign's kept run process, process/warm.py)."""
+    system: object
+    values: list
+    settings: object
+    recording: object
+    isolated: list
+    descriptions: dict
+    record_path: str
+    ring_path: str
+    keep: bool = False
 
 
 class WorkerHandle:
@@ -25,12 +42,13 @@ class WorkerHandle:
         self.folder = scratch.make_folder("record")
         self.record = self.ring = None
         self.ended = False
+        self.jobs = 0       # the jobs sent to it (a kept worker serves several, warm.py)
+        self.kept = False   # kept by a warm.WarmRuns for its next run
         # Signals wait until the child has its handlers (it unblocks them): one that came
         # while it imports would end it with a traceback, not stop it between steps.
         blocked = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
         try:
-            child = start_child("orchestrator.core.process.worker", str(self.folder / "call"),
-                                str(self.folder / "rows"))
+            child = start_child("orchestrator.core.process.worker")
         except OSError as error:
             shutil.rmtree(self.folder, ignore_errors=True)
             raise SimulationError(f"cannot start the run's process: {error}") from None
@@ -38,13 +56,32 @@ class WorkerHandle:
             signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
         self.process, self.requests, self.replies, self.lifeline = child
 
-    def open_files(self) -> None:
-        """Make the call record and the ring, before the job is sent. (Imported here: the
-        ring needs numpy, which the module must not import, see its docstring.)"""
+    def open_files(self) -> tuple[str, str]:
+        """Make the call record and the ring of a job, before it is sent (those of the
+        worker's previous job, if it had one, closed and removed first); their paths.
+        (Imported here: the ring needs numpy, which the module must not import, see its
+        docstring.)"""
         from .row_ring import RowRing
         from .watchdog import CallRecord
-        self.record = CallRecord(self.folder / "call", create=True)
-        self.ring = RowRing(self.folder / "rows", create=True)
+        self.close_files()
+        self.jobs += 1
+        paths = (self.folder / f"call-{self.jobs}", self.folder / f"rows-{self.jobs}")
+        self.record = CallRecord(paths[0], create=True)
+        self.ring = RowRing(paths[1], create=True)
+        return str(paths[0]), str(paths[1])
+
+    def close_files(self) -> None:
+        """Close and remove the call record and the ring of the last job."""
+        for mapped in (self.record, self.ring):
+            if mapped is not None:
+                mapped.close()
+        self.record = self.ring = None
+        for path in self.folder.glob("*-*"):
+            path.unlink(missing_ok=True)
+
+    def alive(self) -> bool:
+        """Whether the worker still runs (a kept one waits for its next job)."""
+        return not self.ended and self.process.poll() is None
 
     def end(self) -> int:
         """Close everything; the child ends at once if it is still there. Its exit status."""
@@ -53,9 +90,7 @@ class WorkerHandle:
             connection.close()
         code = end_child(self.process, self.lifeline)
         scratch.remove_of(self.process.pid)
-        for mapped in (self.record, self.ring):
-            if mapped is not None:
-                mapped.close()
+        self.close_files()
         shutil.rmtree(self.folder, ignore_errors=True)
         return code
 
