@@ -1,8 +1,11 @@
 """A campaign's side in its Dask worker processes: the task's context (the archive, the run's
-settings, its stop request, where its files go), this worker's copies of the archives, and
-the body of every task (`execute`), which returns the run's row and never raises."""
+settings, its stop request, where its files go, what the worker keeps from one run to the
+next), this worker's copies of the archives, and the body of every task (`execute`), which
+returns the run's row and never raises."""
+import atexit
 import json
 import math
+import threading
 import time as clock
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -60,14 +63,16 @@ class ClusterStopRequest:
 @dataclass
 class TaskContext:
     """What a task gets: the archive (a file of this worker's), the run's settings and
-    outputs (PlannedRun), its stop request, and whether this worker shares the master's disk
-    (a local cluster)."""
+    outputs (PlannedRun), its stop request, whether this worker shares the master's disk (a
+    local cluster), and what the worker keeps from one run to the next for the task's runs
+    (`warm`, a process.warm.WarmRuns: give it to run_archive or studies.run.simulate)."""
     archive: str
     settings: dict
     outputs: dict
     stop_request: ClusterStopRequest
     shared_disk: bool
     files: dict = field(default_factory=dict)   # path at the master -> bytes, sent back
+    warm: object = None
 
     @property
     def key(self) -> str:
@@ -109,6 +114,19 @@ def _worker_archive(content: bytes, digest: str, name: str) -> str:
     return _archives[digest]
 
 
+_warm = threading.local()   # each thread's WarmRuns (a worker may run tasks in several)
+
+
+def warm_runs():
+    """What this thread of the worker keeps from one run to the next (process/warm.py),
+    made on first use, its kept process ended and its folders removed at the worker's end."""
+    if getattr(_warm, "runs", None) is None:
+        from .process.warm import WarmRuns
+        _warm.runs = WarmRuns()
+        atexit.register(_warm.runs.close)
+    return _warm.runs
+
+
 def archive_content(content: bytes) -> bytes:
     return content
 
@@ -128,7 +146,7 @@ def execute(task, content: bytes, digest: str, archive: str, settings: dict, out
         return TaskResult({"status": INTERRUPTED, "error": "cancelled before it started"}, {})
     started = clock.monotonic()
     context = TaskContext(_worker_archive(content, digest, Path(archive).name), settings,
-                          outputs, stop, shared_disk)
+                          outputs, stop, shared_disk, warm=warm_runs())
     try:
         row = dict(task(context))
     except OrchestratorError as error:   # e.g. bad input only this run's values show

@@ -7,6 +7,7 @@ import platform
 import sys
 import time as clock
 from collections.abc import Mapping
+from contextlib import nullcontext
 from pathlib import Path
 from typing import NamedTuple
 
@@ -51,7 +52,7 @@ def recording_for(system, output_interval=None, output_variables=None) -> result
 def run_archive(archive, options: RunOptions = RunOptions(), *, output_dir=None,
                 measures=None, measured_columns=None, progress=None, log=print,
                 stop_request=None, stale_files=(), finish=None,
-                command_options=()) -> results.Results:
+                command_options=(), warm=None) -> results.Results:
     """Run `archive` as `options` (core/run_options.py) ask; write results.csv
     (results.incomplete.csv if the run did not reach its stop time) and summary.json into
     `output_dir`, or keep the results in memory only when `output_dir` is None; return the
@@ -61,7 +62,9 @@ def run_archive(archive, options: RunOptions = RunOptions(), *, output_dir=None,
     `measures(columns) -> dict` adds the caller's measures to the summary;
     `measured_columns(name) -> bool` says which columns it reads (every column of a
     variable it may look for), which are then kept as the rows are written instead of read
-    back from the file (None: it gets every column, read back). The Results' columns of a
+    back from the file (None: it gets every column, read back); with
+    `options.measured_only`, only those columns are recorded (and `options.output_variables`'
+    patterns). The Results' columns of a
     run into a folder are read from its file on first use (results.CsvColumns). Raises
     OrchestratorError for bad input; a run that fails raises SimulationError (or
     InitializationRefused, RunInterrupted) with `error.results` holding what it computed.
@@ -88,14 +91,20 @@ def run_archive(archive, options: RunOptions = RunOptions(), *, output_dir=None,
     the run ends with its results so far, its summary and an error saying where and when, in
     this process, which lives on (a notebook's kernel too). Without it, the master runs here
     (what profilers and debuggers need); a hung FMU then ends this process
-    (core.process.watchdog, _emergency_stop), and a crashing one takes it down."""
+    (core.process.watchdog, _emergency_stop), and a crashing one takes it down.
+
+    `warm` (a process.warm.WarmRuns), if given, is what this process keeps from one run to
+    the next (a campaign's worker): the archive is read from its copy unpacked there, and the
+    run's child is the one kept after the previous run, and kept for the next one."""
     archive = Path(archive)
     scratch.remove_stale()   # what killed runs left behind
     # the child starts now: its start-up overlaps the reading and checking below
-    child = worker_handle.start_early() if options.supervise else None
+    child = None if not options.supervise else worker_handle.start_early() if warm is None \
+        else warm.child(archive, options.parameter_set)
     try:
-        with scratch.scratch_folder("ssp") as workdir:
-            system = ssp.load_ssp(archive, Path(workdir), case=options.parameter_set)
+        with scratch.scratch_folder("ssp") if warm is None else nullcontext() as workdir:
+            system = ssp.load_ssp(archive, Path(workdir), case=options.parameter_set) \
+                if warm is None else warm.system(archive, options.parameter_set)
             timeline.mark("archive read")
             values = parameters.resolve_parameters(system, options.parameter_set,
                                                    list(options.overrides))
@@ -109,11 +118,11 @@ def run_archive(archive, options: RunOptions = RunOptions(), *, output_dir=None,
             settings = experiment_settings(
                 system, start_time=options.start_time, stop_time=options.stop_time,
                 step_size=options.step_size, algorithm=options.algorithm)
-            recording = recording_for(system, options.output_interval, options.output_variables)
+            recording = _recording(system, options, measured_columns)
             recording.stride(settings.step_size)   # a bad interval is refused before any FMU
             run = _RunSpec(archive, system, values, settings, options, recording,
                            tuple(stale_files), tuple(sorted(isolated)), measured_columns,
-                           tuple(command_options))
+                           tuple(command_options), warm)
             if output_dir is None:
                 return _run(run, None, measures, progress, stop_request, child)
             folder = Path(output_dir).absolute()   # an FMU may change the working folder
@@ -121,8 +130,26 @@ def run_archive(archive, options: RunOptions = RunOptions(), *, output_dir=None,
                 return _finished(_run, finish, run, folder, measures, progress, stop_request,
                                  child)
     finally:
-        if child is not None:
+        if child is not None and not child.kept:
             child.discard()   # no run took it (bad input): it ends
+
+
+def _recording(system, options: RunOptions, measured_columns) -> results.Recording:
+    """What the run records (recording_for), or with `options.measured_only` the columns the
+    measures read and the patterns of `options.output_variables` alone, at the interval."""
+    recording = recording_for(system, options.output_interval, options.output_variables)
+    if not options.measured_only or measured_columns is None:
+        return recording
+    return results.Recording(options.output_variables or (), recording.interval,
+                             measured_names(system, measured_columns))
+
+
+def measured_names(system, measured_columns) -> frozenset[str]:
+    """The `component.variable` names of the system's variables that `measured_columns`
+    says the measures read (a Recording's `columns`)."""
+    return frozenset(name for component_name, component in system.components.items()
+                     for variable in model_description(component.fmu_path).modelVariables
+                     if measured_columns(name := f"{component_name}.{variable.name}"))
 
 
 def _isolate_mode(isolate):
@@ -174,17 +201,19 @@ def _typed_start(variable):
         return str(variable.start)
 
 
-def provenance(archive: Path, system, parameter_set, values) -> dict:
+def provenance(archive: Path, system, parameter_set, values, sha256=None) -> dict:
     """What a summary needs to reproduce the run: the archive's digest, each FMU's identity,
-    the sets applied and every value set, and the versions of the tools."""
+    the sets applied and every value set, and the versions of the tools. `sha256(path)`
+    gives a file's digest (default: computed; a WarmRuns keeps them)."""
     from .. import __version__
+    sha256 = sha256 or _sha256
     fmus, in_effect = {}, {}
     for name, component in system.components.items():
         md = model_description(component.fmu_path)
         fmus[name] = {"source": component.source, "model_name": md.modelName,
                       "guid": md.guid, "version": md.version,
                       "generation_tool": md.generationTool,
-                      "sha256": _sha256(component.fmu_path)}
+                      "sha256": sha256(component.fmu_path)}
         in_effect[name] = {v.name: _typed_start(v) for v in md.modelVariables
                            if v.causality == "parameter"}
     for value in values:   # in application order: the last value set wins
@@ -193,7 +222,7 @@ def provenance(archive: Path, system, parameter_set, values) -> dict:
             v for v in variable.modelVariables if v.name == value.variable))
         in_effect[value.component][value.variable] = typed
     return {
-        "archive_sha256": _sha256(archive),
+        "archive_sha256": sha256(archive),
         "parameter_sets_applied": [
             {"name": s.name, "component": s.component, "source": s.source}
             for s in parameters.applied_sets(system, parameter_set)],
@@ -228,8 +257,8 @@ def reproducing_command(run) -> str:
     if not run.options.supervise:
         words += ["--in-process"]
     words += run.command_options
-    if run.recording.variables:   # last: its patterns take every word up to the next option
-        words += ["--output-variables", *run.recording.variables]
+    if run.recording.named():   # last: its patterns take every word up to the next option
+        words += ["--output-variables", *run.recording.named()]
     return shlex.join(words)
 
 
@@ -338,7 +367,10 @@ def _run_supervised(run, folder, progress, stop_request, child, meanwhile):
     outcome = supervisor.run_supervised(
         run.system, run.values, run.settings, sink, recording=run.recording,
         isolated=run.isolated, progress=progress, stop_request=stop_request,
-        step_timeout=run.options.step_timeout, child=child, meanwhile=meanwhile)
+        step_timeout=run.options.step_timeout, child=child, meanwhile=meanwhile,
+        keep_child=run.warm is not None)
+    if outcome.kept is not None:   # fit for the next run (process/warm.py)
+        run.warm.keep(outcome.kept, run.archive, run.options.parameter_set)
     return _ended(run, sink, outcome.failure, outcome.path)
 
 
@@ -354,6 +386,7 @@ class _RunSpec(NamedTuple):
     isolated: tuple[str, ...] = ()   # components in processes of their own
     measured_columns: object = None  # which columns the measures read (see run_archive)
     command_options: tuple[str, ...] = ()   # the caller's options, for the summary's command
+    warm: object = None              # what this process keeps between runs (process/warm.py)
 
     def kept_columns(self, name: str) -> bool:
         """Whether a column is kept beside the file (time always is)."""
@@ -373,7 +406,8 @@ def _run(run: _RunSpec, folder: Path | None, measures, progress, stop_request,
                "isolated": list(run.isolated), "supervised": options.supervise}
 
     def add_provenance():   # digests and versions, some 30 ms: while the child loads the FMUs
-        summary.update(provenance(archive, run.system, options.parameter_set, run.values),
+        summary.update(provenance(archive, run.system, options.parameter_set, run.values,
+                                  None if run.warm is None else run.warm.sha256),
                        command=reproducing_command(run))
     started = clock.monotonic()
     if options.supervise:

@@ -28,7 +28,10 @@ class RunOptions:
     step_timeout [s]: the wall time one FMI call may take (None or 0: no limit).
     isolate: which components run in processes of their own: "auto", "all", "none" or
         component names.
-    supervise: the master in a child process this one watches (False: in this process)."""
+    supervise: the master in a child process this one watches (False: in this process).
+    measured_only: record only the columns the caller's measures read (run_archive's
+        `measured_columns`) and those output_variables' patterns name: a campaign's run that
+        keeps no results (the measures are the same: the rows are those of the full run)."""
 
     parameter_set: str | None = None
     start_time: float | None = None
@@ -41,6 +44,7 @@ class RunOptions:
     step_timeout: float | None = None
     isolate: str | tuple[str, ...] = "auto"
     supervise: bool = True
+    measured_only: bool = False
 
     def __post_init__(self):
         set_field = object.__setattr__.__get__(self)

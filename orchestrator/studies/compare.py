@@ -103,7 +103,8 @@ def execute(context: TaskContext) -> dict:
             done = simulate(context.archive, options=RunOptions.from_settings(run),
                             output_dir=folder,
                             make_plots=run["plots"], settling_time=run["settling_time"],
-                            log=lambda _message: None, stop_request=context.stop_request)
+                            log=lambda _message: None, stop_request=context.stop_request,
+                            warm=context.warm)
     except (SimulationError, InitializationRefused) as error:   # RunInterrupted included
         outcome["error"] = str(error)
         outcome["exit_code"] = error.exit_code

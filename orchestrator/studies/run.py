@@ -32,7 +32,7 @@ RUN_FILES = ("trajectory.png", "errors.png", "sideslip.png", "control.png", "tra
 def simulate(ssp_path, parameter_set=None, *, options: RunOptions | None = None,
              output_dir=None, make_plots=True, settling_time=DEFAULT_SETTLING_TIME,
              html_report=None, progress=None, log=print, stop_request=None, project=None,
-             **run_options) -> results.Results:
+             warm=None, **run_options) -> results.Results:
     """Run an SSP archive and return its Results (columns in memory, units, summary).
 
     The run's options are `options` (a core.run_options.RunOptions) with the keywords of
@@ -43,12 +43,16 @@ def simulate(ssp_path, parameter_set=None, *, options: RunOptions | None = None,
     at every step; the measures are taken over the recorded rows), step_timeout [s],
     isolate (which components run in processes of their own: "auto", "all", "none" or a
     list of names) and supervise (the master in a child process this one watches, so that a
-    crashing or hung FMU ends the run cleanly; False runs it here).
+    crashing or hung FMU ends the run cleanly; False runs it here) and measured_only (record
+    only the columns the measures read, and output_variables' patterns).
 
     Files are written only into an `output_dir`: results.csv, summary.json, the PNG plots
     (`make_plots`) and report.html (`html_report`, default: with the plots); the files of a
     previous run there are removed once the input is checked. Without `output_dir` nothing
     is written.
+
+    `warm`: what this process keeps from one run to the next (a campaign task's
+    `context.warm`, core/process/warm.py), or None.
 
     Raises OrchestratorError (bad input) or SimulationError (the run failed: the results up to
     the failure are in results.incomplete.csv, summary.json says so, and `error.results`
@@ -64,7 +68,7 @@ def simulate(ssp_path, parameter_set=None, *, options: RunOptions | None = None,
         archive, options, progress=progress, log=log, stop_request=stop_request,
         measures=lambda columns: measures.summarize(columns, settling_time),
         measured_columns=measures.summarized_column, output_dir=folder,
-        stale_files=RUN_FILES,
+        stale_files=RUN_FILES, warm=warm,
         command_options=command_options(settling_time, make_plots, html_report),
         finish=None if folder is None else functools.partial(
             _write_run_files, make_plots=make_plots, html_report=html_report))

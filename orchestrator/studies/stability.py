@@ -272,12 +272,13 @@ def _observed(columns: dict, variable: str) -> np.ndarray:
     return columns[name]
 
 
-def _run(point: StabilityPoint, overrides: tuple, folder: Path, stop_request) -> dict:
+def _run(point: StabilityPoint, overrides: tuple, folder: Path, stop_request,
+         warm=None) -> dict:
     options = RunOptions(parameter_set=point.parameter_set, stop_time=point.stop_time,
                          step_size=point.step_size, algorithm=point.algorithm,
                          overrides=overrides)
     return run_archive(point.archive, options, output_dir=folder, log=lambda _m: None,
-                       stop_request=stop_request).columns
+                       stop_request=stop_request, warm=warm).columns
 
 
 def execute(context: TaskContext) -> dict:
@@ -286,23 +287,24 @@ def execute(context: TaskContext) -> dict:
     fields["overrides"] = tuple(fields["overrides"])
     fields["coordinates"] = tuple(fields["coordinates"])
     fields["demand_start"] = tuple(fields["demand_start"])
-    return measure_point(StabilityPoint(**fields), context.stop_request)
+    return measure_point(StabilityPoint(**fields), context.stop_request, context.warm)
 
 
-def measure_point(point: StabilityPoint, stop_request=None) -> dict:
+def measure_point(point: StabilityPoint, stop_request=None, warm=None) -> dict:
     """The two runs of one point (in a scratch folder) and the dominant mode of their
-    difference; a dict for stability.json."""
+    difference; a dict for stability.json. `warm`: what the process keeps between runs
+    (a campaign task's context.warm), or None."""
     outcome = {"label": point.label, "coordinates": list(point.coordinates),
                "parameter_set": point.parameter_set}
     moved = f"{point.perturbed}={point.perturbed_base + point.perturbation!r}"
     try:
         with scratch_folder("stability") as folder:
-            first = _run(point, point.overrides, Path(folder) / "base", stop_request)
+            first = _run(point, point.overrides, Path(folder) / "base", stop_request, warm)
             second = _run(point, (*point.overrides, moved), Path(folder) / "perturbed",
-                          stop_request)
+                          stop_request, warm)
             if point.demand_output is not None:
                 third = _run(point, (*point.overrides, *point.demand_start),
-                             Path(folder) / "demand", stop_request)
+                             Path(folder) / "demand", stop_request, warm)
                 outcome["demand"] = demand_measure(third, point)
     except OrchestratorError as error:
         if error.results is None:

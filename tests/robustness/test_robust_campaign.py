@@ -2,7 +2,7 @@
 SIGKILL of its own process) or fails (Fatal, Discard) fails its own run, with the error a
 `simulate` of it reports, and the runs after it in the same worker complete with the values
 a fresh process gives (the worker's kept run process is never the one that crashed or failed:
-core/process/ keeps a run's process for the next run only after a run that completed)."""
+core/process/warm.py keeps a run's process for the next run only after a run that completed)."""
 from pathlib import Path
 
 import pytest
@@ -65,3 +65,18 @@ def test_the_runs_after_a_crash_give_a_fresh_runs_values(faulty_ssp, faulty_camp
                     if name != "r_std_settled_deg_s"}
         assert expected["mae_y_e_m"] is not None and expected["simulated_time_s"] == 2.0
         assert {name: row[name] for name in expected} == expected
+
+
+def test_a_run_that_leaves_a_thread_does_not_leave_its_process_for_the_next(faulty_ssp):
+    """An FMU that starts a thread and leaves it running (plant.mode 5) completes its run,
+    but the process it ran in is not kept (core/process/warm.py): a next run gets a fresh one."""
+    from orchestrator.core.process.warm import WarmRuns
+    warm = WarmRuns()
+    try:
+        for mode, kept in (("2", True), ("5", False), ("2", True)):
+            done = api.simulate(faulty_ssp, overrides=[f"plant.mode={mode}"], stop_time=2.0,
+                                make_plots=False, log=lambda _m: None, warm=warm)
+            assert done.summary["complete"]
+            assert (warm._child is not None) == kept, mode
+    finally:
+        warm.close()

@@ -37,7 +37,7 @@ def execute(context: TaskContext) -> dict:
             run = simulate(context.archive, options=RunOptions.from_settings(spec),
                            output_dir=Path(folder),
                            make_plots=False, log=lambda _message: None,
-                           stop_request=context.stop_request)
+                           stop_request=context.stop_request, warm=context.warm)
         except RunInterrupted as error:   # Ctrl-C: not a result
             return {"status": campaign.INTERRUPTED, "error": str(error)}
         except SimulationError as error:   # a run that fails is a result (the paper's "crash")
