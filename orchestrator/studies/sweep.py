@@ -49,23 +49,25 @@ class SweepRequest(NamedTuple):
 
 
 def run_one(context: TaskContext) -> dict:
-    """One run of the sweep, in a worker process: its row (status, error, measures)."""
+    """One run of the sweep, in a worker process: its row (status, error, measures). Unless
+    its results are kept, the run records only the columns its measures read, in memory,
+    and writes no file; it runs in the worker's kept run process (context.warm)."""
     root = context.outputs.get("results_root")
     if root is None:
-        with scratch_folder("sweep") as scratch:
-            return _measured_run(context, Path(scratch))
+        return _measured_run(context, None)
     with context.output_folder(str(Path(root) / context.key)) as target:
         return _measured_run(context, target)
 
 
-def _measured_run(context: TaskContext, folder: Path) -> dict:
+def _measured_run(context: TaskContext, folder: Path | None) -> dict:
     settings = context.settings
     row = {"status": campaign.COMPLETED}
+    options = RunOptions.from_settings(settings).replace(measured_only=folder is None)
     try:
-        done = simulate(context.archive, options=RunOptions.from_settings(settings),
-                        output_dir=folder, make_plots=False,
-                        settling_time=settings["settling_time"], log=lambda _m: None,
-                        stop_request=context.stop_request)
+        done = simulate(context.archive, options=options, output_dir=folder,
+                        make_plots=False, settling_time=settings["settling_time"],
+                        log=lambda _m: None, stop_request=context.stop_request,
+                        warm=context.warm)
     except (SimulationError, InitializationRefused) as error:   # RunInterrupted included
         row["status"] = campaign.INTERRUPTED if isinstance(error, RunInterrupted) else \
             campaign.FAILED
