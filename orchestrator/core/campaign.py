@@ -44,9 +44,6 @@ _STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 CONNECT_TIMEOUT_S = 10.0   # to reach a scheduler of --scheduler
 _CONNECT_GRACE_S = 5.0     # then what Dask takes to give up, before it is abandoned
 _POLL_S = 0.1            # how often the master looks at finished runs and signals
-# A local worker process is replaced after this many runs: each run maps its FMUs' libraries
-# anew (about 0.5 MB per run for three pythonfmu FMUs, measured), never unmapped.
-RECYCLE_AFTER_RUNS = 200
 
 
 @dataclass(frozen=True)
@@ -367,28 +364,19 @@ def _submit(client, task, todo: dict, cluster: Cluster, stop_variable: str) -> d
 def _execute_all(client, task, todo, cluster, store, finished, signals, log,
                  progress) -> str | None:
     """Submit the runs, collect them as they finish, act on signals (see the module
-    docstring); what was lost if the cluster was lost meanwhile, else None. A local
-    cluster's worker processes are started afresh after every RECYCLE_AFTER_RUNS runs
-    each: a process's memory grows with every FMU library it loads, and a library cannot
-    be unloaded."""
+    docstring); what was lost if the cluster was lost meanwhile, else None. The worker
+    processes serve every run of the campaign: the FMUs load in the runs' own processes,
+    each replaced after its share of runs (process/warm.py), so a worker's memory does not
+    grow with the runs it made, and each result is let go of once collected."""
     from distributed import Variable
     stop_variable = f"campaign-stop-{uuid.uuid4().hex}"
     stop = Variable(stop_variable, client=client)
     stop.set("")
-    runs = list(todo.items())
-    chunk = RECYCLE_AFTER_RUNS * cluster.workers if cluster.scheduler is None else len(runs)
     try:
-        for start in range(0, len(runs), chunk):
-            if signals.count:
-                break   # the runs not submitted stay "not started"
-            if start:
-                client.restart()   # nothing runs between two chunks
-            futures = _submit(client, task, dict(runs[start:start + chunk]), cluster,
-                              stop_variable)
-            ended = _collect_all(client, futures, stop, store, finished, signals, log,
-                                 progress)
-            if ended is not True:
-                return ended
+        futures = _submit(client, task, todo, cluster, stop_variable)
+        ended = _collect_all(client, futures, stop, store, finished, signals, log, progress)
+        if ended is not True:
+            return ended
     except _lost_errors():   # the scheduler went away as runs were given or stopped
         return _lost(cluster.scheduler)
     finally:
@@ -427,7 +415,9 @@ def _collect_all(client, futures, stop, store, finished, signals, log, progress)
         for future in batch:
             if future.status == "cancelled":
                 return _lost(getattr(client.scheduler, "address", None))
-            _collect(future, futures[future], store, finished, progress, log)
+            # popped: the last reference to the future, so that the worker and the
+            # scheduler let go of its result (a long campaign's memory stays flat)
+            _collect(future, futures.pop(future), store, finished, progress, log)
     return True
 
 

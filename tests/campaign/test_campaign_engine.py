@@ -1,5 +1,5 @@
-"""core/campaign.py with tasks that need no FMU: keys, the store, failures, worker recycling,
-a stop signal."""
+"""core/campaign.py with tasks that need no FMU: keys, the store, failures, a worker serving
+its runs one after another, a stop signal."""
 import os
 import signal
 import sys
@@ -53,11 +53,12 @@ def test_failures_are_rows_and_only_finished_runs_are_stored(archive, tmp_path):
     assert again.resumed == 3 and again.rows[0] == result.rows[0]
 
 
-def test_local_workers_are_replaced_after_their_share_of_runs(archive, monkeypatch):
-    monkeypatch.setattr(campaign, "RECYCLE_AFTER_RUNS", 2)
+def test_a_local_worker_serves_every_run_of_its_campaign(archive):
+    """No restart between runs: what a worker keeps from one run to the next (its warm run
+    process, process/warm.py) is its to keep; a run process is replaced after its share."""
     result = run(archive, ["ok"] * 6)
     pids = [row["pid"] for row in result.rows]
-    assert len(set(pids)) == 3 and pids[0] == pids[1] and pids[2] == pids[3] != pids[0]
+    assert len(set(pids)) == 1 and all(row["status"] == "completed" for row in result.rows)
 
 
 def test_a_signal_stops_the_running_runs_and_cancels_the_waiting_one(archive, tmp_path):
