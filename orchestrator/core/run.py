@@ -1,6 +1,7 @@
 """One run of an SSP archive, start to end: read it, resolve and check its parameters, run the
 master, stream the results to CSV and write `summary.json`. Generic: what a run *means* (its
 measures) is a function the caller passes in."""
+import functools
 import hashlib
 import os
 import platform
@@ -173,6 +174,7 @@ def _finished(run_it, finish, *arguments) -> results.Results:
     return outcome
 
 
+@functools.cache   # a campaign's worker asks at every run: some 10 ms each time
 def _distribution_version(name: str) -> str | None:
     from importlib import metadata   # here: some 25 ms, paid after the job is handed over
     try:
