@@ -9,7 +9,9 @@ machine and on what else runs on it (other jobs on the same cores slow one measu
 not the next: hence rounds that alternate, and the better figure of the rounds).
 
 1. **Throughput** (`--rounds` rounds, each: one `orchestrator simulate --no-plots` process,
-   a `--runs`-run sweep of the circle on 1 local worker, the same on 2): the sweep is the
+   a busy loop of Python in one process and in two side by side (what two cores give two
+   busy processes here, beside the machine's other jobs: the ceiling of 2 workers against
+   1), a `--runs`-run sweep of the circle on 1 local worker, the same on 2): the sweep is the
    issue's, `guidance.Delta` over 2 .. 9 at the default set, `--stop-time` s simulated, no
    results kept, a fresh output folder each time (nothing resumed). For each campaign: its
    wall time (the call to the table written, the cluster's start and stop included), the
@@ -19,16 +21,19 @@ not the next: hence rounds that alternate, and the better figure of the rounds).
    spent in a run over the runs' own time: scheduling, shipping the archive, storing rows,
    the table, the last round's idle worker). For the `simulate` process: its whole wall time
    (start-up included) and its stepping (the run's child from "initialized" to "stepped",
-   core/timeline.py).
+   core/timeline.py). Beside the times, the CPU time of each (this process and every process
+   it started, the cluster's start and stop included), per run: what other jobs on the
+   machine change least.
    Targets: 2 workers >= 1.8 times the throughput of 1; a run of the 1-worker campaign at
    most one `simulate` process (goal: at most its stepping); overhead under 5 %.
 2. **A Dask scheduler** on 127.0.0.1 (`dask scheduler`, and `dask worker` processes of one
    thread each, started here): the same sweep on a cluster of 1 worker and of 2, taking
    turns, the same figures and targets.
 3. **Memory** over a `--memory-runs`-run campaign of `--memory-stop-time` s runs on 2 local
-   workers: the resident memory of the campaign's processes (the workers, their nannies and
-   the runs' processes, each kind summed) every tenth of the campaign, and its growth from
-   the first sample to the last.
+   workers: the resident memory of the campaign's processes (the Dask workers, and the runs'
+   processes they keep, each kind summed) every tenth of the campaign; the workers' growth
+   from the first tenth to the last, and the runs' processes' highest in the first half and
+   in the second (a run process is replaced after its share of runs: its memory saws).
 """
 import argparse
 import os
@@ -43,7 +48,7 @@ from orchestrator.core import campaign, campaign_spec
 from orchestrator.studies import sweep
 
 ROOT = Path(__file__).resolve().parents[2]
-PROCESS_KINDS = ("nanny", "worker", "run")
+PROCESS_KINDS = ("worker", "run")
 
 
 class CampaignFigures(NamedTuple):
@@ -54,6 +59,7 @@ class CampaignFigures(NamedTuple):
     start_stop_s: float     # a cluster of that size started and stopped, nothing run
     own_s: float            # the sum of the tasks' own wall times
     load: tuple             # load average (1 min) before and after
+    cpu_s: float = 0.0      # CPU time of this process and its descendants, whole campaign
 
     @property
     def per_run_s(self) -> float:
@@ -74,6 +80,14 @@ class SimulateFigures(NamedTuple):
     wall_s: float       # the whole process, start-up included
     stepping_s: float   # the run's child, "initialized" to "stepped"
     load: tuple
+    ceiling: float = 0.0  # 2 x a busy process alone / two side by side
+    cpu_s: float = 0.0    # the CPU time of the one process (and its run's child)
+
+
+def cpu_s() -> float:
+    """CPU time of this process and of its descendants that have ended."""
+    times = os.times()
+    return times.user + times.system + times.children_user + times.children_system
 
 
 def load_average() -> float:
@@ -90,17 +104,17 @@ def one_campaign(archive: Path, runs: int, stop_time: float, cluster: campaign.C
     request = sweep_request(archive, runs, stop_time)
     before = load_average()
     with tempfile.TemporaryDirectory() as folder:
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), cpu_s()
         result = sweep.sweep(request, folder, cluster=cluster, log=lambda _m: None,
                              plots=False)
-        wall = time.perf_counter() - started
+        wall, cpu = time.perf_counter() - started, cpu_s() - cpu
     statuses = {row["status"] for row in result.rows}
     if statuses != {"completed"}:
         raise SystemExit(f"the campaign did not complete: {statuses}")
     own = sum(row["wall_time_s"] for row in result.rows)
     workers = cluster.workers if cluster.scheduler is None else scheduler_workers(cluster)
     return CampaignFigures("local" if cluster.scheduler is None else "scheduler", workers,
-                           runs, wall, start_stop_s, own, (before, load_average()))
+                           runs, wall, start_stop_s, own, (before, load_average()), cpu)
 
 
 def scheduler_workers(cluster: campaign.Cluster) -> int:
@@ -121,23 +135,37 @@ def start_stop_s(cluster: campaign.Cluster) -> float:
         signals.restore()
 
 
+BUSY_LOOP = "x = 0\nfor i in range(12_000_000):\n    x += i"   # about 1 s of one CPU
+
+
+def busy_processes(count: int) -> float:
+    """The wall time of `count` processes running BUSY_LOOP side by side."""
+    started = time.perf_counter()
+    processes = [subprocess.Popen([sys.executable, "-c", BUSY_LOOP]) for _ in range(count)]
+    for process in processes:
+        process.wait()
+    return time.perf_counter() - started
+
+
 def one_simulate(archive: Path, stop_time: float) -> SimulateFigures:
-    """One `orchestrator simulate --no-plots` process of the same run."""
+    """One `orchestrator simulate --no-plots` process of the same run; then the machine's
+    ceiling for two processes (busy_processes)."""
     before = load_average()
     with tempfile.TemporaryDirectory() as folder:
         timeline = Path(folder) / "timeline.txt"
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), cpu_s()
         subprocess.run([sys.executable, "-m", "orchestrator", "simulate", str(archive),
                         "--no-plots", "--stop-time", repr(stop_time), "-o", f"{folder}/out"],
                        check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                        env={**os.environ, "ORCHESTRATOR_TIMELINE": str(timeline)})
-        wall = time.perf_counter() - started
+        wall, cpu = time.perf_counter() - started, cpu_s() - cpu
         moments = {}
         for line in timeline.read_text().splitlines():
             stamp, _pid, moment = line.split(" ", 2)
             moments.setdefault(moment, float(stamp))
+    ceiling = 2 * busy_processes(1) / busy_processes(2)
     return SimulateFigures(wall, moments["stepped"] - moments["initialized"],
-                           (before, load_average()))
+                           (before, load_average()), ceiling, cpu)
 
 
 def best(figures: list, key) -> object:
@@ -147,21 +175,30 @@ def best(figures: list, key) -> object:
 def campaign_table(title: str, figures: list[CampaignFigures]) -> None:
     print(f"\n{title}")
     print(f"{'workers':>8} {'wall [s]':>9} {'runs/min':>9} {'per run [s]':>12} "
-          f"{'own run [s]':>12} {'start+stop [s]':>15} {'overhead':>9} {'load':>11}")
+          f"{'own run [s]':>12} {'start+stop [s]':>15} {'overhead':>9} {'CPU/run [s]':>12} "
+          f"{'load':>11}")
     for f in figures:
+        cpu = f"{f.cpu_s / f.runs:>12.3f}" if f.where == "local" else f"{'-':>12}"
         print(f"{f.workers:>8} {f.wall_s:>9.2f} {f.runs_per_min:>9.2f} {f.per_run_s:>12.3f} "
               f"{f.own_s / f.runs:>12.3f} {f.start_stop_s:>15.2f} {100 * f.overhead:>8.1f}% "
-              f"{f.load[0]:>5.1f},{f.load[1]:>5.1f}")
+              f"{cpu} {f.load[0]:>5.1f},{f.load[1]:>5.1f}")
 
 
-def targets(one: CampaignFigures, two: CampaignFigures, alone: SimulateFigures | None) -> None:
+def targets(one: CampaignFigures, two: CampaignFigures, alone: SimulateFigures | None,
+            ceiling: float | None = None) -> None:
     """The issue's targets, each a ratio of figures of this run."""
     ratio = two.runs_per_min / one.runs_per_min
+    beside = "" if ceiling is None else \
+        f"; two busy processes / one, the machine's ceiling here: {ceiling:.2f}"
     print(f"  2 workers / 1 worker, throughput: {ratio:.2f} (target >= 1.8: "
-          f"{'met' if ratio >= 1.8 else 'not met'})")
+          f"{'met' if ratio >= 1.8 else 'not met'}){beside}")
     if alone is not None:
         process = one.per_run_s / alone.wall_s
         stepping = one.per_run_s / alone.stepping_s
+        print(f"  CPU per run, 1 worker / one simulate process: {one.cpu_s / one.runs:.3f} s / "
+              f"{alone.cpu_s:.3f} s = {one.cpu_s / one.runs / alone.cpu_s:.2f}; 2 workers: "
+              f"{two.cpu_s / two.runs / alone.cpu_s:.2f} (the clusters' start and stop "
+              f"included)")
         print(f"  a run of the 1-worker campaign / one simulate process: {process:.2f} "
               f"(target <= 1: {'met' if process <= 1 else 'not met'}); / its stepping "
               f"({alone.stepping_s:.3f} s): {stepping:.2f} (goal <= 1: "
@@ -183,17 +220,20 @@ def throughput(archive: Path, args) -> None:
                                         start_stop_s(cluster)))
     print(f"\n1. {args.runs} runs of the circle, {args.stop_time:g} s simulated each, "
           f"{args.rounds} alternating rounds")
-    print(f"{'simulate --no-plots':>20}: " + "; ".join(
-        f"whole process {s.wall_s:.3f} s, stepping {s.stepping_s:.3f} s "
-        f"(load {s.load[0]:.1f},{s.load[1]:.1f})" for s in alone))
+    for s in alone:
+        print(f"  simulate --no-plots: whole process {s.wall_s:.3f} s ({s.cpu_s:.3f} s CPU), "
+              f"stepping {s.stepping_s:.3f} s; two busy processes / one: {s.ceiling:.2f} "
+              f"(load {s.load[0]:.1f},{s.load[1]:.1f})")
     campaign_table("every round, local workers", [f for pair in zip(ones, twos) for f in pair])
     one, two = best(ones, lambda f: f.wall_s), best(twos, lambda f: f.wall_s)
-    simulated = best(alone, lambda s: s.wall_s)
-    print(f"the better round of each: simulate {simulated.wall_s:.3f} s whole, stepping "
-          f"{best(alone, lambda s: s.stepping_s).stepping_s:.3f} s")
+    simulated = SimulateFigures(*(min(getattr(s, name) for s in alone)
+                                  for name in ("wall_s", "stepping_s")), alone[0].load,
+                                max(s.ceiling for s in alone), min(s.cpu_s for s in alone))
+    print(f"the better round of each: simulate {simulated.wall_s:.3f} s whole "
+          f"({simulated.cpu_s:.3f} s CPU), stepping {simulated.stepping_s:.3f} s; two busy "
+          f"processes / one: {simulated.ceiling:.2f}")
     campaign_table("the better round of each", [one, two])
-    targets(one, two, simulated._replace(
-        stepping_s=best(alone, lambda s: s.stepping_s).stepping_s))
+    targets(one, two, simulated, simulated.ceiling)
 
 
 class DaskProcesses(NamedTuple):
@@ -278,8 +318,8 @@ class MemorySampler:
 
 
 def resident_mib() -> dict:
-    """The resident memory [MiB] of this process's descendants: Dask's nannies, its worker
-    processes and the runs' processes, each kind summed."""
+    """The resident memory [MiB] of this process's descendants: Dask's worker processes and
+    the runs' processes, each kind summed."""
     import psutil
     kinds = dict.fromkeys(PROCESS_KINDS, 0.0)
     for process in psutil.Process().children(recursive=True):
@@ -288,9 +328,7 @@ def resident_mib() -> dict:
             rss = process.memory_info().rss / 2**20
         except psutil.Error:
             continue
-        kind = "nanny" if "nanny" in line else "run" if "orchestrator.core" in line else \
-            "worker"
-        kinds[kind] += rss
+        kinds["run" if "orchestrator.core" in line else "worker"] += rss
     return kinds
 
 
@@ -314,9 +352,13 @@ def memory(archive: Path, args) -> None:
     for count, kinds, load in sampler.samples:
         print(f"{count:>10} " + " ".join(f"{kinds[k]:>12.1f}" for k in PROCESS_KINDS)
               + f" {sum(kinds.values()):>12.1f} {load:>6.1f}")
-    first, last = (sum(s[1].values()) for s in (sampler.samples[1], sampler.samples[-1]))
-    print(f"  growth from run {sampler.samples[1][0]} to run {sampler.samples[-1][0]}: "
-          f"{100 * (last / first - 1):+.1f} % (target: flat)")
+    first, last = (s[1]["worker"] for s in (sampler.samples[1], sampler.samples[-1]))
+    half = len(sampler.samples) // 2
+    peaks = [max(s[1]["run"] for s in part)
+             for part in (sampler.samples[1:half], sampler.samples[half:])]
+    print(f"  the workers, run {sampler.samples[1][0]} to run {sampler.samples[-1][0]}: "
+          f"{100 * (last / first - 1):+.1f} %; the runs' processes at their highest, first "
+          f"half {peaks[0]:.1f} MiB, second {peaks[1]:.1f} MiB (target: flat)")
 
 
 def main() -> None:
