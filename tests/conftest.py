@@ -1,17 +1,22 @@
-"""Shared test set-up: the FMUs' plain-Python model modules are importable by their unique names."""
+"""Shared test set-up: the project's fixtures, and the markers that make the fast tier. The
+FMUs' plain-Python model modules and tests/support are importable by their names (pytest's
+`pythonpath`, pyproject.toml)."""
 import sys
 from pathlib import Path
 
+import pytest
+
+from orchestrator.core import pythonfmu_exit
+
 ROOT = Path(__file__).resolve().parents[1]
-for block in ("guidance", "vehicle", "kinematic_vehicle", "autopilot"):
-    folder = str(ROOT / "fmus" / block)
-    if folder not in sys.path:
-        sys.path.insert(0, folder)
 
 
-import pytest  # noqa: E402
-
-from orchestrator.core import pythonfmu_exit  # noqa: E402
+def pytest_collection_modifyitems(items):
+    """What runs a third-party host or a long endurance run is slow too: `-m "not slow"`
+    leaves it out with the rest of the slow tier."""
+    for item in items:
+        if item.get_closest_marker("hosts") or item.get_closest_marker("endurance"):
+            item.add_marker(pytest.mark.slow)
 
 # the test process loads pythonfmu FMUs itself: guard its exit (orchestrator/core/pythonfmu_exit.py)
 pythonfmu_exit.install()

@@ -3,7 +3,6 @@ third-party checkers, exactly the contract of autopilot.fmu (its pythonfmu-built
 the reference), the C header generated from the Python autopilot's table, so that a default
 changed there reaches the C FMU with no edit of the C code."""
 import shutil
-import sys
 import zipfile
 from pathlib import Path
 
@@ -13,8 +12,7 @@ from fmpy.validation import validate_fmu
 
 from orchestrator.builder import build, cbuild
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: fmi_driver
-from fmi_driver import Instance, fmutool_check  # noqa: E402
+from support.fmi_driver import Instance, fmutool_check
 
 ROOT = Path(__file__).resolve().parents[2]
 ATTRIBUTES = ("name", "valueReference", "type", "causality", "variability", "initial", "start",

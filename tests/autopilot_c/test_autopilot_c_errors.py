@@ -5,15 +5,12 @@ Python model's ValueError>", and between steps as "<instance>: <the ValueError>"
 and nothing changed (pythonfmu's autopilot.fmu cannot return fmi2Error: it logs and keeps the
 old value)."""
 import math
-import sys
-from pathlib import Path
 
 import pytest
 
 import auh_autopilot_model as python_autopilot
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: fmi_driver
-from fmi_driver import FMI2_ERROR, FMI2_OK, Instance  # noqa: E402
+from support.fmi_driver import FMI2_ERROR, FMI2_OK, Instance
 
 INPUTS = {"psi_d": 1.0, "U_d": 0.5, "z_d": 2.0, "psi": 0.2, "r": 0.01, "u": 0.4, "z": 1.0,
           "w": 0.02, "r_d": 0.03}

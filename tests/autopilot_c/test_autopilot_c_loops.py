@@ -19,8 +19,6 @@ few steps of a closed loop that saturates from its start.
 
 Measured: the two loops are identical to the last bit in every run (largest difference 0)."""
 import math
-import sys
-from pathlib import Path
 from typing import NamedTuple
 
 import pytest
@@ -30,8 +28,7 @@ from auh_guidance_model import GuidanceModel
 from auh_vehicle_model import VehicleModel
 from orchestrator.core import ssp
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: fmi_driver
-from fmi_driver import CBlock, PythonBlock  # noqa: E402
+from support.fmi_driver import CBlock, PythonBlock
 
 TOLERANCE = 1e-12  # relative to max(1, |value|); see the module docstring
 DURATION = 150.0   # s, the paper's run

@@ -5,7 +5,6 @@ native circle (C guidance, C plant, C autopilot) equals the circle with the same
 the Python guidance and autopilot; validate, inspect, parameter sets and overrides work on
 FMI 3.0 FMUs."""
 import shutil
-import sys
 import zipfile
 from pathlib import Path
 
@@ -17,8 +16,7 @@ from fmpy.validation import validate_fmu
 import orchestrator
 from orchestrator.core.results import read_csv
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: fmi_driver
-from fmi_driver import fmutool_check  # noqa: E402
+from support.fmi_driver import fmutool_check
 
 import auh_guidance_model as python_guidance
 

@@ -13,7 +13,6 @@ function but remainder), the same for FMI 2.0 and 3.0; of the whole 150 s circle
 import re
 import shutil
 import subprocess
-import sys
 import zipfile
 from pathlib import Path
 
@@ -23,9 +22,8 @@ import pytest
 from orchestrator.builder import build, cbuild
 from orchestrator.builder.project import Project
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: system_host
-import system_host  # noqa: E402
-from system_host import LINUX, NATIVE_RUNS, WIN64  # noqa: E402
+from support import system_host
+from support.system_host import LINUX, NATIVE_RUNS, WIN64
 
 ROOT = Path(__file__).resolve().parents[2]
 NATIVE_FMUS = [f"{block}{suffix}.fmu" for block in sorted(NATIVE_RUNS) for suffix in ("", "_fmi3")]

@@ -2,15 +2,12 @@
 a stop signal."""
 import os
 import signal
-import sys
 import threading
 import time
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))   # the workers import the tasks by name
-from campaign_tasks import pid_task  # noqa: E402
+from support.campaign_tasks import pid_task
 
 from orchestrator.core import campaign  # noqa: E402
 

@@ -1,5 +1,5 @@
 """The project's FMUs in a host that is not Python: the C host tests/compliance/c_host/
-system_host.c (tests/system_host.py drives it), compiled here with gcc against the FMI 2.0 and
+system_host.c (tests/support/system_host.py drives it), compiled here with gcc against the FMI 2.0 and
 3.0 headers shipped by fmpy.
 
 - guidance.fmu (pythonfmu), with libpython preloaded, gives fmpy's outputs;
@@ -19,10 +19,9 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: system_host
-import system_host  # noqa: E402
-from system_host import GUIDANCE_INPUTS, GUIDANCE_OUTPUTS, NATIVE_RUNS  # noqa: E402
-from system_host import STEP, STEPS  # noqa: E402
+from support import system_host
+from support.system_host import GUIDANCE_INPUTS, GUIDANCE_OUTPUTS, NATIVE_RUNS
+from support.system_host import STEP, STEPS
 
 CIRCLE_STOP_S = 150.0
 CIRCLE_OUTPUTS = ["vehicle.x", "vehicle.y", "vehicle.psi", "vehicle.u", "guidance.psi_d",

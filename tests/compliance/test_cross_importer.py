@@ -3,7 +3,7 @@
 For each FMU a deterministic input file (smooth sinusoids plus steps, physically sensible
 magnitudes, headings that cross +-pi) is written to a CSV file, read back, and run over 20 s at
 h = 0.05 s (five of the FMUs' 0.01 s internal steps per communication step, so sub-stepping is
-exercised) in fmpy, libcosimpy and ecospy (tests/hosts.py). Then:
+exercised) in fmpy, libcosimpy and ecospy (tests/support/hosts.py). Then:
 - every output agrees between each pair of hosts to 1e-9 (absolute, relative above 1);
 - every output varies visibly, except the few that are constant by design, which must equal
   their documented value (a comparison of constants would prove nothing);
@@ -22,8 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: the hosts module
-import hosts  # noqa: E402
+from support import hosts
 
 STOP_S = 20.0
 STEP_S = 0.05
@@ -295,7 +294,7 @@ def test_libcosim_does_not_load_an_fmi3_fmu(built, tmp_path):
     3.0 build (it crashes)."""
     pytest.importorskip("libcosimpy")
     script = (
-        "import sys; sys.path.insert(0, {tests!r}); import hosts\n"
+        "import sys; sys.path.insert(0, {tests!r}); from support import hosts\n"
         "grid = hosts.grid(1.0, 0.05)\n"
         "table = hosts.read_input_csv(hosts.write_input_csv({csv!r}, {{'time': grid, "
         "**{{n: 0.0 * grid for n in ('x', 'y', 'psi', 'u', 'v')}}}}))\n"

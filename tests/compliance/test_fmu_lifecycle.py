@@ -1,15 +1,12 @@
 """Each built FMU through fmpy's FMU2Slave: refusal of bad parameters with a logged reason,
 state get/set and serialization that continue bit for bit, independent instances, and the
 third-party checker fmutool."""
-import sys
-from pathlib import Path
 
 import pytest
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: fmi_driver
-from fmi_driver import Instance, fmutool_check  # noqa: E402
+from support.fmi_driver import Instance, fmutool_check
 
 from auh_guidance_laws import GuidanceLaw  # noqa: E402
 

@@ -1,13 +1,11 @@
 """Each built FMU's public interface equals its checked-in golden copy (golden/<fmu>.json):
-a change to the contract must be deliberate (see golden_interface.py)."""
+a change to the contract must be deliberate (see tests/support/golden_interface.py)."""
 import json
-import sys
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))
-from golden_interface import golden_path, interface  # noqa: E402
+from support.golden_interface import golden_path, interface
 
 FMUS = ["guidance.fmu", "vehicle.fmu", "kinematic_vehicle.fmu", "autopilot.fmu"]
 

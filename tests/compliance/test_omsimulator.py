@@ -6,7 +6,6 @@ loading Python; it does not load FMI 3.0 FMUs."""
 import csv
 import os
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -15,8 +14,7 @@ from fmpy import simulate_fmu
 
 from orchestrator import api
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: system_host
-import system_host  # noqa: E402
+from support import system_host
 
 ROOT = Path(__file__).resolve().parents[2]
 OMSIMULATOR = ROOT.parent / "shared" / "tools" / "omsimulator" / "bin" / "OMSimulator"

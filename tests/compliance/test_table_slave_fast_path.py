@@ -277,9 +277,8 @@ def test_through_pythonfmu_every_value_reaches_the_host_as_its_type(probe_fmu):
     """pythonfmu's C++ reads a Real with PyFloat_AsDouble, an Integer with PyLong_AsLong and a
     Boolean with PyObject_IsTrue: the int the model holds in `wide` must arrive as float()
     rounds it, the float in `n_out` as the int."""
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: fmi_driver
     from auh_probe_model import WIDE_FACTOR
-    from fmi_driver import Instance
+    from support.fmi_driver import Instance
 
     n, steps = 2 ** 22 + 1, 3
     wide = n * WIDE_FACTOR + steps

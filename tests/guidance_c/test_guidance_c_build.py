@@ -13,9 +13,7 @@ from fmpy.validation import validate_fmu
 
 from orchestrator.builder import build, cbuild
 
-import sys
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: fmi_driver
-from fmi_driver import Instance, fmutool_check  # noqa: E402
+from support.fmi_driver import Instance, fmutool_check
 
 ROOT = Path(__file__).resolve().parents[2]
 ATTRIBUTES = ("name", "valueReference", "type", "causality", "variability", "initial", "start",

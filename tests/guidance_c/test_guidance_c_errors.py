@@ -5,15 +5,12 @@ as "<instance>: cannot initialise: <the Python model's ValueError>"; and it acce
 follows identically, every valid way of writing a path."""
 import ctypes
 import math
-import sys
-from pathlib import Path
 
 import pytest
 
 import auh_guidance_model as python_guidance
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: fmi_driver
-from fmi_driver import FMI2_ERROR, FMI2_OK, Instance  # noqa: E402
+from support.fmi_driver import FMI2_ERROR, FMI2_OK, Instance
 
 INPUTS = {"x": 1.0, "y": -2.0, "psi": 0.2, "u": 0.5, "v": 0.02}
 

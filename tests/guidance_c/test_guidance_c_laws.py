@@ -14,16 +14,13 @@ Measured: the two loops are identical to the last bit in all 80 runs (largest di
 with fmus/c_common/fmu_math.c's correctly rounded hypot; with glibc's hypot they differed by
 up to 3e-12 (IELOS on the circle), from one-unit differences in the last place."""
 import math
-import sys
-from pathlib import Path
 
 import pytest
 
 import auh_guidance_model as python_guidance
 from auh_kinvehicle_model import KinematicVehicleModel
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: fmi_driver
-from fmi_driver import CBlock, PythonBlock  # noqa: E402
+from support.fmi_driver import CBlock, PythonBlock
 
 TOLERANCE = 1e-12  # the issue's criterion
 DURATION = 150.0   # s, the paper's run

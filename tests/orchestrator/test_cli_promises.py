@@ -1,16 +1,13 @@
 """What the command line promises a user: its version, a start time, "did you mean" for a
 misspelled name, and a refusal of a value that a connection would overwrite."""
-import subprocess
 import sys
 
 import pytest
 
 from orchestrator import __version__
+from support.cli import run_cli
 
 
-def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "orchestrator", *map(str, args)],
-                          capture_output=True, text=True, timeout=300)
 
 
 def test_version():

@@ -1,8 +1,6 @@
 """check_system against the FMUs' modelDescription, coerce_value and validate_fmu."""
 import math
-import sys
 import zipfile
-from pathlib import Path
 
 import pytest
 
@@ -13,10 +11,9 @@ from orchestrator.core.parameters import coerce_value, resolve_parameters
 from orchestrator.core.ssp import load_ssp
 from orchestrator.core.system import ParameterValue
 
-sys.path.append(str(Path(__file__).parent))  # the shared builders (pytest runs importlib mode)
-from test_ssp_support import (BOUNDS, DECLARED_TYPE, INPUTS, SINK_CONNECTORS,  # noqa: E402
-                              SOURCE_CONNECTORS, UNITS, connection, connector, fmus,  # noqa: F401
-                              reference_ssd, ssv_file, write_reference_ssp)
+from support.ssp_builders import (BOUNDS, DECLARED_TYPE, INPUTS, SINK_CONNECTORS,
+                                  SOURCE_CONNECTORS, UNITS, connection, connector, fmus,  # noqa: F401
+                                  reference_ssd, ssv_file, write_reference_ssp)
 
 
 def load(tmp_path, fmu, ssd_text=None, sink_b=None):

@@ -1,7 +1,5 @@
 """load_ssp on a valid archive, and resolve_parameters' rules (libcosim's)."""
-import sys
 import zipfile
-from pathlib import Path
 
 import pytest
 
@@ -10,9 +8,8 @@ from orchestrator.core.parameters import resolve_parameters
 from orchestrator.core.ssp import load_ssp
 from orchestrator.core.system import Connection, Connector
 
-sys.path.append(str(Path(__file__).parent))  # the shared builders (pytest runs importlib mode)
-from test_ssp_support import (REFERENCE_FILES, binding, component, fmus,  # noqa: E402,F401
-                              parameter_set, ssd, write_reference_ssp, write_ssp)
+from support.ssp_builders import (REFERENCE_FILES, binding, component, fmus,  # noqa: E402,F401
+                                  parameter_set, ssd, write_reference_ssp, write_ssp)
 
 
 @pytest.fixture

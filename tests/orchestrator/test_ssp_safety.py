@@ -1,8 +1,6 @@
 """load_ssp refuses what it cannot read, what is unsafe and what it does not support, by name."""
 import io
 import secrets
-import struct
-import sys
 import zipfile
 from pathlib import Path
 
@@ -13,10 +11,9 @@ from orchestrator.core.errors import ParameterError, SspError
 from orchestrator.core.ssp import load_ssp
 from orchestrator.core.xmlsafe import ArchiveLimits
 
-sys.path.append(str(Path(__file__).parent))  # the shared builders (pytest runs importlib mode)
-from test_ssp_support import (REFERENCE_FILES, binding, component, connection,  # noqa: E402
-                              fmus, reference_ssd, ssd, ssv_file,  # noqa: F401
-                              write_reference_ssp, write_ssp)
+from support.ssp_builders import (REFERENCE_FILES, binding, component, connection,
+                                  fmus, reference_ssd, ssd, ssv_file,  # noqa: F401
+                                  lie_about_size, write_reference_ssp, write_ssp)
 
 MIB = 1 << 20
 
@@ -226,19 +223,6 @@ def test_too_many_entries(tmp_path):
     archive = zip_with(tmp_path / "a.ssp", [(f"resources/{i}.txt", b"x") for i in range(5)])
     message = refused(archive, tmp_path / "work", limits=ArchiveLimits(max_entries=3))
     assert str(archive) in message and "too many entries" in message and "(value: 6)" in message
-
-
-def lie_about_size(archive: Path, entry: str, declared: int) -> None:
-    """Patch the uncompressed size in the local and central headers of `entry`."""
-    data = bytearray(archive.read_bytes())
-    name = entry.encode()
-    for signature, size_offset, name_offset in ((b"PK\x03\x04", 22, 30), (b"PK\x01\x02", 24, 46)):
-        at = data.find(signature)
-        while at >= 0:
-            if data[at + name_offset:at + name_offset + len(name)] == name:
-                data[at + size_offset:at + size_offset + 4] = struct.pack("<I", declared)
-            at = data.find(signature, at + 1)
-    archive.write_bytes(bytes(data))
 
 
 def ssd_using(source: str) -> str:

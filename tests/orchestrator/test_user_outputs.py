@@ -6,7 +6,6 @@ import json
 import shlex
 import shutil
 import subprocess
-import sys
 import zipfile
 from pathlib import Path
 
@@ -16,8 +15,7 @@ import pytest
 import orchestrator
 from orchestrator.core import results
 
-sys.path.insert(0, str(Path(__file__).parent))
-from test_cli_promises import run_cli  # noqa: E402
+from support.cli import run_cli
 
 QUIET = {"log": lambda _message: None}
 

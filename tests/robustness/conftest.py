@@ -9,17 +9,9 @@ from pathlib import Path
 
 import pytest
 
-ORCHESTRATOR_TESTS = Path(__file__).resolve().parents[1] / "orchestrator"
-sys.path.append(str(ORCHESTRATOR_TESTS))  # the faulty system's SSD (pytest runs importlib mode)
-sys.path.append(str(Path(__file__).parent))  # robust_support
-from test_run_failures import BLOCK as FAULTY_BLOCK  # noqa: E402
-from test_run_failures import SSD as FAULTY_SSD, SSV as FAULTY_SSV  # noqa: E402
-
-
-def pytest_configure(config):
-    config.addinivalue_line(
-        "markers", "endurance: a long run (10^6 steps, about a minute); part of the default "
-        "run and of CI")
+from support.faulty_system import BLOCK as FAULTY_BLOCK
+from support.faulty_system import SSD as FAULTY_SSD
+from support.faulty_system import SSV as FAULTY_SSV
 
 
 @pytest.fixture(scope="session")

@@ -6,22 +6,19 @@ Each case runs `python -m orchestrator simulate ...` under observation
 folder. A write anywhere outside the output folder and that TMPDIR fails the case; so does
 a file created, changed or removed in the test folder (but the output folder), an entry
 created or removed at the top of the repository, and anything left in that TMPDIR
-(robust_support).
+(tests/support/robust.py).
 """
 import re
 import secrets
-import sys
 import zipfile
 from pathlib import Path
 
 import pytest
 
-sys.path.append(str(Path(__file__).parent))  # robust_support (pytest runs importlib mode)
-sys.path.append(str(Path(__file__).resolve().parents[1] / "orchestrator"))
-from robust_support import (archive_members, changes, corrupt_member,  # noqa: E402
+from support.robust import (archive_members, changes, corrupt_member,
                             edit_connector, leftover_temporary_folders, line_of, replace_once,
                             rewrite_fmu, run_cli, snapshot, variant, write_archive)
-from test_ssp_safety import lie_about_size  # noqa: E402
+from support.ssp_builders import lie_about_size
 
 SSD = "SystemStructure.ssd"
 DEFAULT_SET = "resources/guidance_colos.ssv"   # the guidance's first set: the default
@@ -37,7 +34,7 @@ class Cli:
         self.output = folder / "out"
 
     def archive(self, name: str, **edits) -> str:
-        """A variant of the circle archive under `ssp/` (see robust_support.variant); returns
+        """A variant of the circle archive under `ssp/` (see support.robust.variant); returns
         the path relative to the working directory, as a user would type it."""
         variant(self.circle, self.folder / "ssp" / name, **edits)
         return f"ssp/{name}"

@@ -4,7 +4,7 @@ The system is the faulty test plant alone in its never-failing mode 2 (x = speed
 0.5 m/s), stepped at h = 1 ms for 1000 s. While it runs, the resident set size of the process
 (/proc/<pid>/status VmRSS) is sampled every 50 ms together with the simulated time reached in
 the results file; the peak over the whole run of the program is its high-water mark VmHWM
-(robust_support.finish says why not wait4's ru_maxrss).
+(support.robust.finish says why not wait4's ru_maxrss).
 
 What "bounded" means here, and why:
 - during the run (from 10 % of the simulated time to the end) the RSS grows by less than
@@ -14,14 +14,11 @@ What "bounded" means here, and why:
   their text as Python strings (about 250 MB for this file).
 """
 import json
-import sys
 import time
-from pathlib import Path
 
 import pytest
 
-sys.path.append(str(Path(__file__).parent))  # robust_support (pytest runs importlib mode)
-from robust_support import count_lines, finish, last_time, start  # noqa: E402
+from support.robust import count_lines, finish, last_time, start
 
 STEPS = 10 ** 6
 STEP_S = 1e-3

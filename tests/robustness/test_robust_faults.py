@@ -14,15 +14,13 @@ plant blow up.
 """
 import json
 import math
-import sys
 from pathlib import Path
 
 import pytest
 
 from orchestrator.core.results import split_header_cell
 
-sys.path.append(str(Path(__file__).parent))  # robust_support (pytest runs importlib mode)
-from robust_support import (csv_lines, last_line_is_complete,  # noqa: E402
+from support.robust import (csv_lines, last_line_is_complete,
                             leftover_temporary_folders, run_cli)
 
 STEP_S = 0.01        # the faulty system's baseStepSize

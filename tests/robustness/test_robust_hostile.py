@@ -17,8 +17,7 @@ from pathlib import Path
 
 import pytest
 
-sys.path.append(str(Path(__file__).parent))  # robust_support (pytest runs importlib mode)
-from robust_support import environment, finish, last_time, run_cli, start  # noqa: E402
+from support.robust import environment, finish, last_time, run_cli, start
 
 from orchestrator.core.errors import OutputError  # noqa: E402
 
@@ -243,7 +242,7 @@ def test_a_sweep_table_cut_short_leaves_the_old_table_whole(tmp_path, failure):
 # --------------------------------------------------------------------------------------------
 
 def test_validate_lists_every_structural_problem_of_an_ssd(circle, tmp_path):
-    from robust_support import replace_once, variant
+    from support.robust import replace_once, variant
 
     def edit(text):
         for connector in ("x", "y"):
@@ -256,7 +255,7 @@ def test_validate_lists_every_structural_problem_of_an_ssd(circle, tmp_path):
                             'startConnector="psi" endElement="ghost"')
         return text.replace('<ssd:Connector name="u" kind="output"><ssc:Real unit="m/s"/>',
                             '<ssd:Connector name="u" kind="output">', 1)
-    from robust_support import archive_members
+    from support.robust import archive_members
     cases = {name: edit(data.decode()) for name, data in archive_members(circle).items()
              if name.endswith(".ssd") and "/" not in name}
     assert len(cases) > 2   # every case's SSD has the same problems: listed once
@@ -278,7 +277,7 @@ def test_validate_lists_every_structural_problem_of_an_ssd(circle, tmp_path):
 # --------------------------------------------------------------------------------------------
 
 def run_child_of(pid: int) -> int:
-    from robust_support import descendants
+    from support.robust import descendants
     for child in descendants(pid):
         try:
             if b"orchestrator.core.process.worker" in Path(f"/proc/{child}/cmdline").read_bytes():

@@ -9,14 +9,11 @@ results.incomplete.csv holds rows, the signal is sent.
 import json
 import shutil
 import signal
-import sys
 import time
-from pathlib import Path
 
 import pytest
 
-sys.path.append(str(Path(__file__).parent))  # robust_support (pytest runs importlib mode)
-from robust_support import (csv_lines, finish, last_line_is_complete, last_time,  # noqa: E402
+from support.robust import (csv_lines, finish, last_line_is_complete, last_time,
                             leftover_temporary_folders, start)
 
 CIRCLE_STOP_S = 150.0  # the circle's DefaultExperiment stopTime

@@ -10,8 +10,7 @@ from pathlib import Path
 
 import pytest
 
-sys.path.append(str(Path(__file__).parent))  # robust_support (pytest runs importlib mode)
-from robust_support import finish, last_time, leftover_temporary_folders, run_cli, start  # noqa: E402
+from support.robust import finish, last_time, leftover_temporary_folders, run_cli, start
 
 from orchestrator.core.errors import ParameterError  # noqa: E402
 from orchestrator.core.run_options import default_output_dir  # noqa: E402
@@ -124,7 +123,7 @@ def test_a_summary_path_that_cannot_be_a_file_is_refused_before_the_run(circle, 
 def test_validate_lists_every_problem_in_one_run_and_exits_1(circle, tmp_path):
     """A plant swapped in with other connector names: every mismatch at once, not one per run;
     a value out of range named with its set; a connection of a component to itself warned."""
-    from robust_support import archive_members, replace_once, variant
+    from support.robust import archive_members, replace_once, variant
 
     def edit(text):
         text = replace_once(text, '<ssd:Connector name="x" kind="output"><ssc:Real unit="m"/>',
@@ -209,7 +208,7 @@ def test_what_a_killed_run_left_in_the_temporary_folder_is_removed_by_the_next(c
 def with_second_guidance(circle, path, edit):
     """The circle with a component `guidance2` whose FMU is the circle's guidance.fmu with each
     member passed through `edit(name, data) -> data`."""
-    from robust_support import archive_members, rewrite_fmu, variant
+    from support.robust import archive_members, rewrite_fmu, variant
     second = rewrite_fmu(archive_members(circle)["resources/guidance.fmu"], edit)
     return variant(circle, path, edit=lambda text: text.replace(
         '      <ssd:Component name="autopilot"',

@@ -6,7 +6,6 @@ import ctypes
 import hashlib
 import re
 import subprocess
-import sys
 import zipfile
 from pathlib import Path
 
@@ -17,8 +16,7 @@ from fmpy.validation import validate_fmu
 import auh_vehicle_model as python_plant_model
 from orchestrator.builder import build, cbuild
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: fmi_driver
-from fmi_driver import Instance, fmutool_check  # noqa: E402
+from support.fmi_driver import Instance, fmutool_check
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -3,8 +3,6 @@ compliance checks of tests/compliance applied to the C plant, and the state mach
 refusals, through fmpy's FMU2Slave."""
 import ctypes
 import math
-import sys
-from pathlib import Path
 
 import pytest
 from fmpy.fmi1 import FMICallException
@@ -12,8 +10,7 @@ from fmpy.fmi2 import fmi2FMUstate, fmi2Real, fmi2ValueReference
 
 import auh_vehicle_model as python_plant
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: fmi_driver
-from fmi_driver import FMI2_DISCARD, FMI2_ERROR, FMI2_OK, Instance  # noqa: E402
+from support.fmi_driver import FMI2_DISCARD, FMI2_ERROR, FMI2_OK, Instance
 
 INPUTS = {"tau_X": 150.0, "tau_Z": -20.0, "tau_N": 30.0}  # the vehicle moves and turns
 

@@ -2,16 +2,13 @@
 auh_vehicle_model.VehicleModel: trajectories, initial values and parameter checks."""
 import ctypes
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import auh_vehicle_model as python_plant
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: fmi_driver
-from fmi_driver import FMI2_DISCARD, FMI2_ERROR, FMI2_OK, Instance  # noqa: E402
+from support.fmi_driver import FMI2_DISCARD, FMI2_ERROR, FMI2_OK, Instance
 
 TOLERANCE = 1e-6  # the issue's agreement criterion; measured: 0 (every output and state identical)
 

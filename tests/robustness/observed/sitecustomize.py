@@ -1,6 +1,6 @@
 """Observation of every Python process of a test run (a test helper, not a test).
 
-robust_support.start puts this folder first on PYTHONPATH and names a record file in
+support.robust.start puts this folder first on PYTHONPATH and names a record file in
 ROBUST_DRIVER_LOG, so Python imports this module at the start of the driver and of every
 Python process the orchestrator starts from it (the supervised run's child, isolated FMUs'
 hosts). Each records
@@ -14,7 +14,7 @@ with STATUS (2 Discard, 3 Error, 4 Fatal) from the first step that starts at or 
 (in the master's Python loop, as the status of its call; in its C loop, as the function's
 status) (pythonfmu FMUs turn every Python exception into Fatal
 and cannot return Error, so Error is exercised this way). Each process writes its record to
-`<record file>.<pid>` when it exits (whole: written aside, then renamed); robust_support.finish
+`<record file>.<pid>` when it exits (whole: written aside, then renamed); support.robust.finish
 merges them.
 """
 import atexit
@@ -126,7 +126,7 @@ def _injecting_native(FmuInstance, component: str, status: int, from_time: float
 
 
 def _write_record(path: str) -> None:
-    """The record, whole or not at all: written under a name robust_support does not read
+    """The record, whole or not at all: written under a name support.robust does not read
     (".partial-..."), then renamed, so that a process killed while it writes (an isolated
     FMU's host ended with its hung FMU) leaves no half-written record to be read."""
     global _closed

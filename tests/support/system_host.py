@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 import pytest
 
-SOURCE = Path(__file__).parent / "compliance" / "c_host" / "system_host.c"
+SOURCE = Path(__file__).parents[1] / "compliance" / "c_host" / "system_host.c"
 CROSS_COMPILER = "x86_64-w64-mingw32-gcc"
 WINE = "wine"
 FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-O2")

@@ -278,7 +278,7 @@ def _tests_conftest():
     import importlib.util
     import sys
 
-    path = Path(__file__).resolve().with_name("conftest.py")
+    path = Path(__file__).resolve().parents[1] / "conftest.py"
     for module in list(sys.modules.values()):
         if getattr(module, "__file__", None) and Path(module.__file__).resolve() == path:
             return module

@@ -5,6 +5,7 @@ name unique to these tests (`ssptest_block_fmu`), then "completed" the way the p
 completes pythonfmu output: units, min/max and ModelStructure/InitialUnknowns written into its
 modelDescription.xml.
 """
+import struct
 import subprocess
 import sys
 import zipfile
@@ -274,3 +275,16 @@ def write_reference_ssp(path: Path, fmu: Path, ssd_text=None, extra_files=None) 
     files = dict(REFERENCE_FILES)
     files.update(extra_files or {})
     return write_ssp(path, reference_ssd() if ssd_text is None else ssd_text, fmu, files)
+
+
+def lie_about_size(archive: Path, entry: str, declared: int) -> None:
+    """Patch the uncompressed size in the local and central headers of `entry`."""
+    data = bytearray(archive.read_bytes())
+    name = entry.encode()
+    for signature, size_offset, name_offset in ((b"PK\x03\x04", 22, 30), (b"PK\x01\x02", 24, 46)):
+        at = data.find(signature)
+        while at >= 0:
+            if data[at + name_offset:at + name_offset + len(name)] == name:
+                data[at + size_offset:at + size_offset + 4] = struct.pack("<I", declared)
+            at = data.find(signature, at + 1)
+    archive.write_bytes(bytes(data))

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-OBSERVER = Path(__file__).with_name("observed")   # its sitecustomize.py observes each process
+OBSERVER = Path(__file__).parents[1] / "robustness" / "observed"   # its sitecustomize.py observes each process
 DRIVER_LOG = "driver.json"   # each observed process writes driver.json.<pid>
 # Written by the C library and the interpreter, not files: allowed anywhere.
 _DEVICES = ("/dev/null",)

@@ -4,7 +4,7 @@ A change to an FMU's contract (a name, causality, variability, unit, value refer
 value) makes tests/compliance/test_golden_interface.py fail until the golden file is updated
 on purpose:
 
-    python tests/compliance/golden_interface.py build/fmus/*.fmu
+    python tests/support/golden_interface.py build/fmus/*.fmu
 """
 import json
 import sys
@@ -12,7 +12,7 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
-GOLDEN = Path(__file__).with_name("golden")
+GOLDEN = Path(__file__).parents[1] / "compliance" / "golden"
 
 
 def interface(fmu: Path) -> dict:
