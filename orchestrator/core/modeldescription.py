@@ -119,11 +119,19 @@ def pythonfmu_modules(fmu_path: Path, md) -> dict[str, str] | None:
         return None
     if fmu_path.is_dir():
         scripts = {p.stem: p.read_bytes() for p in (fmu_path / "resources").glob("*.py")}
-    else:
-        with zipfile.ZipFile(fmu_path) as fmu:
-            scripts = {posixpath.basename(name)[:-3]: fmu.read(name) for name in fmu.namelist()
-                       if posixpath.dirname(name) == "resources" and name.endswith(".py")}
-    return {name: hashlib.sha256(text).hexdigest() for name, text in scripts.items()}
+        return {name: hashlib.sha256(text).hexdigest() for name, text in scripts.items()}
+    status = os.stat(fmu_path)   # a campaign's worker asks at every run: read once
+    return dict(_archived_modules(str(Path(fmu_path).resolve()), status.st_mtime_ns,
+                                  status.st_size))
+
+
+@lru_cache(maxsize=64)
+def _archived_modules(path: str, _mtime_ns: int, _size: int) -> tuple:
+    """pythonfmu_modules of an FMU file, once per file version: (name, digest) pairs."""
+    with zipfile.ZipFile(path) as fmu:
+        scripts = {posixpath.basename(name)[:-3]: fmu.read(name) for name in fmu.namelist()
+                   if posixpath.dirname(name) == "resources" and name.endswith(".py")}
+    return tuple((name, hashlib.sha256(text).hexdigest()) for name, text in scripts.items())
 
 
 @lru_cache(maxsize=64)
