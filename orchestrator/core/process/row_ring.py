@@ -95,6 +95,26 @@ class RowRing:
         self._counts[1] = written   # the reader writes only its own count
         return rows
 
+    def take_block(self, max_rows: int | None = None):
+        """The rows `take` would give, as one float64 array of a row per line (numpy,
+        imported here: the writer's process does without it)."""
+        import numpy
+        if self._flat is None:
+            return numpy.empty((0, max(self._width, 1)))
+        written, read = self._counts[0], self._counts[1]
+        if max_rows is not None:
+            written = min(written, read + max_rows)
+        parts, width = [], self._width
+        while read < written:   # at most two runs: to the ring's end, then from its start
+            first = read % self._capacity
+            count = min(written - read, self._capacity - first)
+            parts.append(numpy.frombuffer(self._flat[first * width:(first + count) * width],
+                                          dtype=numpy.float64).reshape(count, width))
+            read += count
+        block = numpy.concatenate(parts) if parts else numpy.empty((0, width))   # a copy
+        self._counts[1] = written   # the reader writes only its own count
+        return block
+
     def pending(self) -> int:
         """Rows written and not yet taken."""
         return 0 if self._flat is None else self._counts[0] - self._counts[1]

@@ -140,7 +140,13 @@ class _Rows:
         columns is 1.5 kB of Python floats: a fast child that filled the ring would
         otherwise cost this process tens of MB at once)."""
         left = self.ring.pending()
+        in_bulk = getattr(self.sink, "rows_block", None)   # a MemoryTable: no Python floats
         while left > 0:
+            if in_bulk is not None:
+                block = self.ring.take_block(min(left, TAKE_ROWS))
+                left -= len(block)
+                in_bulk(block)
+                continue
             rows = self.ring.take(min(left, TAKE_ROWS))
             left -= len(rows)
             for row in rows:

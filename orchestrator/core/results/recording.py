@@ -52,6 +52,24 @@ class MemoryTable:
         self.rows += 1
         self.last_time = time
 
+    def rows_block(self, data: np.ndarray) -> None:
+        """Keep the rows of `data` (float64, a row per line, time first, then every value
+        as `row` takes them): the same numbers `row` would keep, without a Python float
+        per value (the supervisor's rows, process/supervisor.py)."""
+        if self._picked is not None:
+            data = data[:, [0, *(1 + i for i in self._picked)]]
+        done = 0
+        while done < len(data):
+            filled = self.rows % self.BLOCK_ROWS
+            if filled == 0:
+                self._blocks.append(np.empty((self.BLOCK_ROWS, len(self.columns))))
+            count = min(len(data) - done, self.BLOCK_ROWS - filled)
+            self._blocks[-1][filled:filled + count] = data[done:done + count]
+            done += count
+            self.rows += count
+        if len(data):
+            self.last_time = float(data[-1, 0])
+
     def close(self, complete: bool) -> None:
         return None
 
