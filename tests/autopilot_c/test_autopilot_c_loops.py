@@ -139,6 +139,7 @@ def check_loop(fmu, autopilot_params, guidance_params, plant_params, h) -> LoopR
     return result
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("current", sorted(CURRENTS))
 @pytest.mark.parametrize("case", CASES)
 def test_closed_loop_outputs_equal_the_python_autopilot(fmu, case_parameters, case, current):
@@ -147,6 +148,7 @@ def test_closed_loop_outputs_equal_the_python_autopilot(fmu, case_parameters, ca
                values.get("vehicle", {}) | CURRENTS[current], STEP)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("current", sorted(CURRENTS))
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 def test_variants_equal_the_python_autopilot(fmu, case_parameters, variant, current):

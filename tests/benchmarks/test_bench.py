@@ -16,6 +16,7 @@ sys.path.insert(0, str(HERE))
 from fleet import RADIUS_M, RADIUS_STEP_M, make_fleet  # noqa: E402
 
 
+@pytest.mark.slow
 def test_the_short_benchmark_runs_and_reports_every_contender(built, tmp_path):
     report_path = tmp_path / "bench.json"
     run = subprocess.run([sys.executable, str(HERE / "bench.py"), "--quick", "--json",

@@ -35,6 +35,7 @@ class Toy:
         self.slave.exitInitializationMode()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("version", ["2.0", "3.0"])
 def test_every_type_is_declared_set_and_read(toy_fmus, version, tmp_path):
     fmu = toy_fmus[version]

@@ -52,12 +52,14 @@ def test_the_fmi3_builds_are_valid_fmi3_source_fmus(built, name):
           v.max, v.description) for v in two.modelVariables]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["guidance_c_fmi3.fmu", "vehicle_c_fmi3.fmu",
                                   "autopilot_c_fmi3.fmu"])
 def test_fmutool_finds_the_fmi3_builds_compliant(built, name):
     fmutool_check(built["fmus"][name], "3.0")
 
 
+@pytest.mark.slow
 def test_the_fmi3_build_equals_the_fmi2_build_bit_for_bit(built, tmp_path):
     """circle_fmi3 is circle_native with the FMI 3.0 builds: the same numbers in every column,
     for the default set and for another set with an override."""
@@ -249,6 +251,7 @@ def test_the_fmi3_glue_refuses_what_it_does_not_provide(built, tmp_path):
     instance.freeInstance()
 
 
+@pytest.mark.slow
 def test_building_the_fmi3_build_twice_gives_the_same_bytes(tmp_path):
     from orchestrator.builder import cbuild
 

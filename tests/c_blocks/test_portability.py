@@ -55,6 +55,7 @@ def outputs(fmu: Path, model: str):
     return {name: list(result[name]) for name in result.dtype.names}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", C_FMUS)
 def test_fmpy_compile_rebuilds_the_fmu_from_its_sources(built, name, tmp_path):
     if shutil.which("cmake") is None:

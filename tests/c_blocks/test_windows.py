@@ -25,6 +25,8 @@ from orchestrator.builder.project import Project
 from support import system_host
 from support.system_host import LINUX, NATIVE_RUNS, WIN64
 
+pytestmark = pytest.mark.hosts   # a third-party host runs: the slow tier
+
 ROOT = Path(__file__).resolve().parents[2]
 NATIVE_FMUS = [f"{block}{suffix}.fmu" for block in sorted(NATIVE_RUNS) for suffix in ("", "_fmi3")]
 ALONE_TOLERANCE = 1e-12    # relative to max(1, |value|): the bound

@@ -36,6 +36,7 @@ def test_a_key_changes_with_the_archive_content_and_the_settings():
     assert key != campaign.run_key("digest-a", {"x": 1.5, "y": [1, 2]})
 
 
+@pytest.mark.slow
 def test_failures_are_rows_and_only_finished_runs_are_stored(archive, tmp_path):
     store = campaign.Store(tmp_path / "store")
     result = run(archive, ["ok", "raise", "die", "ok"], store)
@@ -50,6 +51,7 @@ def test_failures_are_rows_and_only_finished_runs_are_stored(archive, tmp_path):
     assert again.resumed == 3 and again.rows[0] == result.rows[0]
 
 
+@pytest.mark.slow
 def test_local_workers_are_replaced_after_their_share_of_runs(archive, monkeypatch):
     monkeypatch.setattr(campaign, "RECYCLE_AFTER_RUNS", 2)
     result = run(archive, ["ok"] * 6)
@@ -57,6 +59,7 @@ def test_local_workers_are_replaced_after_their_share_of_runs(archive, monkeypat
     assert len(set(pids)) == 3 and pids[0] == pids[1] and pids[2] == pids[3] != pids[0]
 
 
+@pytest.mark.slow
 def test_a_signal_stops_the_running_runs_and_cancels_the_waiting_one(archive, tmp_path):
     store = campaign.Store(tmp_path / "store")
     marker = tmp_path / "running"

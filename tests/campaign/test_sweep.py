@@ -47,6 +47,7 @@ def one_worker(built, tmp_path_factory):
     return folder, result
 
 
+@pytest.mark.slow
 def test_two_local_workers_give_the_table_of_one(one_worker, built, tmp_path):
     folder, result = one_worker
     assert [row["status"] for row in result.rows] == ["completed"] * 4
@@ -85,6 +86,7 @@ def test_the_parquet_table_holds_the_rows_of_the_csv(one_worker):
         assert row["status"] == "completed" and row["error"] is None
 
 
+@pytest.mark.slow
 def test_a_failing_run_is_recorded_with_its_error_and_the_others_finish(built, tmp_path):
     """Delta = 0 is inside the FMU's declared range (min 0) but guidance.fmu refuses it at
     initialization: that run fails, the other completes, the exit code says a run failed."""
@@ -98,6 +100,7 @@ def test_a_failing_run_is_recorded_with_its_error_and_the_others_finish(built, t
     assert "1 of 2 runs failed" in run.stderr and "Traceback" not in run.stderr
 
 
+@pytest.mark.slow
 def test_sigterm_keeps_what_finished_and_the_same_command_runs_only_the_rest(built, tmp_path):
     arguments = [str(built["ssp"]["circle"]), "--random", "vehicle.current_speed=uniform(0,0.2)",
                  "--samples", "6", "--seed", "3", "--stop-time", "15", "--workers", "1",
@@ -169,6 +172,7 @@ def dask_cluster(tmp_path):
             process.kill()
 
 
+@pytest.mark.slow
 def test_a_dask_cluster_at_scheduler_gives_the_table_of_one_local_worker(
         one_worker, built, dask_cluster, tmp_path):
     folder, _result = one_worker
@@ -184,6 +188,7 @@ def test_a_dask_cluster_at_scheduler_gives_the_table_of_one_local_worker(
     assert not (tmp_path / "cluster" / "out").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("arguments, fragments", [
     (["--grid", "guidance.nosuch=1,2"], ["guidance.nosuch", "no such variable"]),
     (["--grid", "vehicle.current_speed=-1,0.1"], ["vehicle.current_speed", "below the FMU's min"]),

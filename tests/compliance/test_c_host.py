@@ -23,6 +23,8 @@ from support import system_host
 from support.system_host import GUIDANCE_INPUTS, GUIDANCE_OUTPUTS, NATIVE_RUNS
 from support.system_host import STEP, STEPS
 
+pytestmark = pytest.mark.hosts   # a third-party host runs: the slow tier
+
 CIRCLE_STOP_S = 150.0
 CIRCLE_OUTPUTS = ["vehicle.x", "vehicle.y", "vehicle.psi", "vehicle.u", "guidance.psi_d",
                   "guidance.y_e", "autopilot.tau_X", "autopilot.tau_N"]

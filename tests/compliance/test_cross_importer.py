@@ -24,6 +24,8 @@ import pytest
 
 from support import hosts
 
+pytestmark = pytest.mark.hosts   # a third-party host runs: the slow tier
+
 STOP_S = 20.0
 STEP_S = 0.05
 AGREEMENT = 1e-9        # |a - b| <= AGREEMENT * max(1, |a|, |b|)

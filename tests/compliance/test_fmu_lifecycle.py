@@ -32,6 +32,7 @@ def fmu(request, built):
     return request.param, built["fmus"][request.param]
 
 
+@pytest.mark.slow
 def test_fmutool_finds_no_problem(fmu):
     _name, path = fmu
     fmutool_check(path)

@@ -203,6 +203,7 @@ def alos_settling_time(built):
 STABLE_K_ESO = {GuidanceLaw.ELOS: 0.1, GuidanceLaw.IELOS: 0.1}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("law", [GuidanceLaw.ALOS, GuidanceLaw.ILOS, GuidanceLaw.ELOS,
                                  GuidanceLaw.IELOS], ids=lambda law: law.name)
 def test_compensating_laws_bring_the_vehicle_onto_the_circle(built, law):
@@ -313,6 +314,7 @@ def test_autopilot_brings_the_vehicle_to_its_set_points(built, psi0_deg, psi_d_d
     assert np.max(np.abs(heading_error)) <= 1.25 * abs(heading_step)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("law", [GuidanceLaw.ELOS, GuidanceLaw.IELOS], ids=lambda law: law.name)
 def test_at_the_papers_k_eso_of_2_elos_and_ielos_keep_oscillating(built, law):
     """The finding of docs/reproduction.md, pinned: at k_eso = 2 (above the ~0.2 1/s limit of

@@ -16,6 +16,8 @@ from orchestrator import api
 
 from support import system_host
 
+pytestmark = pytest.mark.hosts   # a third-party host runs: the slow tier
+
 ROOT = Path(__file__).resolve().parents[2]
 OMSIMULATOR = ROOT.parent / "shared" / "tools" / "omsimulator" / "bin" / "OMSimulator"
 RESULT_DIGITS = 1e-11  # its result file has 12 significant digits

@@ -31,6 +31,7 @@ def memcheck_errors_in_fmu_library(fmu: Path, mode: str, log: Path) -> list[str]
     return [r for r in reports if "binaries/linux64/" in r or "finalizePythonInterpreter" in r]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["guidance.fmu", "vehicle.fmu"])
 def test_the_exit_fault_is_there_without_the_guard_and_gone_with_it(built, tmp_path, name):
     fmu = built["fmus"][name]

@@ -37,6 +37,8 @@ from orchestrator.builder.project import Project
 from orchestrator.core import parameters, ssp
 from orchestrator.core.modeldescription import model_description
 
+pytestmark = pytest.mark.hosts   # a third-party host runs: the slow tier
+
 ROOT = Path(__file__).resolve().parents[2]
 RUNNERS = Path(__file__).parents[1] / "orchestrator"
 SYSTEMS = [source.name for source in build.ssp_sources(Project.at(ROOT))]

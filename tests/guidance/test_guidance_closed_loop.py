@@ -184,6 +184,7 @@ def test_waypoint_path_is_followed_past_its_last_waypoint(law):
     assert cross[-1] == pytest.approx(expected, abs=1e-3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("law", LAWS)
 def test_lemniscate_is_followed_without_sideslip(law):
     _, _, cross = simulate({"law": law, "path": "lemniscate(a=20)", "l_alos": FAST_ALOS},

@@ -96,6 +96,7 @@ def closed_loop(path, current, duration, h=0.01, start=(0.0, 0.0), params=None, 
     return guidance, tail
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("current", [(0.15, -0.1), (-0.2, 0.0), (0.0, 0.0)])
 def test_the_observer_finds_the_current_the_plant_was_given(current):
     """The estimate converges to the simulated current, both components, on a straight path
@@ -106,6 +107,7 @@ def test_the_observer_finds_the_current_the_plant_was_given(current):
     assert tail[-1] < 1e-3   # the course LOS converges with the time constant Delta / U = 6 s
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("direction", [0.0, 1.3, math.pi, -2.2])
 def test_the_circle_is_held_in_a_current_with_the_model_of_the_plant(direction):
     """On the 10 m circle in 0.2 m/s from any direction, with the vehicle model right, the
@@ -119,6 +121,7 @@ def test_the_circle_is_held_in_a_current_with_the_model_of_the_plant(direction):
                       guidance.outputs["current_east"] - current[1]) < 1e-3
 
 
+@pytest.mark.slow
 def test_the_trim_takes_up_what_the_vehicle_model_misses():
     """The plant 20 % heavier and 20 % less draggy than the guidance's model, on the circle in
     a current: the trim takes up the part of the error that is constant along the path (what

@@ -72,6 +72,7 @@ def test_the_header_carries_every_variable_of_the_table(fmu):
     assert f'"{table.VARIABLES[1].start}", 0}}' in header  # the path's default text
 
 
+@pytest.mark.slow
 def test_a_default_changed_in_the_python_table_reaches_the_c_fmu(tmp_path):
     """A copy of the blocks with the lookahead's default changed from 5 m to 2.5 m in the
     Python table only: the rebuilt C FMU starts with Delta = 2.5 and computes with it,

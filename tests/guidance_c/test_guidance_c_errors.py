@@ -67,6 +67,7 @@ def c_refusal(fmu, params):
     return message
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("text", MALFORMED_PATHS)
 def test_a_malformed_path_is_refused_with_the_python_words(fmu, text):
     expected = python_refusal({"path": text})

@@ -110,6 +110,7 @@ def closed_loops(fmu, params, start, current, h):
     return worst, sum(second_half) / len(second_half)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("current", sorted(CURRENTS))
 @pytest.mark.parametrize("path", sorted(PATHS))
 @pytest.mark.parametrize("law", list(LAW_PARAMETERS) + sorted(VARIANTS))

@@ -53,6 +53,7 @@ def test_ssp_archive_layout(built):
     assert sum(n.startswith("resources/guidance_case") for n in names) == 6
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fmu", sorted(build.fmu_targets(Project.at(ROOT))))
 def test_every_built_fmu_passes_fmpy_validation(built, fmu):
     run = run_cli("validate", str(built["fmus"][fmu]))

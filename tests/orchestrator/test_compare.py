@@ -50,6 +50,7 @@ def cross_current(built, tmp_path_factory):
     return folder, run, json.loads((folder / "compare.json").read_text())
 
 
+@pytest.mark.slow
 def test_los_keeps_the_analytic_offset_and_ilos_removes_it(cross_current):
     _folder, _run, report = cross_current
     los = report["laws"]["los"]["summary"]
@@ -61,6 +62,7 @@ def test_los_keeps_the_analytic_offset_and_ilos_removes_it(cross_current):
     assert ilos["mae_y_e_settled_m"] < 0.05 * expected
 
 
+@pytest.mark.slow
 def test_each_law_is_the_run_simulate_makes(cross_current, built, tmp_path):
     folder, run, report = cross_current
     direct = api.simulate(built["ssp"]["circle"], "case1", stop_time=STOP_S,
@@ -99,6 +101,7 @@ def test_bad_input_is_refused_before_any_run(built, tmp_path, arguments, fragmen
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_every_run_cleanly_and_keeps_what_they_computed(built, tmp_path):
     """Ctrl-C in a terminal signals the whole process group: the master's process and its
     workers. Each running law stops between two steps (no Fatal inside an FMU), the laws not
@@ -130,6 +133,7 @@ def test_ctrl_c_stops_every_run_cleanly_and_keeps_what_they_computed(built, tmp_
     assert "LOS" in stdout   # the table of what there is
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("delay_s", [0.0, 0.15, 0.4, 0.8, 1.5])
 def test_ctrl_c_at_any_moment_of_the_workers_life_shows_no_traceback(built, tmp_path, delay_s):
     """Ctrl-C while the workers are still starting (spawning, importing, waiting for work),

@@ -74,6 +74,7 @@ def libcosim_trajectory(archive, stop_time, step_size, variables):
     return np.array(json.loads(run.stdout))
 
 
+@pytest.mark.slow
 def test_jacobi_master_matches_libcosim_on_the_circle(built, tmp_path):
     pytest.importorskip("libcosimpy")
     archive = built["ssp"]["circle"]

@@ -63,6 +63,7 @@ CONFIGURATIONS = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", CONFIGURATIONS)
 def test_the_c_loop_gives_the_python_loops_values_bit_for_bit(built, monkeypatch, name):
     archive, options = CONFIGURATIONS[name]

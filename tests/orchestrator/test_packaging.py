@@ -42,6 +42,7 @@ def run_installed(site: Path, cwd: Path, *args) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.slow
 def test_the_installed_package_is_the_one_that_runs(installed, tmp_path):
     _clone, site = installed
     env = dict(os.environ, PYTHONPATH=str(site))

@@ -82,6 +82,7 @@ def circle_run(built, folder):
                         make_plots=False, log=lambda _m: None)
 
 
+@pytest.mark.slow
 def test_a_plant_with_other_names_connected_by_ssd_connections_runs_the_circle(
         built, user_project, tmp_path):
     source = user_project / "ssp" / "circle_auv"
@@ -93,6 +94,7 @@ def test_a_plant_with_other_names_connected_by_ssd_connections_runs_the_circle(
     assert np.array_equal(rows(swapped, [b for _a, b in PAIRS]), rows(ours, [a for a, _b in PAIRS]))
 
 
+@pytest.mark.slow
 def test_a_plant_renamed_to_the_contract_by_fmutool_needs_only_its_source(
         built, user_project, tmp_path):
     build_dir = user_project / "build" / "fmus"
@@ -119,6 +121,7 @@ def test_an_input_left_unconnected_is_warned_once_over_every_case(user_project, 
                      f"its start value 0.0"]
 
 
+@pytest.mark.slow
 def test_compare_says_a_swapped_plants_warning_once_not_once_per_law(user_project, tmp_path):
     from orchestrator.studies import compare
     source = user_project / "ssp" / "circle_auv"

@@ -48,6 +48,7 @@ def test_the_default_set_is_the_recommended_colos(built):
         assert defaults[name] == ielos[name], name
 
 
+@pytest.mark.slow
 def test_the_default_circle_run_settles(runs):
     columns = columns_of(runs[None])
     t = columns["time"]
@@ -60,6 +61,7 @@ def test_the_default_circle_run_settles(runs):
     assert ours < 0.5 * los, (ours, los)
 
 
+@pytest.mark.slow
 def test_the_oscillation_warning_fires_for_case_6_only(runs):
     for name, run in runs.items():
         summary = run.summary

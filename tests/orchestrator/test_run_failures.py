@@ -77,6 +77,7 @@ def test_the_command_line_reports_a_failed_run_without_a_traceback(faulty_ssp, t
     assert (tmp_path / "results.incomplete.csv").exists()
 
 
+@pytest.mark.slow
 def test_compare_reports_every_law_that_failed_and_keeps_what_each_computed(faulty_ssp, tmp_path):
     run = subprocess.run([sys.executable, "-m", "orchestrator", "compare", str(faulty_ssp),
                           "-p", "nan", "--laws", "los,ielos", "-o", str(tmp_path)],

@@ -24,6 +24,7 @@ from orchestrator.studies.run import DEFAULT_SETTLING_TIME
 QUIET = {"log": lambda _message: None}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("supervise, keep_limit_bytes", [
     (True, results.KeepingSink.LIMIT_BYTES), (False, results.KeepingSink.LIMIT_BYTES),
     (True, 0)], ids=["supervised", "in-process", "too-long-to-keep"])

@@ -92,6 +92,7 @@ def circle_map(built, tmp_path_factory):
         stop_time=60.0, log=lambda _m: None)
 
 
+@pytest.mark.slow
 def test_the_map_agrees_with_the_linearised_loop_on_both_sides_of_the_boundary(project,
                                                                                circle_map):
     verdicts = set()
@@ -109,6 +110,7 @@ def test_the_map_agrees_with_the_linearised_loop_on_both_sides_of_the_boundary(p
     assert verdicts == {("stable", 0), ("unstable", 0), ("stable", 1), ("unstable", 1)}
 
 
+@pytest.mark.slow
 def test_the_map_follows_the_heading_bandwidth(built, project, tmp_path):
     """The second axis: a faster heading loop makes k = 0.3 on psi_d stable (loop_matrix at
     Delta = 5 m: +0.019 1/s at wn = 1, -0.025 at wn = 3)."""
@@ -124,6 +126,7 @@ def test_the_map_follows_the_heading_bandwidth(built, project, tmp_path):
     assert [p["verdict"] for p in report["points"]] == ["unstable", "stable"]
 
 
+@pytest.mark.slow
 def test_the_outputs_are_written(circle_map, tmp_path):
     # the fixture's folder is not returned: write one more, small, from the same report
     from orchestrator.studies.stability_figure import write_map
@@ -132,6 +135,7 @@ def test_the_outputs_are_written(circle_map, tmp_path):
     assert "| growth [1/s] |" in stability.markdown(circle_map, "stability.png")
 
 
+@pytest.mark.slow
 def test_the_c_plant_gives_the_python_plants_map(built, circle_map, tmp_path):
     """The same map on ssp/circle_c.ssp (the plant compiled from C): nothing in the study
     knows which plant runs."""
@@ -145,6 +149,7 @@ def test_the_c_plant_gives_the_python_plants_map(built, circle_map, tmp_path):
                                                                    rel=1e-6)
 
 
+@pytest.mark.slow
 def test_the_kinematic_plant_is_mapped_the_same_way(built, tmp_path):
     """ssp/circle_kinematic.ssp: no autopilot, the guidance drives a first-order heading lag.
     The command is the same; each point is decided and written as JSON (there is no analytic
@@ -161,6 +166,7 @@ def test_the_kinematic_plant_is_mapped_the_same_way(built, tmp_path):
     assert "vehicle.T_psi" in run.stdout
 
 
+@pytest.mark.slow
 def test_a_limit_cycle_from_the_start_is_undecided(built, tmp_path):
     """Case 6 from the circle's centre: the first run is in its limit cycle over the window, so
     the difference measures the cycle, not the stability of path following."""
@@ -200,6 +206,7 @@ def test_the_analysis_places_the_heading_gains_as_the_autopilot_does(project):
 LIMIT = "tau_N_demand=2*autopilot.arm_y*autopilot.T_max_h"
 
 
+@pytest.mark.slow
 def test_the_demand_check_matches_the_torque_a_known_error_asks_by_hand(built, tmp_path):
     """LOS started 1 m beside the straight path, heading along it: at t = 0 the guidance asks
     psi_d = -atan(1 m / Delta) and the heading PID (r = 0, integral 0) demands
@@ -267,6 +274,7 @@ def test_a_marked_set_is_placed_at_its_own_values(built):
     assert [p.coordinates for p in layout.points] == [(0.5, 0.0), (0.5, 1.0)]
 
 
+@pytest.mark.slow
 def test_the_pools_recommended_ielos_decays_as_the_linearised_pool_loop_says(built, project,
                                                                             tmp_path):
     """ssp/pool.ssp, the recommended `ielos` (its own Delta, k_eso and ESO on psi, read from the

@@ -240,6 +240,7 @@ def test_overlay_draws_any_list_of_runs(built, circle_run):
     plots.plt.close(fig)
 
 
+@pytest.mark.slow
 def test_the_html_report_is_self_contained_and_draws_its_charts(built, tmp_path):
     run = run_cli("simulate", built["ssp"]["circle"], "-o", tmp_path, "--stop-time", "20")
     assert run.returncode == 0, run.stderr

@@ -27,6 +27,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow   # every test reads the whole reproduction's report
+
 ROOT = Path(__file__).resolve().parents[2]
 
 # SPEC section 5 (paper Tables 5 and 7): (x_e, y_e) MAE [m]

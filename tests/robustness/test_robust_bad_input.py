@@ -330,6 +330,7 @@ def test_an_unknown_parameter_set(cli):
     assert_refused(run, "ssp/c.ssp", "unknown parameter set", "'case9'", "'case1'")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("override, fragments", [
     ("guidance.nosuch=1", ["--set", "guidance.nosuch", "no such variable", "'1'"]),
     ("guidnace.Delta=1", ["--set", "guidnace.Delta", "unknown component", "guidance"]),
@@ -372,6 +373,7 @@ def test_a_hand_edited_parameter_file_that_is_refused(cli, circle, old, new, fra
 
 # Values only the FMU can judge: it refuses to initialise, naming parameter and value. Bad
 # input, exit code 2; the output folder holds an empty results.incomplete.csv and a summary.
+@pytest.mark.slow
 @pytest.mark.parametrize("override, fragments", [
     ("guidance.Delta=0", ["parameter Delta = 0.0", "must be > 0"]),
     ("guidance.k_eso=500", ["parameter k_eso = 500.0", "dt_internal"]),
@@ -401,6 +403,7 @@ def test_a_zero_lookahead_in_a_parameter_file(cli, circle):
 # Experiment settings
 # --------------------------------------------------------------------------------------------
 
+@pytest.mark.slow
 @pytest.mark.parametrize("options, fragments", [
     (["--stop-time", "0"], ["stop_time", "after the start time", "(value: 0.0)"]),
     (["--stop-time", "-1"], ["stop_time", "after the start time", "(value: -1.0)"]),

@@ -81,6 +81,7 @@ def test_a_second_thread_running_into_a_folder_in_use_is_refused(circle, tmp_pat
     assert "interrupted" in str(first.get("error")), first
 
 
+@pytest.mark.slow
 def test_runs_of_other_settling_times_get_other_default_folders(circle, tmp_path):
     """The settled measures are part of what a run is: two settling times, two folders."""
     for settling in (["--settling-time", "50"], ["--settling-time", "20"],
@@ -139,6 +140,7 @@ def test_a_run_with_its_stdout_closed_succeeds(circle, tmp_path, closed):
 # Options that slipped through
 # --------------------------------------------------------------------------------------------
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command, fragments", [
     (["sweep", "--grid", "guidance.Delta=3,3.0,4"], ["--grid", "given twice", "3.0"]),
     (["sweep", "--grid", "guidance.Delta=3:3:4"], ["--grid", "given twice", "3:3:4"]),
@@ -182,6 +184,7 @@ def test_api_values_that_are_not_numbers_are_refused_before_any_run(circle, tmp_
 # The summary's command reruns the run
 # --------------------------------------------------------------------------------------------
 
+@pytest.mark.slow
 @pytest.mark.parametrize("options", [
     ["--settling-time", "1.5", "--set", "guidance.Delta=3", "--output-interval", "0.05",
      "--no-plots"],
@@ -287,6 +290,7 @@ def run_child_of(pid: int) -> int:
     raise AssertionError(f"no run child under {pid}")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("then", ["wait", "SIGTERM"])
 def test_a_stopped_run_child_is_reported_as_not_responding(circle, tmp_path, then):
     output = tmp_path / "out"
@@ -331,6 +335,7 @@ def project_copy(built, project, tmp_path) -> Path:
     return root
 
 
+@pytest.mark.slow
 def test_three_runs_of_a_stale_archive_at_once_all_succeed_and_build_it_once(project_copy,
                                                                             tmp_path):
     archive = project_copy / "ssp" / "circle.ssp"
@@ -361,6 +366,7 @@ def test_the_builder_knows_the_marks_of_an_output_folder():
     assert build.OUTPUT_MARKS == (results.LOCK_NAME, results.STORE_FOLDER)
 
 
+@pytest.mark.slow
 def test_a_runs_files_inside_an_ssp_source_folder_never_go_into_its_archive(project_copy):
     import zipfile
     source = project_copy / "ssp" / "circle"
@@ -411,6 +417,7 @@ def silent_server():
         connection.close()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("then", ["wait", "SIGTERM", "SIGINT"])
 def test_a_scheduler_address_that_is_no_dask_scheduler_is_a_bounded_wait(circle, tmp_path,
                                                                          silent_server,
@@ -487,6 +494,7 @@ def dask_cluster(tmp_path):
     cluster.stop()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", [
     ["sweep", "--grid", "guidance.Delta=2,3,4,5"],
     ["compare", "--laws", "los,ilos,alos,ielos"],
@@ -522,6 +530,7 @@ def test_a_campaign_that_loses_its_scheduler_says_so_keeps_its_runs_and_resumes(
 # One campaign per folder, its kept results named by their runs' keys, nothing stale
 # --------------------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_a_second_campaign_into_a_folder_in_use_is_refused(circle, tmp_path):
     started = time.monotonic()
     first_case, second_case = tmp_path / "a", tmp_path / "b"
@@ -556,6 +565,7 @@ def kept_runs(folder: Path) -> dict[str, float]:
     return kept
 
 
+@pytest.mark.slow
 def test_kept_results_are_named_by_their_runs_key_and_hold_that_run(circle, tmp_path):
     from orchestrator.studies.sweep import read_table
     out = tmp_path / "out"
@@ -578,6 +588,7 @@ def test_kept_results_are_named_by_their_runs_key_and_hold_that_run(circle, tmp_
     assert kept_runs(out) == {row["key"]: float(row["guidance.Delta"]) for row in rows}
 
 
+@pytest.mark.slow
 def test_a_comparison_of_fewer_laws_leaves_no_folder_of_the_others(circle, tmp_path):
     out = tmp_path / "out"
     for laws in ("los,ilos", "los"):
@@ -623,6 +634,7 @@ def whole_rows(path: Path) -> list[list[str]]:
     return rows
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("where", ["supervised", "in-process"])
 def test_a_disk_that_fills_during_the_run_keeps_whole_rows_and_says_so(circle, tmp_path,
                                                                        small_disk, where):
@@ -640,6 +652,7 @@ def test_a_disk_that_fills_during_the_run_keeps_whole_rows_and_says_so(circle, t
         assert not summary["complete"] and "No space" in summary["error"]
 
 
+@pytest.mark.slow
 def test_a_disk_that_fills_while_plotting_is_bad_output_and_the_summary_says_so(
         circle, tmp_path, small_disk):
     disk = small_disk(400)   # results.csv and summary.json of 3 s fit, the plots do not

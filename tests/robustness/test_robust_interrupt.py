@@ -38,6 +38,7 @@ def interrupted(request, circle, tmp_path_factory):
     return request.param, run, folder
 
 
+@pytest.mark.slow
 def test_the_results_so_far_are_kept_and_marked_incomplete(interrupted):
     _signal, run, folder = interrupted
     output = folder / "out"

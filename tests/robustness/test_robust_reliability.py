@@ -43,6 +43,7 @@ def test_a_users_archive_with_a_newer_folder_beside_it_is_run_as_it_is(built, tm
     assert summary["complete"] and summary["simulated_time_s"] == 2.0
 
 
+@pytest.mark.slow
 def test_a_second_run_into_a_folder_in_use_is_refused_and_the_first_is_untouched(
         built, circle, tmp_path):
     first_case, second_case = tmp_path / "a", tmp_path / "b"
@@ -152,6 +153,7 @@ def test_validate_lists_every_problem_in_one_run_and_exits_1(circle, tmp_path):
     assert sum("connector not found" in line for line in problems) == 1   # once, not per set
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", [["validate"], ["inspect"],
                                      ["simulate", "--stop-time", "1", "--no-plots"]])
 @pytest.mark.parametrize("given", ["folder", "ssd"])
@@ -223,6 +225,7 @@ def guidance_start_value(fmu_path, name: str) -> float:
                       if v.name == name))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("changed", [True, False])
 def test_two_pythonfmu_fmus_sharing_a_module_name_each_run_their_own_code(
         built, circle, tmp_path, changed):
@@ -279,6 +282,7 @@ def assert_stopped_cleanly(run, case, code, *fragments):
     assert leftover_temporary_folders(case) == []
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", [6, 7], ids=["sleeps", "busy-loops"])
 def test_a_hung_fmu_is_stopped_by_the_step_timeout(faulty_ssp, tmp_path, mode):
     started = time.monotonic()
@@ -289,6 +293,7 @@ def test_a_hung_fmu_is_stopped_by_the_step_timeout(faulty_ssp, tmp_path, mode):
                            "did not return within the step timeout of 2 s")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("signal_name", ["SIGINT", "SIGTERM"])
 def test_a_signal_stops_a_hung_fmu_within_seconds(faulty_ssp, tmp_path, signal_name):
     import signal
@@ -356,6 +361,7 @@ def orphaned_fmu_hosts() -> list[str]:
     return orphans
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", [6, 5], ids=["hangs", "leaves-a-thread"])
 def test_an_isolated_fmu_that_hangs_or_leaves_a_thread_leaves_no_process(
         faulty_ssp, tmp_path, mode):

@@ -138,6 +138,7 @@ def test_the_source_fmu_compiles_from_its_own_sources_to_the_same_behaviour(fmu,
     assert rows[0] == rows[1]
 
 
+@pytest.mark.slow
 def test_building_twice_gives_the_same_bytes_and_the_guid_is_compiled_in(tmp_path):
     folder = ROOT / "fmus" / "vehicle_c"
     first = cbuild.build_fmu(folder, tmp_path / "a" / "vehicle_c.fmu")

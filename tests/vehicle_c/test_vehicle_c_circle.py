@@ -66,6 +66,7 @@ def test_libcosim_runs_the_c_plant_circle_like_the_jacobi_master(built, tmp_path
     assert np.ptp(mine[:, 0]) > 1.0  # the vehicle moved
 
 
+@pytest.mark.slow
 def test_ecospy_runs_the_c_plant_circle_to_the_end_along_the_circle(built):
     _skip_without("ecospy")
     stop, step = 60.0, 0.01
