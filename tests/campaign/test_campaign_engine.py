@@ -36,6 +36,7 @@ def test_a_key_changes_with_the_archive_content_and_the_settings():
     assert key != campaign.run_key("digest-a", {"x": 1.5, "y": [1, 2]})
 
 
+@pytest.mark.slow
 def test_failures_are_rows_and_only_finished_runs_are_stored(archive, tmp_path):
     store = campaign.Store(tmp_path / "store")
     result = run(archive, ["ok", "raise", "die", "ok"], store)
@@ -50,6 +51,7 @@ def test_failures_are_rows_and_only_finished_runs_are_stored(archive, tmp_path):
     assert again.resumed == 3 and again.rows[0] == result.rows[0]
 
 
+@pytest.mark.slow
 def test_a_local_worker_serves_every_run_of_its_campaign(archive):
     """No restart between runs: what a worker keeps from one run to the next (its warm run
     process, process/warm.py) is its to keep; a run process is replaced after its share."""
@@ -58,6 +60,7 @@ def test_a_local_worker_serves_every_run_of_its_campaign(archive):
     assert len(set(pids)) == 1 and all(row["status"] == "completed" for row in result.rows)
 
 
+@pytest.mark.slow
 def test_a_signal_stops_the_running_runs_and_cancels_the_waiting_one(archive, tmp_path):
     store = campaign.Store(tmp_path / "store")
     marker = tmp_path / "running"
