@@ -10,6 +10,8 @@ from orchestrator import api
 from orchestrator.core import campaign
 from orchestrator.studies import measures, sweep
 
+pytestmark = pytest.mark.slow   # each runs the FMUs or a Dask cluster, 2 s or more
+
 STOP_TIME = 6.0
 SETTLING_TIME = 2.0
 # two parameters, six runs: the circle's default set (colos), in a current that turns

@@ -12,6 +12,8 @@ from orchestrator.core.process.warm import WarmRuns
 from orchestrator.studies import measures
 from orchestrator.studies.run import simulate
 
+pytestmark = pytest.mark.slow   # each runs the FMUs or a Dask cluster, 2 s or more
+
 STOP_TIME = 3.0
 
 

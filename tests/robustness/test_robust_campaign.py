@@ -12,6 +12,8 @@ from orchestrator.core import campaign
 from orchestrator.core.errors import SimulationError
 from orchestrator.studies import sweep
 
+pytestmark = pytest.mark.slow   # each runs the FMUs or a Dask cluster, 2 s or more
+
 # plant.mode (tests/orchestrator/blocks/faulty): 2 never fails, 9 a segmentation fault at
 # t = 1 s, 4 an error pythonfmu reports as fmi2Fatal, 8 os._exit(1), 1 Discard, 10 SIGKILL;
 # each run with its own guidance.Delta, so that no two runs are the same
