@@ -113,6 +113,14 @@ def declare(library: ctypes.CDLL, prototypes: dict) -> dict:
     return functions
 
 
+def declare_present(library: ctypes.CDLL, prototypes: dict) -> dict:
+    """`declare` of the functions of `prototypes` that `library` has (the others left out:
+    the functions an FMU need not have, or that the master can do without)."""
+    present = {name: prototype for name, prototype in prototypes.items()
+               if hasattr(library, name)}
+    return declare(library, present)
+
+
 # The C library's own calloc and free: on POSIX the process's symbols are libc's (looked up
 # without ctypes.util.find_library, which starts ldconfig or a compiler to find a file name).
 _C_LIBRARY = ctypes.cdll.msvcrt if sys.platform.startswith("win") else ctypes.CDLL(None)

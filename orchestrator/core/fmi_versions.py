@@ -8,21 +8,34 @@ functions (`functions`, by FMI name) and the instance pointer they take (`compon
 Every call returns the FMI status (0 OK ... 4 Fatal, the same codes in both versions); the
 caller checks it (core/fmu.FmuInstance).
 
-The master names value types as FMI 2.0 does (Real, Integer, Boolean, String);
-core/modeldescription.py gives an FMI 3.0 FMU's Float64, Int32, Boolean and String variables
-those names, and FMI 3.0's other types (Float32, Int8 ... UInt64, Binary, Clock) keep theirs,
-which the checks refuse.
+Values are batched by their FMI type (a ModelVariable's `fmi_type`): FMI 2.0's Real,
+Integer, Boolean and Enumeration (set and got as Integer), FMI 3.0's Float32, Float64, Int8
+... UInt64, Boolean and Enumeration (as Int64); Strings are set one at a time
+(`set_string`). Each class's `value_types` gives the C type of a batch's buffer.
 """
-from ctypes import (CFUNCTYPE, POINTER, Structure, byref, c_bool, c_char_p, c_double, c_int,
-                    c_int32, c_size_t, c_uint, c_uint32, c_void_p, cast)
+from ctypes import (CFUNCTYPE, POINTER, Structure, byref, c_bool, c_char_p, c_double,
+                    c_float, c_int, c_int8, c_int16, c_int32, c_int64, c_size_t, c_uint,
+                    c_uint8, c_uint16, c_uint32, c_uint64, c_void_p, cast)
 import os
 from pathlib import Path
 
 from . import fmi_library
 
-# The master's type name -> FMI 3.0's (core/modeldescription.py maps them back).
-FMI3_TYPE_NAMES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean",
-                   "String": "String"}
+# FMI 3.0's value types and their C types (fmi3PlatformTypes.h); Enumeration is Int64.
+FMI3_VALUE_TYPES = {"Float32": c_float, "Float64": c_double, "Int8": c_int8, "UInt8": c_uint8,
+                    "Int16": c_int16, "UInt16": c_uint16, "Int32": c_int32,
+                    "UInt32": c_uint32, "Int64": c_int64, "UInt64": c_uint64,
+                    "Boolean": c_bool}
+# The FMI type whose functions get and set another's values.
+FMI2_FUNCTION_TYPES = {"Enumeration": "Integer"}
+FMI3_FUNCTION_TYPES = {"Enumeration": "Int64"}
+# The range of each integer type [min, max] (FMI 2.0's Integer is a 32-bit C int; an
+# Enumeration's values are held to it in FMI 3.0 too).
+INTEGER_RANGES = {"Integer": (-(1 << 31), (1 << 31) - 1),
+                  **{f"Int{bits}": (-(1 << (bits - 1)), (1 << (bits - 1)) - 1)
+                     for bits in (8, 16, 32, 64)},
+                  **{f"UInt{bits}": (0, (1 << bits) - 1) for bits in (8, 16, 32, 64)},
+                  "Enumeration": (-(1 << 31), (1 << 31) - 1)}
 SUPPORTED_VERSIONS = ("2.0", "3.0")
 
 STATUS = c_int        # fmi2Status and fmi3Status, C enums
@@ -64,17 +77,21 @@ class Binding:
     version = ""
     prefix = ""
     prototypes: dict = {}
+    optional_prototypes: dict = {}
     instantiation_failure = ""
+    interface = "coSimulation"   # the ModelDescription's interface this binding drives
 
     def __init__(self, md, unzipped, instance_name: str):
         self.instance_name = instance_name
         self.unzipped = Path(unzipped).absolute()
         self.token = self._token(md)
-        path = fmi_library.binary_path(self.unzipped, md.coSimulation.modelIdentifier,
-                                       self.version)
+        path = fmi_library.binary_path(
+            self.unzipped, getattr(md, self.interface).modelIdentifier, self.version)
         self.library = fmi_library.load(path)
         try:
             self.functions = fmi_library.declare(self.library, self.prototypes)
+            self.functions |= fmi_library.declare_present(self.library,
+                                                          self.optional_prototypes)
         except fmi_library.LibraryError:
             fmi_library.unload(self.library)
             raise
@@ -116,7 +133,8 @@ class Fmi2(Binding):
     version = "2.0"
     prefix = "fmi2"
     reference_type = c_uint   # fmi2ValueReference
-    value_types = {"Real": c_double, "Integer": c_int, "Boolean": c_int}   # fmi2Boolean: int
+    value_types = {"Real": c_double, "Integer": c_int, "Boolean": c_int,   # fmi2Boolean: int
+                   "Enumeration": c_int}
     instantiation_failure = "Failed to instantiate model"
     prototypes = {
         "fmi2Instantiate": (INSTANCE, [c_char_p, c_int, c_char_p, c_char_p,
@@ -128,13 +146,19 @@ class Fmi2(Binding):
         "fmi2DoStep": (STATUS, [INSTANCE, c_double, c_double, c_int]),
         "fmi2Terminate": (STATUS, [INSTANCE]),
         "fmi2FreeInstance": (None, [INSTANCE]),
-        **_value_functions("fmi2", value_types | {"String": c_char_p}, c_uint, 1),
+        **_value_functions("fmi2", {"Real": c_double, "Integer": c_int, "Boolean": c_int,
+                                    "String": c_char_p}, c_uint, 1),
+    }
+    # what says why fmi2DoStep returned Discard (fmi2Terminated: the FMU asks to stop)
+    optional_prototypes = {
+        "fmi2GetBooleanStatus": (STATUS, [INSTANCE, c_int, POINTER(c_int)]),
+        "fmi2GetRealStatus": (STATUS, [INSTANCE, c_int, POINTER(c_double)]),
     }
 
     @staticmethod
     def function(action: str, vtype: str) -> str:
-        """The FMI function that gets or sets values of a type: fmi2GetReal, ..."""
-        return f"fmi2{action}{vtype}"
+        """The FMI function that gets or sets values of an FMI type: fmi2GetReal, ..."""
+        return f"fmi2{action}{FMI2_FUNCTION_TYPES.get(vtype, vtype)}"
 
     @staticmethod
     def _token(md) -> str:
@@ -184,7 +208,7 @@ class Fmi3(Binding):
     version = "3.0"
     prefix = "fmi3"
     reference_type = c_uint32   # fmi3ValueReference
-    value_types = {"Real": c_double, "Integer": c_int32, "Boolean": c_bool}
+    value_types = FMI3_VALUE_TYPES | {"Enumeration": c_int64}
     instantiation_failure = "Failed to instantiate FMU"
     prototypes = {
         "fmi3InstantiateCoSimulation": (INSTANCE, [
@@ -197,14 +221,12 @@ class Fmi3(Binding):
                                 POINTER(c_bool), POINTER(c_bool), POINTER(c_double)]),
         "fmi3Terminate": (STATUS, [INSTANCE]),
         "fmi3FreeInstance": (None, [INSTANCE]),
-        **_value_functions("fmi3", {FMI3_TYPE_NAMES[name]: value_type for name, value_type
-                                    in (value_types | {"String": c_char_p}).items()},
-                           c_uint32, 2),
+        **_value_functions("fmi3", FMI3_VALUE_TYPES | {"String": c_char_p}, c_uint32, 2),
     }
 
     @staticmethod
     def function(action: str, vtype: str) -> str:
-        return f"fmi3{action}{FMI3_TYPE_NAMES[vtype]}"
+        return f"fmi3{action}{FMI3_FUNCTION_TYPES.get(vtype, vtype)}"
 
     @staticmethod
     def _token(md) -> str:

@@ -70,12 +70,13 @@ class Batch:
 
 def batches_of(variables: dict, names: list[str], standard=fmi_versions.Fmi2
                ) -> list[tuple[Batch, list[str]]]:
-    """Group variable names by type into batches (Real, Integer, Boolean); `variables` maps
-    names to ModelVariables (core/modeldescription), `standard` is the FMU's FMI version
+    """Group variable names by FMI type into batches (Real, Integer, Boolean, Enumeration;
+    FMI 3.0: Float32 ... UInt64, Boolean, Enumeration); `variables` maps names to
+    ModelVariables (core/modeldescription), `standard` is the FMU's FMI version
     (core/fmi_versions)."""
     grouped: dict[str, list[str]] = {}
     for name in names:
-        grouped.setdefault(variables[name].type, []).append(name)
+        grouped.setdefault(variables[name].fmi_type, []).append(name)
     return [(Batch(t, [variables[n].valueReference for n in group], standard), group)
             for t, group in grouped.items()]
 
@@ -281,7 +282,7 @@ class FmuInstance:
             self.call(f"{self.fmi}SetString {name}", lambda: self.binding.set_string(
                 variable.valueReference, str(value)))
             return
-        batch = Batch(variable.type, [variable.valueReference], self.standard)
+        batch = Batch(variable.fmi_type, [variable.valueReference], self.standard)
         self.set(batch, [value], None)
 
     def enter_initialization(self, start_time: float, stop_time: float | None) -> None:

@@ -136,6 +136,10 @@ def gauss_seidel_order(system: System) -> list[str]:
     return order
 
 
+# The SSP types whose values the table of values holds (core/value_table.py).
+TABLE_TYPES = ("Real", "Integer", "Boolean", "Enumeration")
+
+
 class InputBatch(NamedTuple):
     """The connected inputs of one component that share a type: set in one call."""
     batch: Batch               # value references and the buffer of their values
@@ -150,7 +154,7 @@ class _Wiring:
     def __init__(self, instance: FmuInstance, system: System, name: str):
         self.instance = instance
         md_outputs = [v.name for v in instance.description.modelVariables
-                      if v.causality == "output" and v.type in ("Real", "Integer", "Boolean")]
+                      if v.causality == "output" and v.type in TABLE_TYPES and not v.is_array]
         self.output_names = md_outputs
         self.output_batches = instance.batches(md_outputs)
         links = {c.end_connector: (c.start_component, c.start_connector)

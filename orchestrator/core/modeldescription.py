@@ -144,17 +144,20 @@ def _cached_model_description(path: str, mtime_ns: int, size: int):
     return md
 
 
-# FMI 3.0 type -> the master's name for it (FMI 2.0's); core/fmi_versions.py maps it back.
-_FMI2_TYPE_NAMES = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean",
-                    "String": "String"}
+# FMI 3.0 type -> its SSP 1.0 connector type, the master's name for it (FMI 2.0's): SSP 1.0
+# has Real for both float types and Integer for every integer type. A variable keeps its own
+# FMI type as `fmi_type` (core/fmi_versions.py calls the functions of that type).
+_SSP_TYPE_NAMES = {"Float64": "Real", "Float32": "Real",
+                   **{f"{sign}Int{bits}": "Integer" for sign in ("", "U")
+                      for bits in (8, 16, 32, 64)}}
 
 
 def _name_types_as_fmi2(md) -> None:
-    """Give an FMI 3.0 FMU's Float64, Int32, Boolean and String variables the names the
-    master, the SSP checks and the parameter sets use (Real, Integer, Boolean, String); the
-    other FMI 3.0 types keep their names and are refused by the checks."""
+    """Give an FMI 3.0 FMU's variables the type names the master, the SSP checks and the
+    parameter sets use (Real, Integer, Boolean, String, Enumeration, Binary, Clock); the
+    FMI 3.0 type stays in `fmi_type`."""
     for variable in md.modelVariables:
-        variable.type = _FMI2_TYPE_NAMES.get(variable.type, variable.type)
+        variable.type = _SSP_TYPE_NAMES.get(variable.type, variable.type)
 
 
 # Descriptions read and checked by the parent process, by (path, mtime_ns, size): a file of
@@ -251,6 +254,13 @@ class _Record:
         return f"{type(self).__name__}({shown}, ...)"
 
 
+class DefaultExperiment(_Record):
+    """The FMU's DefaultExperiment: startTime, stopTime, stepSize [s] and tolerance (floats,
+    None when not given)."""
+
+    __slots__ = ("startTime", "stopTime", "stepSize", "tolerance")
+
+
 class DeclaredType(_Record):
     """A type of TypeDefinitions (FMI 2.0 SimpleType, FMI 3.0 Float64Type ...) that a variable
     names as its declaredType: name; type (FMI 2.0: Real, Integer ...; FMI 3.0: Float64,
@@ -269,29 +279,50 @@ class CoSimulation(_Record):
     _defaults = dict.fromkeys(__slots__[1:], False)
 
 
-class ModelVariable(_Record):
-    """One variable of ModelVariables: name; valueReference (int); type, its type element's
-    name (FMI 2.0: Real, Integer, Boolean, String, Enumeration; FMI 3.0: Float64, Int32 ...
-    Binary, Clock; the FMI 3.0 ones the master runs are renamed as FMI 2.0's, see
-    `_name_types_as_fmi2`); causality, variability, initial (FMI's defaults when absent);
-    description; start, min, max, nominal as the XML's text, in `unit`; quantity,
-    displayUnit; declaredType (a DeclaredType or None)."""
+class Dimension(_Record):
+    """One Dimension of an FMI 3.0 array variable: its fixed size `start` (int), or the
+    valueReference of the structural parameter that holds it (int); the other is None."""
 
-    __slots__ = ("name", "valueReference", "type", "causality", "variability", "initial",
-                 "description", "start", "quantity", "unit", "displayUnit", "min", "max",
-                 "nominal", "declaredType")
+    __slots__ = ("start", "valueReference")
+
+
+class ModelVariable(_Record):
+    """One variable of ModelVariables: name; valueReference (int); type, its SSP 1.0 type
+    (Real, Integer, Boolean, String, Enumeration, Binary, Clock: FMI 3.0's Float32 and
+    Float64 are Real, its eight integer types Integer, see `_name_types_as_fmi2`); fmi_type,
+    its type element's name (FMI 2.0: Real ... Enumeration; FMI 3.0: Float32, Float64, Int8
+    ... UInt64, Boolean, String, Binary, Clock, Enumeration); causality, variability,
+    initial (FMI's defaults when absent); description; start, min, max, nominal as the XML's
+    text, in `unit`; quantity, displayUnit; declaredType (a DeclaredType or None);
+    dimensions (FMI 3.0 arrays: a tuple of Dimension; () for a scalar)."""
+
+    __slots__ = ("name", "valueReference", "type", "fmi_type", "causality", "variability",
+                 "initial", "description", "start", "quantity", "unit", "displayUnit", "min",
+                 "max", "nominal", "declaredType", "dimensions")
+    _defaults = {"dimensions": ()}
+
+    @property
+    def is_array(self) -> bool:
+        return bool(self.dimensions)
 
 
 class ModelDescription(_Record):
     """An FMU's modelDescription.xml as the master reads it: the root's attributes
     (fmiVersion, modelName, instantiationToken, which FMI 2.0 calls guid, description, author,
     version, copyright, license, generationTool, generationDateAndTime,
-    variableNamingConvention), coSimulation (None without a CoSimulation element) and
-    modelVariables (a list of ModelVariable, in the file's order)."""
+    variableNamingConvention), coSimulation and modelExchange (None without that element;
+    a ModelExchange is a CoSimulation record of its own attributes), scheduledExecution
+    (bool: FMI 3.0's ScheduledExecution interface), defaultExperiment (a DefaultExperiment
+    or None), numberOfEventIndicators and numberOfContinuousStates (ints, from the
+    ModelStructure) and modelVariables (a list of ModelVariable, in the file's order)."""
 
     __slots__ = ("fmiVersion", "modelName", "instantiationToken", "description", "author",
                  "version", "copyright", "license", "generationTool", "generationDateAndTime",
-                 "variableNamingConvention", "coSimulation", "modelVariables")
+                 "variableNamingConvention", "coSimulation", "modelExchange",
+                 "scheduledExecution", "defaultExperiment", "numberOfEventIndicators",
+                 "numberOfContinuousStates", "modelVariables")
+    _defaults = {"scheduledExecution": False, "numberOfEventIndicators": 0,
+                 "numberOfContinuousStates": 0}
 
     @property
     def guid(self) -> str | None:
@@ -365,7 +396,42 @@ def read_description(root, file: str) -> ModelDescription:
         generationDateAndTime=root.get("generationDateAndTime"),
         variableNamingConvention=root.get("variableNamingConvention", "flat"),
         coSimulation=_co_simulation(root.find("CoSimulation"), fmi3),
+        modelExchange=_co_simulation(root.find("ModelExchange"), fmi3),
+        scheduledExecution=root.find("ScheduledExecution") is not None,
+        defaultExperiment=_default_experiment(root.find("DefaultExperiment"), file),
+        numberOfEventIndicators=_event_indicator_count(root, fmi3, file),
+        numberOfContinuousStates=len(root.findall(
+            "ModelStructure/ContinuousStateDerivative" if fmi3 else
+            "ModelStructure/Derivatives/Unknown")),
         modelVariables=variables)
+
+
+def _default_experiment(element, file: str) -> DefaultExperiment | None:
+    """The DefaultExperiment's times, each a float or None; a number that is not one is
+    refused, naming it."""
+    if element is None:
+        return None
+    times = {}
+    for key in DefaultExperiment.__slots__:
+        text = element.get(key)
+        try:
+            times[key] = None if text is None else float(text)
+        except ValueError:
+            raise SspError("not a number", file=file, element=f"DefaultExperiment {key}",
+                           value=text) from None
+    return DefaultExperiment(**times)
+
+
+def _event_indicator_count(root, fmi3: bool, file: str) -> int:
+    """FMI 3.0: the ModelStructure's EventIndicator elements; FMI 2.0: the root's
+    numberOfEventIndicators."""
+    if fmi3:
+        return len(root.findall("ModelStructure/EventIndicator"))
+    text = root.get("numberOfEventIndicators", "0")
+    if not (text.isascii() and text.strip().isdigit()):
+        raise SspError("numberOfEventIndicators is not a whole number", file=file,
+                       element="fmiModelDescription numberOfEventIndicators", value=text)
+    return int(text)
 
 
 def _flag(element, attribute: str) -> bool:
@@ -473,11 +539,31 @@ def _variable(element, fmi3: bool, types: dict, file: str) -> ModelVariable:
         start = typed.get("start")
     floating, number = kind in _FLOAT_TYPES, kind in _NUMBER_TYPES
     return ModelVariable(
-        name=name, valueReference=reference, type=kind, causality=causality,
+        name=name, valueReference=reference, type=kind, fmi_type=kind, causality=causality,
         variability=variability, initial=initial, description=element.get("description"),
         start=start, declaredType=types.get(declared),
+        dimensions=_dimensions(element, file) if fmi3 else (),
         **{key: typed.get(key) for key in ("unit", "displayUnit", "nominal") if floating},
         **{key: typed.get(key) for key in ("quantity", "min", "max") if number})
+
+
+def _dimensions(element, file: str) -> tuple[Dimension, ...]:
+    """An FMI 3.0 variable's Dimension children: each a fixed start or a structural
+    parameter's valueReference."""
+    dimensions = []
+    for child in element.iterfind("Dimension"):
+        start, reference = child.get("start"), child.get("valueReference")
+        if (start is None) == (reference is None):
+            raise SspError("a Dimension gives exactly one of start and valueReference",
+                           file=file, element=_where(element), value=start or reference)
+        text = start if start is not None else reference
+        if not (text.isascii() and text.strip().isdigit()):
+            raise SspError("a Dimension's start or valueReference is not a whole number",
+                           file=file, element=_where(element), value=text)
+        dimensions.append(Dimension(start=None if start is None else int(start),
+                                    valueReference=None if reference is None
+                                    else int(reference)))
+    return tuple(dimensions)
 
 
 def _aliases(variables_element, variables: list[ModelVariable]) -> list[ModelVariable]:

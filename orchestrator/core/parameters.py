@@ -23,6 +23,7 @@ import math
 import re
 
 from .errors import ParameterError
+from .fmi_versions import INTEGER_RANGES
 from .system import ParameterSet, ParameterValue, System
 
 # FMI variable type -> the ParameterValue types it accepts.
@@ -38,8 +39,9 @@ _XS_INT = re.compile(r"[+-]?\d+")
 INT32_MIN, INT32_MAX = -(1 << 31), (1 << 31) - 1  # FMI 2.0 fmi2Integer is a C int
 
 
-def convert_text(type_name: str, text: str):
-    """Typed value of an XML Schema lexical form (xs:double, xs:int, xs:boolean, xs:string).
+def convert_text(type_name: str, text: str, integer_range=(INT32_MIN, INT32_MAX)):
+    """Typed value of an XML Schema lexical form (xs:double, xs:int, xs:boolean, xs:string);
+    an Integer must lie in `integer_range` (min, max; xs:int's by default).
 
     Raises ValueError when `text` is not a valid literal of `type_name`.
     """
@@ -54,8 +56,9 @@ def convert_text(type_name: str, text: str):
         if not _XS_INT.fullmatch(stripped):
             raise ValueError(f"not an Integer literal: {text!r}")
         value = int(stripped)
-        if not INT32_MIN <= value <= INT32_MAX:
-            raise ValueError(f"Integer outside the 32-bit range: {text!r}")
+        low, high = integer_range
+        if not low <= value <= high:
+            raise ValueError(f"Integer outside the range {low} .. {high}: {text!r}")
         return value
     if type_name == "Boolean":
         if stripped in ("true", "1"):
@@ -146,6 +149,20 @@ def _bound(variable, attribute: str):
     return None if own is None else float(own)
 
 
+FLOAT32_MAX = 3.4028234663852886e38
+
+
+def _integer_range(variable) -> tuple[int, int] | None:
+    """(min, max) of an integer-valued variable's FMI type, None for the others."""
+    return INTEGER_RANGES.get(getattr(variable, "fmi_type", None) or variable.type)
+
+
+def _type_name(variable) -> str:
+    """The variable's type as an error names it: FMI 3.0's own (Int8, ...) where it has one."""
+    fmi_type = getattr(variable, "fmi_type", None) or variable.type
+    return fmi_type if fmi_type == variable.type else f"{variable.type} ({fmi_type})"
+
+
 def coerce_value(value: ParameterValue, variable):
     """The value to set on `variable` (a modeldescription.ModelVariable): float, int, bool or str.
 
@@ -156,13 +173,22 @@ def coerce_value(value: ParameterValue, variable):
     if fmi_type not in ACCEPTED_VALUE_TYPES:
         raise ParameterError(f"variable of unsupported type {fmi_type}", file=value.origin,
                              element=element, value=value.value)
+    if getattr(variable, "is_array", False):
+        raise ParameterError(f"an array variable ({variable.fmi_type}, "
+                             f"{len(variable.dimensions)} dimensions) cannot be given one value",
+                             file=value.origin, element=element, value=value.value)
+    integer_range = _integer_range(variable)
     if value.type is None:  # an override: text typed by the variable
         text_type = "Integer" if fmi_type == "Enumeration" else fmi_type
         try:
-            typed = convert_text(text_type, str(value.value))
+            typed = convert_text(text_type, str(value.value), integer_range or
+                                 (INT32_MIN, INT32_MAX))
         except ValueError:
-            raise ParameterError(f"value does not convert to {fmi_type}", file=value.origin,
-                                 element=element, value=value.value) from None
+            within = f" (an integer in {integer_range[0]} .. {integer_range[1]})" \
+                if integer_range else ""
+            raise ParameterError(f"value does not convert to {_type_name(variable)}{within}",
+                                 file=value.origin, element=element,
+                                 value=value.value) from None
     elif value.type in ACCEPTED_VALUE_TYPES[fmi_type]:
         typed = value.value
     else:
@@ -179,6 +205,13 @@ def coerce_value(value: ParameterValue, variable):
         if not math.isfinite(typed):
             raise ParameterError("Real value must be finite", file=value.origin,
                                  element=element, value=value.value)
+        if variable.fmi_type == "Float32" and abs(typed) > FLOAT32_MAX:
+            raise ParameterError(f"outside the range of Float32 (|x| <= {FLOAT32_MAX:.9g})",
+                                 file=value.origin, element=element, value=value.value)
+    if integer_range is not None and not integer_range[0] <= typed <= integer_range[1]:
+        raise ParameterError(f"outside the range of {_type_name(variable)} "
+                             f"({integer_range[0]} .. {integer_range[1]})",
+                             file=value.origin, element=element, value=value.value)
     if fmi_type in ("Real", "Integer", "Enumeration"):
         low, high = _bound(variable, "min"), _bound(variable, "max")
         if low is not None and typed < low:

@@ -5,9 +5,10 @@ modelDescription order), then every connected input. An FMU's Real values of one
 Batch) are a contiguous run of columns, and the batch's ctypes buffer *is* that run of the
 array: fmi2GetReal writes the outputs straight into the table, fmi2SetReal reads the inputs
 from it, and setting the inputs is one gather from the source columns into the input
-columns. Integer and Boolean values (and a Real batch whose columns are not contiguous) have
-buffers of their own and are copied to or from the table; as doubles they are exact (FMI's
-integers are 32-bit; `kinds` says how to write them). So a step allocates nothing, and a row
+columns. The other types' values (and a Real batch whose columns are not contiguous) have
+buffers of their own and are copied to or from the table; as doubles they are exact up to
+2**53 (every integer type but FMI 3.0's 64-bit ones, whose larger values are rounded; `kinds`
+says how to write them). So a step allocates nothing, and a row
 of results is the array itself (`values`, a memoryview of its doubles).
 
 It uses no numpy: the run's child process (core/run_host.py) steps in C (core/native_loop.py)
@@ -18,6 +19,9 @@ import math
 from typing import NamedTuple
 
 from .fmu import Batch
+
+# The C types of float values and their memoryview format (checked for finiteness).
+FLOAT_TYPES = {ctypes.c_double: "d", ctypes.c_float: "f"}
 
 
 class Outputs(NamedTuple):
@@ -60,17 +64,16 @@ class ValueTable:
                                               [index[(c, n)] for n in names])
                             for batch, names, sources in batches]
                         for c, batches in input_batches.items()}
-        # Python's type of each non-Real column's values (see kinds)
+        # the integer columns (Integer, Enumeration, Boolean: see kinds)
         self._typed: list[tuple[int, type]] = []
         for bound in [b for batches in self._outputs.values() for b in batches] + \
                 [b for batches in self._inputs.values() for b in batches]:
-            if bound.batch.type != "Real":
-                kind = type(bound.batch.values[0])
-                self._typed += [(column, kind) for column in bound.columns]
+            if bound.batch.value_type not in FLOAT_TYPES:
+                self._typed += [(column, int) for column in bound.columns]
 
     def _view(self, batch: Batch, columns: list[int]) -> bool:
         """Make a Real batch's buffer the table's run of columns; False if it cannot be."""
-        if batch.type != "Real" or not _contiguous(columns):
+        if batch.value_type is not ctypes.c_double or not _contiguous(columns):
             return False
         batch.values = (batch.value_type * batch.count).from_buffer(
             self.storage, columns[0] * ctypes.sizeof(ctypes.c_double))
@@ -78,13 +81,14 @@ class ValueTable:
 
     def _bind_outputs(self, batch, names, columns) -> Outputs:
         viewed = self._view(batch, columns)
-        reals = memoryview(batch.values).cast("B").cast("d") if batch.type == "Real" else None
+        form = FLOAT_TYPES.get(batch.value_type)
+        reals = memoryview(batch.values).cast("B").cast(form) if form else None
         return Outputs(batch, names, tuple(columns), viewed, reals)
 
     def _bind_inputs(self, batch, names, sources, columns) -> Inputs:
         viewed = self._view(batch, columns)   # an input batch's columns are one run
-        return Inputs(batch, names, tuple(sources), tuple(columns), viewed,
-                      type(batch.values[0]))
+        convert = float if batch.value_type in FLOAT_TYPES else int
+        return Inputs(batch, names, tuple(sources), tuple(columns), viewed, convert)
 
     def outputs(self, component: str) -> list[Outputs]:
         return self._outputs[component]
@@ -121,8 +125,9 @@ class ValueTable:
         return self.values[inputs.columns[0]:inputs.columns[-1] + 1].tolist()
 
     def kinds(self) -> list[type]:
-        """Python's type of each column's values as the FMUs give them (float; int; bool
-        for FMI 3.0's Boolean): how a row of the table is written (results.CsvWriter)."""
+        """How each column's values are written (results.CsvWriter): float for the float
+        types, int for the integer types, Enumerations and Booleans (0 and 1, in FMI 2.0
+        and 3.0 alike, as fmpy writes them)."""
         kinds = [float] * len(self.values)
         for column, kind in self._typed:
             kinds[column] = kind
