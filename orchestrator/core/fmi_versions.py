@@ -41,6 +41,7 @@ SUPPORTED_VERSIONS = ("2.0", "3.0")
 STATUS = c_int        # fmi2Status and fmi3Status, C enums
 INSTANCE = c_void_p   # fmi2Component, fmi3Instance
 FMI2_CO_SIMULATION = 1   # fmi2Type
+FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED = 2, 3   # fmi2StatusKind
 
 # fmi2FunctionTypes.h's callbacks. The logger is variadic in C; its format arguments are not
 # read (the message is logged as the FMU gives it).
@@ -201,6 +202,22 @@ class Fmi2(Binding):
         is ever set back to before the step's start."""
         return [self.component, 0.0, 0.0, 1]
 
+    def asks_to_stop(self, status: int, t_next: float) -> float | None:
+        """After fmi2DoStep to `t_next`: the time [s] at which the FMU asks the host to end
+        the run, or None. It asks by returning Discard with fmi2Terminated true (FMI 2.0,
+        4.2.3); the time is its fmi2LastSuccessfulTime, else the step's end."""
+        if status != 2 or "fmi2GetBooleanStatus" not in self.functions:
+            return None
+        terminated = c_int(0)
+        if self.functions["fmi2GetBooleanStatus"](self.component, FMI2_TERMINATED,
+                                                  byref(terminated)) > 1 or not terminated:
+            return None
+        last = c_double(t_next)
+        if "fmi2GetRealStatus" in self.functions and self.functions["fmi2GetRealStatus"](
+                self.component, FMI2_LAST_SUCCESSFUL_TIME, byref(last)) > 1:
+            last = c_double(t_next)
+        return last.value
+
 
 class Fmi3(Binding):
     """FMI 3.0 co-simulation: no event mode, no early return, no intermediate update."""
@@ -258,11 +275,22 @@ class Fmi3(Binding):
                                   stop_time if stop_defined else 0.0))]
 
     def step_arguments(self) -> list:
-        """fmi3DoStep's arguments, the two times (items 1 and 2) to be filled in; what it
-        reports back (event, terminate, early return, last time) is not read."""
+        """fmi3DoStep's arguments, the two times (items 1 and 2) to be filled in, then
+        where it reports back (event, terminate, early return, last successful time: read
+        by `asks_to_stop`)."""
         reported = (c_bool(), c_bool(), c_bool(), c_double())
         self._kept += reported
+        self._reported = reported
         return [self.component, 0.0, 0.0, True, *(byref(value) for value in reported)]
+
+    def asks_to_stop(self, status: int, t_next: float) -> float | None:
+        """After fmi3DoStep to `t_next`: the time [s] at which the FMU asks the host to end
+        the run (terminateSimulation), or None: its lastSuccessfulTime if it returned early,
+        else the step's end."""
+        _event, terminate, early, last = self._reported
+        if status > 1 or not terminate.value:
+            return None
+        return last.value if early.value and last.value < t_next else t_next
 
 
 def standard_of(md):

@@ -21,6 +21,16 @@ pythonfmu_exit.install()   # whoever loads FMUs through this module is guarded a
 STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")  # FMI 2.0 and 3.0
 
 
+class StopAsked(Exception):
+    """An FMU asked the host to end the run (FMI 2.0: fmi2DoStep returned Discard with
+    fmi2Terminated; FMI 3.0: fmi3DoStep's terminateSimulation): not a failure, the run ends
+    normally at `time_s`. The master catches it (master.EarlyEnd says so)."""
+
+    def __init__(self, component: str, time_s: float, call: str):
+        super().__init__(f"{component}: {call} asked to end the run at t = {time_s:.9g} s")
+        self.component, self.time_s, self.call = component, time_s, call
+
+
 class UnsafeMember(ValueError):
     """An archive member that would be written outside the folder it is unpacked into."""
 
@@ -241,17 +251,36 @@ class FmuInstance:
         return self._caller(self._plan("Set", batch))
 
     def stepper(self):
-        """`step(time, step_size)`: fmi2DoStep (or fmi3DoStep), as do_step."""
+        """`step(time, step_size)`: fmi2DoStep (or fmi3DoStep), as do_step; StopAsked when
+        the FMU asks to end the run."""
         name = f"{self.fmi}DoStep"
-        plan = CallPlan(name, self._function(name), self.binding.step_arguments(),
-                        self._marker.call_id(name, self.name))
-        call, arguments = self._caller(plan), plan.arguments
+        function, arguments = self._function(name), self.binding.step_arguments()
+        call_id, asks_to_stop = self._marker.call_id(name, self.name), \
+            self.binding.asks_to_stop
+        begin, end = self._marker.begin, self._marker.end
 
         def step(time: float, step_size: float) -> None:
             arguments[1] = time
             arguments[2] = step_size
-            call(time)
+            begin(call_id, time)
+            try:
+                status = function(*arguments)
+            except OSError as error:  # a crash reported by ctypes (access violation)
+                raise self.failure(f"{name} failed: {error}", time) from None
+            finally:
+                end()
+            self.after_step(name, status, time, time + step_size)
         return step
+
+    def after_step(self, name: str, status: int, time: float, t_next: float) -> None:
+        """What a step's status means: StopAsked when the FMU asks to end the run,
+        SimulationError above Warning, else nothing."""
+        if status == 2 or status <= 1 and self.standard.version.startswith("3"):
+            stop_at = self.binding.asks_to_stop(status, t_next)
+            if stop_at is not None:
+                raise StopAsked(self.name, stop_at, name)
+        if status > 1:
+            self._refused(name, status, time)
 
     def fetch(self, batch: Batch, time: float) -> None:
         """Get the batch's values into its buffer (a `getter` kept is faster)."""

@@ -30,7 +30,7 @@ from typing import NamedTuple
 
 from . import timeline
 from .errors import InitializationRefused, ParameterError, RunInterrupted, SimulationError
-from .fmu import Batch, FmuInstance
+from .fmu import Batch, FmuInstance, StopAsked
 from .isolation import IsolatedFmu
 from .modeldescription import variable_unit
 from .native_loop import Call, native_loop
@@ -262,11 +262,12 @@ def python_step(calls: list[Call], wirings: dict[str, _Wiring]):
 
 def run(system: System, values: list[ParameterValue], settings: Settings, writer,
         progress=None, stop_request: StopRequest | None = None, watchdog=None,
-        isolated=(), unzip_root: Path | None = None) -> int:
+        isolated=(), unzip_root: Path | None = None) -> "Outcome":
     """Simulate; write a row to `writer` at each communication point it asks for
     (`writer.due(k)`, a results.Recorder; a writer without `due` gets every point): the run's
     table of values (core/value_table.py), a memoryview of float64 valid during the call only,
-    after `writer.start(columns, units, kinds)`. Returns the steps done;
+    after `writer.start(columns, units, kinds)`. Returns an Outcome: the steps done, and the
+    early end an FMU asked for;
     `progress(steps_done, total_steps, time_s)` is called after each step (the C loop of
     core/native_loop: after each chunk of steps, some milliseconds apart).
     The components named in `isolated` run in processes of their own (core/isolation.py).
@@ -275,12 +276,14 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
 
     Every FMU is terminated and freed and the temporary folder removed, whatever happens;
     a `stop_request` that has been set ends the run after the current step or chunk
-    (RunInterrupted).
+    (RunInterrupted). An FMU that asks to end the run (fmu.StopAsked) ends it normally at the
+    time it gives, after a last row there: the Outcome's `early_end` says so.
     """
     settings.check()
     order = gauss_seidel_order(system)
     instances: dict[str, FmuInstance] = {}
     steps_done = 0
+    early_end = None
     stepping = None   # the loop that steps: _PythonLoop or native_loop.NativeLoop
     with nullcontext(unzip_root) if unzip_root is not None else \
             scratch_folder("fmus") as unzip_root:
@@ -308,9 +311,12 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
             calls = STEP_STRATEGIES[settings.algorithm].calls(order)
             stepping = native_loop(calls, wirings, table, settings, writer, watchdog) or \
                 _PythonLoop(python_step(calls, wirings), due, table.values)
-            stepping.run(settings, writer, progress, stop_request)
+            try:
+                stepping.run(settings, writer, progress, stop_request)
+            except StopAsked as asked:
+                early_end = _end_early(asked, order, wirings, writer, table)
             timeline.mark("stepped")
-            steps_done = stepping.done
+            steps_done = stepping.done + (early_end is not None)
             if stop_request is not None and stop_request.signal_name:
                 raise RunInterrupted(f"interrupted by {stop_request.signal_name} after "
                                      f"{steps_done} steps (t = {settings.time(steps_done):.9g} s)")
@@ -322,7 +328,34 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
             for instance in instances.values():
                 instance.free()
             timeline.mark("FMUs freed")
-    return steps_done
+    return Outcome(steps_done, early_end)
+
+
+class EarlyEnd(NamedTuple):
+    """A run that an FMU asked to end before its stop time (fmu.StopAsked): it ended
+    normally there."""
+    component: str
+    time_s: float   # [s] the time of its last row
+    call: str       # the FMI call that asked (fmi2DoStep, fmi3DoStep)
+
+    def note(self) -> str:
+        return (f"component {self.component!r} asked to end the run at t = {self.time_s:.9g} s"
+                f" ({self.call}): it ended there, before its stop time")
+
+
+class Outcome(NamedTuple):
+    """What master.run did: the steps done, and the EarlyEnd an FMU asked for (or None)."""
+    steps: int
+    early_end: EarlyEnd | None = None
+
+
+def _end_early(asked: StopAsked, order, wirings, writer, table) -> EarlyEnd:
+    """The last row of a run an FMU asked to end: every output as it then is, at the time the
+    FMU gives."""
+    for name in order:
+        wirings[name].read_outputs(asked.time_s)
+    writer.row(asked.time_s, table.values)
+    return EarlyEnd(asked.component, asked.time_s, asked.call)
 
 
 class _PythonLoop:

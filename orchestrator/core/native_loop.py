@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 from . import lazy
+from .fmu import StopAsked
 
 np = lazy.module("numpy")   # imported at first use (core/lazy.py)
 
@@ -50,7 +51,7 @@ ROW_BLOCK = 256        # rows a ring of this process's holds (OwnRing)
 ENVIRONMENT = "ORCHESTRATOR_STEP_LOOP"   # python: always the Python loop
 
 OP_SET, OP_STEP, OP_GET = 0, 1, 2
-STOP_NONE, STOP_REFUSED, STOP_NOT_FINITE = 0, 1, 2
+STOP_NONE, STOP_REFUSED, STOP_NOT_FINITE, STOP_ASKED = 0, 1, 2, 3
 VALUE_TYPES = {ctypes.c_double: 0, ctypes.c_int32: 1, ctypes.c_bool: 2}   # step_loop.c's
 
 
@@ -240,7 +241,7 @@ class NativeLoop:
                 self._watchdog.resume()
             self.rows.taken()
             if self.loop.stop != STOP_NONE:
-                self._raise_stop()
+                self._raise_stop(settings)
             elapsed = time.perf_counter() - started
             chunk = _next_chunk(chunk, stepped, elapsed)
             if progress is not None:
@@ -248,9 +249,14 @@ class NativeLoop:
             if stop_request is not None and stop_request.signal_name:
                 return
 
-    def _raise_stop(self):
+    def _raise_stop(self, settings):
         wiring, values, name = self._steps[self.loop.stop_operation]
         time_s = self.loop.stop_time_s
+        if self.loop.stop == STOP_ASKED:   # fmi3DoStep's terminateSimulation
+            raise StopAsked(wiring.instance.name, time_s, name)
+        if self.loop.stop == STOP_REFUSED and values is None:   # a step: Discard may ask
+            t_next = settings.time(self.done + 1)                # to end the run (FMI 2.0)
+            wiring.instance.after_step(name, self.loop.status, time_s, t_next)
         if self.loop.stop == STOP_REFUSED:
             wiring.instance._refused(name, self.loop.status, time_s)
         wiring._not_finite(values, values.names[self.loop.stop_value], time_s)

@@ -30,7 +30,7 @@
 
 enum { OP_SET = 0, OP_STEP = 1, OP_GET = 2 };
 enum { VALUE_F64 = 0, VALUE_I32 = 1, VALUE_BOOL8 = 2 };   /* C types of a batch's buffer */
-enum { STOP_NONE = 0, STOP_REFUSED = 1, STOP_NOT_FINITE = 2 };
+enum { STOP_NONE = 0, STOP_REFUSED = 1, STOP_NOT_FINITE = 2, STOP_ASKED = 3 };
 
 typedef int (*Fmi2Values)(void *, const uint32_t *, size_t, void *);
 typedef int (*Fmi3Values)(void *, const uint32_t *, size_t, void *, size_t);
@@ -75,7 +75,7 @@ typedef struct {
     volatile double *record_time;
     double *spent_s;          /* per component: seconds inside its FMI calls, or NULL */
     /* filled in by run_steps */
-    int32_t stop;             /* STOP_NONE, STOP_REFUSED, STOP_NOT_FINITE */
+    int32_t stop;             /* STOP_NONE, STOP_REFUSED, STOP_NOT_FINITE, STOP_ASKED */
     int32_t status;           /* STOP_REFUSED: the status returned */
     int64_t stop_operation;   /* the operation that stopped the run */
     int64_t stop_value;       /* STOP_NOT_FINITE: the value's index in its batch */
@@ -143,14 +143,19 @@ static int64_t store(const Loop *loop, const Operation *op)
     return bad;
 }
 
-static int call(const Operation *op, double t, double t_next)
+/* The FMI call of an operation; its status. An fmi3DoStep's terminateSimulation sets
+   `*stop_at` to the time the FMU asks the run to end at (its lastSuccessfulTime if it returned
+   early), which is otherwise left as it is. */
+static int call(const Operation *op, double t, double t_next, double *stop_at)
 {
     if (op->kind == OP_STEP) {
         if (op->fmi3) {
             uint8_t event = 0, terminate = 0, early = 0;
-            double last = 0.0;
-            return ((Fmi3DoStep)op->function)(op->instance, t, t_next - t, 1, &event,
-                                              &terminate, &early, &last);
+            double last = t_next;
+            int status = ((Fmi3DoStep)op->function)(op->instance, t, t_next - t, 1, &event,
+                                                    &terminate, &early, &last);
+            if (terminate) *stop_at = (early && last < t_next) ? last : t_next;
+            return status;
         }
         return ((Fmi2DoStep)op->function)(op->instance, t, t_next - t, 1);
     }
@@ -168,7 +173,8 @@ static int operate(Loop *loop, int64_t index, double t, double t_next)
     if (op->kind == OP_SET) gather(loop, op);
     double started = loop->spent_s ? now_s() : 0.0;
     begin_call(loop, op->call_id, time_s);
-    int status = call(op, t, t_next);
+    double stop_at = NAN;
+    int status = call(op, t, t_next, &stop_at);
     end_call(loop);
     if (loop->spent_s) loop->spent_s[op->component] += now_s() - started;
     loop->stop_operation = index;
@@ -176,6 +182,10 @@ static int operate(Loop *loop, int64_t index, double t, double t_next)
     if (status > 1) {                   /* above Warning (FMI 2.0 and 3.0) */
         loop->status = status;
         return loop->stop = STOP_REFUSED;
+    }
+    if (!isnan(stop_at)) {              /* the FMU asks to end the run (FMI 3.0) */
+        loop->stop_time_s = stop_at;
+        return loop->stop = STOP_ASKED;
     }
     if (op->kind == OP_GET) {
         int64_t bad = store(loop, op);
