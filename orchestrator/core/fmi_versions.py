@@ -135,7 +135,7 @@ class Fmi2(Binding):
     prefix = "fmi2"
     reference_type = c_uint   # fmi2ValueReference
     value_types = {"Real": c_double, "Integer": c_int, "Boolean": c_int,   # fmi2Boolean: int
-                   "Enumeration": c_int}
+                   "Enumeration": c_int, "String": c_char_p}
     instantiation_failure = "Failed to instantiate model"
     prototypes = {
         "fmi2Instantiate": (INSTANCE, [c_char_p, c_int, c_char_p, c_char_p,
@@ -225,7 +225,8 @@ class Fmi3(Binding):
     version = "3.0"
     prefix = "fmi3"
     reference_type = c_uint32   # fmi3ValueReference
-    value_types = FMI3_VALUE_TYPES | {"Enumeration": c_int64}
+    value_types = FMI3_VALUE_TYPES | {"Enumeration": c_int64, "String": c_char_p,
+                                      "Binary": c_void_p}   # fmi3Binary: const uint8_t *
     instantiation_failure = "Failed to instantiate FMU"
     prototypes = {
         "fmi3InstantiateCoSimulation": (INSTANCE, [
@@ -239,6 +240,10 @@ class Fmi3(Binding):
         "fmi3Terminate": (STATUS, [INSTANCE]),
         "fmi3FreeInstance": (None, [INSTANCE]),
         **_value_functions("fmi3", FMI3_VALUE_TYPES | {"String": c_char_p}, c_uint32, 2),
+        # (instance, references, nReferences, valueSizes, values, nValues)
+        **{f"fmi3{action}Binary": (STATUS, [INSTANCE, POINTER(c_uint32), c_size_t,
+                                            POINTER(c_size_t), POINTER(c_void_p), c_size_t])
+           for action in ("Get", "Set")},
     }
 
     @staticmethod
@@ -262,6 +267,9 @@ class Fmi3(Binding):
             no_intermediate_variables, 0, None, logger, None)     # eventMode, earlyReturn
 
     def values_arguments(self, batch) -> tuple:
+        if batch.type == "Binary":   # the values' sizes beside them
+            return self.component, batch.refs, batch.count, batch.sizes, batch.values, \
+                batch.count
         return self.component, batch.refs, batch.count, batch.values, batch.count
 
     def set_string(self, reference: int, text: str) -> int:

@@ -73,6 +73,8 @@ class Batch:
         self.ref_list = list(refs)   # plain ints, for a request to an isolated FMU
         self.refs = (standard.reference_type * self.count)(*refs)
         self.value_type = standard.value_types[vtype]
+        self.sizes = (ctypes.c_size_t * self.count)() if vtype == "Binary" else None
+        self.kept = []   # the bytes that the buffer's pointers of a Binary batch point into
         # the buffer; the master may give it another one of the same type and length (a
         # view of its table of values) before the first call
         self.values = (self.value_type * self.count)()
@@ -312,6 +314,10 @@ class FmuInstance:
                 variable.valueReference, str(value)))
             return
         batch = Batch(variable.fmi_type, [variable.valueReference], self.standard)
+        if variable.fmi_type == "Binary":
+            put_binary_values(batch, [value])
+            self.send(batch, None)
+            return
         self.set(batch, [value], None)
 
     def enter_initialization(self, start_time: float, stop_time: float | None) -> None:
@@ -328,6 +334,21 @@ class FmuInstance:
         if call is None:
             call = self._calls["DoStep"] = self.stepper()
         call(time, step)
+
+
+def binary_values(batch: Batch) -> list[bytes]:
+    """The values of a Binary batch just got: the bytes each pointer and size give (copied:
+    the FMU's own memory is valid only until its next call)."""
+    return [b"" if not address else ctypes.string_at(address, size)
+            for address, size in zip(batch.values, batch.sizes)]
+
+
+def put_binary_values(batch: Batch, values: list[bytes]) -> None:
+    """Point a Binary batch's buffer at `values` (kept alive by the batch)."""
+    batch.kept = [ctypes.create_string_buffer(value, len(value) or 1) for value in values]
+    for i, (value, buffer) in enumerate(zip(values, batch.kept)):
+        batch.values[i] = ctypes.addressof(buffer)
+        batch.sizes[i] = len(value)
 
 
 class CallPlan(NamedTuple):

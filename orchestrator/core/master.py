@@ -137,7 +137,7 @@ def gauss_seidel_order(system: System) -> list[str]:
 
 
 # The SSP types whose values the table of values holds (core/value_table.py).
-TABLE_TYPES = ("Real", "Integer", "Boolean", "Enumeration")
+TABLE_TYPES = ("Real", "Integer", "Boolean", "Enumeration", "String", "Binary")
 
 
 class InputBatch(NamedTuple):
@@ -306,11 +306,11 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
                 raise InitializationRefused(
                     f"refused at initialization, before any step: {error.message}",
                     file=error.file, element=error.element) from None
-            writer.row(settings.time(0), table.values)
+            writer.row(settings.time(0), table.row())
             timeline.mark("initialized")
             calls = STEP_STRATEGIES[settings.algorithm].calls(order)
             stepping = native_loop(calls, wirings, table, settings, writer, watchdog) or \
-                _PythonLoop(python_step(calls, wirings), due, table.values)
+                _PythonLoop(python_step(calls, wirings), due, table.row)
             try:
                 stepping.run(settings, writer, progress, stop_request)
             except StopAsked as asked:
@@ -354,7 +354,7 @@ def _end_early(asked: StopAsked, order, wirings, writer, table) -> EarlyEnd:
     FMU gives."""
     for name in order:
         wirings[name].read_outputs(asked.time_s)
-    writer.row(asked.time_s, table.values)
+    writer.row(asked.time_s, table.row())
     return EarlyEnd(asked.component, asked.time_s, asked.call)
 
 
@@ -362,10 +362,10 @@ class _PythonLoop:
     """The steps made from Python (when the C loop of core/native_loop cannot run): after each
     step, the row if it is due, progress, and a stop request acted on."""
 
-    def __init__(self, step, due, values):
+    def __init__(self, step, due, row):
         self.step = step
         self.due = due
-        self.values = values   # the run's table of values (a row of results)
+        self.row = row   # a row of results: the run's table of values (ValueTable.row)
         self.done = 0
 
     def run(self, settings: Settings, writer, progress, stop_request) -> None:
@@ -376,7 +376,7 @@ class _PythonLoop:
             step(t, t_next)
             self.done = k + 1
             if due(self.done):
-                writer.row(t_next, self.values)
+                writer.row(t_next, self.row())
             if progress is not None:
                 progress(self.done, total, t_next)
             if stop_request is not None and stop_request.signal_name:

@@ -29,7 +29,7 @@ from .system import ParameterSet, ParameterValue, System
 # FMI variable type -> the ParameterValue types it accepts.
 ACCEPTED_VALUE_TYPES = {"Real": ("Real", "Integer"), "Integer": ("Integer",),
                         "Enumeration": ("Integer",), "Boolean": ("Boolean",),
-                        "String": ("String",)}
+                        "String": ("String",), "Binary": ("Binary",)}
 
 # xs:double, plus "inf", "infinity" and "nan" in any case so that a typed-in override reaches the
 # "must be finite" check rather than "does not convert" (the SSV schema admits only INF and NaN).
@@ -47,6 +47,11 @@ def convert_text(type_name: str, text: str, integer_range=(INT32_MIN, INT32_MAX)
     """
     if type_name == "String":
         return text
+    if type_name == "Binary":   # xs:hexBinary
+        try:
+            return bytes.fromhex(text.strip())
+        except ValueError:
+            raise ValueError(f"not a Binary literal (hexadecimal digits): {text!r}") from None
     stripped = text.strip()
     if type_name == "Real":
         if not _XS_DOUBLE.fullmatch(stripped):

@@ -18,10 +18,45 @@ import ctypes
 import math
 from typing import NamedTuple
 
-from .fmu import Batch
+from .fmu import Batch, binary_values, put_binary_values
 
 # The C types of float values and their memoryview format (checked for finiteness).
 FLOAT_TYPES = {ctypes.c_double: "d", ctypes.c_float: "f"}
+# The FMI types whose values are texts: the table holds a code, TextPool the text.
+TEXT_KINDS = {"String": str, "Binary": bytes}
+
+
+class TextPool:
+    """The distinct String and Binary values a run has met, each given a code (a whole
+    number, which the table of values holds as a double): code 0 is the empty text, which
+    every column holds until its first value is got."""
+
+    def __init__(self, binary: bool = False):
+        self.texts: list = [""]
+        self._codes = {text: code for code, text in enumerate(self.texts)}
+
+    def code(self, text) -> int:
+        code = self._codes.get(text)
+        if code is None:
+            code = self._codes[text] = len(self.texts)
+            self.texts.append(text)
+        return code
+
+    @staticmethod
+    def got(batch: Batch) -> list:
+        """The texts a String or Binary batch just got."""
+        if batch.type == "Binary":
+            return binary_values(batch)
+        return [(value or b"").decode("utf-8", "replace") for value in batch.values]
+
+    def put(self, batch: Batch, codes: list[float]) -> None:
+        """Fill a String or Binary batch's buffer with the texts of `codes`."""
+        texts = [self.texts[int(code)] for code in codes]
+        if batch.type == "Binary":
+            put_binary_values(batch, [b"" if isinstance(t, str) else t for t in texts])
+        else:
+            batch.values[:] = [(t.encode("utf-8") if isinstance(t, str) else t)
+                               for t in texts]
 
 
 class Outputs(NamedTuple):
@@ -64,12 +99,16 @@ class ValueTable:
                                               [index[(c, n)] for n in names])
                             for batch, names, sources in batches]
                         for c, batches in input_batches.items()}
-        # the integer columns (Integer, Enumeration, Boolean: see kinds)
+        # the integer columns (Integer, Enumeration, Boolean), the text ones (see kinds)
         self._typed: list[tuple[int, type]] = []
         for bound in [b for batches in self._outputs.values() for b in batches] + \
                 [b for batches in self._inputs.values() for b in batches]:
-            if bound.batch.value_type not in FLOAT_TYPES:
-                self._typed += [(column, int) for column in bound.columns]
+            kind = TEXT_KINDS.get(bound.batch.type) or \
+                (float if bound.batch.value_type in FLOAT_TYPES else int)
+            if kind is not float:
+                self._typed += [(column, kind) for column in bound.columns]
+        self._texts = sorted(column for column, kind in self._typed if kind in (str, bytes))
+        self.pool = TextPool()
 
     def _view(self, batch: Batch, columns: list[int]) -> bool:
         """Make a Real batch's buffer the table's run of columns; False if it cannot be."""
@@ -87,7 +126,8 @@ class ValueTable:
 
     def _bind_inputs(self, batch, names, sources, columns) -> Inputs:
         viewed = self._view(batch, columns)   # an input batch's columns are one run
-        convert = float if batch.value_type in FLOAT_TYPES else int
+        convert = TEXT_KINDS.get(batch.type) or \
+            (float if batch.value_type in FLOAT_TYPES else int)
         return Inputs(batch, names, tuple(sources), tuple(columns), viewed, convert)
 
     def outputs(self, component: str) -> list[Outputs]:
@@ -100,6 +140,11 @@ class ValueTable:
         """After the batch was got: copy it to the table if it is not a view of it; the name
         of its first value that is not finite, or None. A sum is NaN or infinite if any
         term is, so one sum clears the common case."""
+        if outputs.batch.type in TEXT_KINDS:
+            values, code = self.values, self.pool.code
+            for column, value in zip(outputs.columns, self.pool.got(outputs.batch)):
+                values[column] = code(value)
+            return None
         if not outputs.viewed:
             values = self.values
             for column, value in zip(outputs.columns, outputs.batch.values):
@@ -116,7 +161,9 @@ class ValueTable:
         values = self.values
         for source, column in zip(inputs.sources, inputs.columns):
             values[column] = values[source]
-        if not inputs.viewed:
+        if inputs.batch.type in TEXT_KINDS:
+            self.pool.put(inputs.batch, [values[source] for source in inputs.sources])
+        elif not inputs.viewed:
             convert = inputs.convert
             inputs.batch.values[:] = [convert(values[source]) for source in inputs.sources]
 
@@ -124,10 +171,26 @@ class ValueTable:
         """The values the inputs' columns hold."""
         return self.values[inputs.columns[0]:inputs.columns[-1] + 1].tolist()
 
+    def row(self):
+        """A row of results: the table's values, the text columns' codes replaced by their
+        texts (str, bytes) when there are any (then a list, else the table's memoryview)."""
+        if not self._texts:
+            return self.values
+        row, texts = self.values.tolist(), self.pool.texts
+        for column in self._texts:
+            row[column] = texts[int(row[column])]
+        return row
+
+    @property
+    def has_texts(self) -> bool:
+        """Whether a column holds String or Binary values (rows are then lists: `row`)."""
+        return bool(self._texts)
+
     def kinds(self) -> list[type]:
         """How each column's values are written (results.CsvWriter): float for the float
         types, int for the integer types, Enumerations and Booleans (0 and 1, in FMI 2.0
-        and 3.0 alike, as fmpy writes them)."""
+        and 3.0 alike, as fmpy writes them), str for Strings, bytes for Binaries (the row's
+        values are then those, see `row`)."""
         kinds = [float] * len(self.values)
         for column, kind in self._typed:
             kinds[column] = kind
