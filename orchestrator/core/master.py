@@ -32,7 +32,8 @@ from . import timeline
 from .errors import InitializationRefused, ParameterError, RunInterrupted, SimulationError
 from .fmu import Batch, FmuInstance, StopAsked
 from .isolation import IsolatedFmu
-from .modeldescription import variable_unit
+from .model_exchange import ModelExchangeInstance, runs_as_model_exchange
+from .modeldescription import model_description, variable_unit
 from .native_loop import Call, native_loop
 from .parameters import coerce_value
 from .scratch import scratch_folder
@@ -289,10 +290,7 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
             scratch_folder("fmus") as unzip_root:
         try:
             for name in order:
-                component = system.components[name]
-                kind = IsolatedFmu if name in isolated else FmuInstance
-                instances[name] = kind(name, component.fmu_path, Path(unzip_root),
-                                       label=f"{system.archive}: {component.source}")
+                instances[name] = _instance(system, name, isolated, Path(unzip_root))
                 instances[name].watchdog = watchdog
                 instances[name].instantiate()
             timeline.mark("FMUs instantiated")
@@ -356,6 +354,22 @@ def _end_early(asked: StopAsked, order, wirings, writer, table) -> EarlyEnd:
         wirings[name].read_outputs(asked.time_s)
     writer.row(asked.time_s, table.row())
     return EarlyEnd(asked.component, asked.time_s, asked.call)
+
+
+def _instance(system: System, name: str, isolated, unzip_root: Path) -> FmuInstance:
+    """The component's FMU instance: co-simulation in this process or in one of its own, or
+    Model Exchange integrated by its solver (core/model_exchange.py)."""
+    component = system.components[name]
+    label = f"{system.archive}: {component.source}"
+    md = model_description(component.fmu_path, label)
+    if runs_as_model_exchange(component, md):
+        if name in isolated:
+            raise SimulationError("a Model Exchange component cannot run isolated in a "
+                                  "process of its own", file=label, element=name)
+        return ModelExchangeInstance(name, component.fmu_path, unzip_root, label=label,
+                                     solver=component.solver)
+    kind = IsolatedFmu if name in isolated else FmuInstance
+    return kind(name, component.fmu_path, unzip_root, label=label)
 
 
 class _PythonLoop:

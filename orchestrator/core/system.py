@@ -13,14 +13,36 @@ class Connector:
     unit: str | None = None
 
 
+# The solvers of a Model Exchange component (core/model_exchange.py).
+SOLVER_METHODS = ("cvode", "euler", "rk4")
+
+
+@dataclass(frozen=True)
+class Solver:
+    """How a Model Exchange component is integrated between communication points: `method`
+    cvode (SUNDIALS' CVODE, BDF, variable step, with root finding for state events), euler
+    or rk4 (explicit, fixed step `step_s` [s], default the communication step);
+    `relative_tolerance` and `absolute_tolerance` (CVODE's; the absolute one defaults to
+    the relative one times each state's nominal value, as fmpy sets it)."""
+
+    method: str = "cvode"
+    step_s: float | None = None
+    relative_tolerance: float = 1e-5
+    absolute_tolerance: float | None = None
+
+
 @dataclass
 class Component:
-    """One FMU instance of the system (`ssd:Component`)."""
+    """One FMU instance of the system (`ssd:Component`). `interface`: None (co-simulation
+    when the FMU has it, else Model Exchange), "CoSimulation" or "ModelExchange"; `solver`
+    the Model Exchange solver (None: the default Solver)."""
 
     name: str
     source: str  # as written in the SSD, e.g. "resources/plant.fmu"
     fmu_path: Path  # the extracted FMU file
     connectors: dict[str, Connector] = field(default_factory=dict)
+    interface: str | None = None
+    solver: Solver | None = None
 
 
 @dataclass(frozen=True)
