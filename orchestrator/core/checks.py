@@ -17,9 +17,10 @@ value coerces (`parameters.coerce_value`). Inputs no connection feeds are warnin
 from .errors import OrchestratorError, ParameterError, SspError
 from .fmi_versions import SUPPORTED_VERSIONS
 from .isolation import pythonfmu_conflicts
+from .model_exchange import runs_as_model_exchange
 from .modeldescription import model_description, variable_unit
 from .parameters import coerce_value, did_you_mean
-from .system import ParameterValue, System
+from .system import ParameterValue, Solver, System
 
 # SSD connector kind -> FMI 2.0 causality ('inout' has none).
 KIND_TO_CAUSALITY = {"input": "input", "output": "output", "parameter": "parameter",
@@ -100,13 +101,43 @@ def _readable_descriptions(system: System, findings: Findings) -> dict:
             findings.error(SspError("only FMI 2.0 and FMI 3.0 FMUs are supported", file=label,
                                     element=f"component {component.name}",
                                     value=md.fmiVersion))
-        elif md.coSimulation is None:
-            findings.error(SspError("the FMU has no CoSimulation interface", file=label,
-                                    element=f"component {component.name}",
+            continue
+        problem = unrunnable_because(component, md)
+        if problem is not None:
+            findings.error(SspError(problem, file=label, element=f"component {component.name}",
                                     value=md.modelName))
-        else:
-            descriptions[component.name] = md
+            continue
+        descriptions[component.name] = md
+        if runs_as_model_exchange(component, md):
+            solver = component.solver or Solver()
+            findings.notes.append(
+                f"component {component.name!r} runs its FMU's Model Exchange interface, "
+                f"integrated by {solver.method}" + (f" at {solver.step_s:g} s"
+                                                    if solver.step_s else ""))
     return descriptions
+
+
+def unrunnable_because(component, md) -> str | None:
+    """Why this master cannot run the component's FMU, or None: it runs co-simulation and
+    Model Exchange interfaces (core/model_exchange.py), not ScheduledExecution, and no
+    clocks (a clocked FMU needs a master that schedules its partitions)."""
+    wanted = component.interface
+    if wanted == "ModelExchange" and md.modelExchange is None:
+        return "the component asks for Model Exchange, and the FMU has no ModelExchange " \
+               "interface"
+    if wanted == "CoSimulation" and md.coSimulation is None:
+        return "the component asks for co-simulation, and the FMU has no CoSimulation " \
+               "interface"
+    if md.coSimulation is None and md.modelExchange is None:
+        if md.scheduledExecution:
+            return "the FMU has only a ScheduledExecution interface, which this master " \
+                   "cannot run (it runs CoSimulation and ModelExchange)"
+        return "the FMU has neither a CoSimulation nor a ModelExchange interface"
+    clocks = [v.name for v in md.modelVariables if v.type == "Clock"]
+    if clocks:
+        return f"the FMU has clocks ({', '.join(clocks[:3])}), which this master cannot " \
+               f"schedule"
+    return None
 
 
 def _fmu_variables(system: System, descriptions: dict, findings: Findings) -> dict[str, dict]:
@@ -194,6 +225,10 @@ def _check_connections(system: System, variables: dict, findings: Findings) -> d
             if variable.causality != expected:
                 error(f"connections go output -> input; {component}.{connector} is "
                       f"{variable.causality!r}", f"{component}.{connector}")
+            if variable.is_array:
+                error("connections of array variables are not supported (only their "
+                      "elements are recorded)", f"{component}.{connector}")
+                break
             unit = variable_unit(variable) or \
                 system.components[component].connectors[connector].unit
             ends.append((variable.type, unit))

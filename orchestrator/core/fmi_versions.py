@@ -268,9 +268,9 @@ class Fmi3(Binding):
 
     def values_arguments(self, batch) -> tuple:
         if batch.type == "Binary":   # the values' sizes beside them
-            return self.component, batch.refs, batch.count, batch.sizes, batch.values, \
-                batch.count
-        return self.component, batch.refs, batch.count, batch.values, batch.count
+            return self.component, batch.refs, len(batch.ref_list), batch.sizes, \
+                batch.values, batch.count
+        return self.component, batch.refs, len(batch.ref_list), batch.values, batch.count
 
     def set_string(self, reference: int, text: str) -> int:
         return self._set_one_string(reference, text, 1)

@@ -67,11 +67,14 @@ class Batch:
     """The value references of one type, and a ctypes buffer for their values (the C types
     of the FMU's FMI version)."""
 
-    def __init__(self, vtype: str, refs: list[int], standard=fmi_versions.Fmi2):
+    def __init__(self, vtype: str, refs: list[int], standard=fmi_versions.Fmi2,
+                 count: int | None = None):
+        """`count`: the number of values, when arrays (FMI 3.0) make it more than the
+        number of references."""
         self.type = vtype
-        self.count = len(refs)
+        self.count = len(refs) if count is None else count
         self.ref_list = list(refs)   # plain ints, for a request to an isolated FMU
-        self.refs = (standard.reference_type * self.count)(*refs)
+        self.refs = (standard.reference_type * len(refs))(*refs)
         self.value_type = standard.value_types[vtype]
         self.sizes = (ctypes.c_size_t * self.count)() if vtype == "Binary" else None
         self.kept = []   # the bytes that the buffer's pointers of a Binary batch point into
@@ -89,8 +92,44 @@ def batches_of(variables: dict, names: list[str], standard=fmi_versions.Fmi2
     grouped: dict[str, list[str]] = {}
     for name in names:
         grouped.setdefault(variables[name].fmi_type, []).append(name)
-    return [(Batch(t, [variables[n].valueReference for n in group], standard), group)
-            for t, group in grouped.items()]
+    by_reference = {v.valueReference: v for v in variables.values()}
+    batches = []
+    for vtype, group in grouped.items():
+        elements = [element for name in group
+                    for element in element_names(variables[name], by_reference)]
+        batches.append((Batch(vtype, [variables[n].valueReference for n in group], standard,
+                              len(elements)), elements))
+    return batches
+
+
+def array_shape(variable, by_reference: dict) -> tuple[int, ...]:
+    """The sizes of an FMI 3.0 array variable's dimensions: each its fixed start, or the
+    start of the structural parameter it names (() for a scalar)."""
+    shape = []
+    for dimension in variable.dimensions:
+        if dimension.start is not None:
+            shape.append(dimension.start)
+            continue
+        parameter = by_reference.get(dimension.valueReference)
+        try:
+            shape.append(int(parameter.start))
+        except (AttributeError, TypeError, ValueError):
+            raise SspError("an array's dimension names no structural parameter with a whole "
+                           "start value", element=variable.name,
+                           value=dimension.valueReference) from None
+    return tuple(shape)
+
+
+def element_names(variable, by_reference: dict) -> list[str]:
+    """The names of a variable's values: its own for a scalar, `name[i]` (`name[i,j]` ...,
+    1-based, the last index fastest: FMI 3.0's serialization order) for an array."""
+    shape = array_shape(variable, by_reference)
+    if not shape:
+        return [variable.name]
+    indices = [()]
+    for size in shape:
+        indices = [index + (i,) for index in indices for i in range(1, size + 1)]
+    return [f"{variable.name}[{','.join(map(str, index))}]" for index in indices]
 
 
 class FmuInstance:

@@ -30,7 +30,7 @@ from typing import NamedTuple
 
 from . import timeline
 from .errors import InitializationRefused, ParameterError, RunInterrupted, SimulationError
-from .fmu import Batch, FmuInstance, StopAsked
+from .fmu import Batch, FmuInstance, StopAsked, element_names
 from .isolation import IsolatedFmu
 from .model_exchange import ModelExchangeInstance, runs_as_model_exchange
 from .modeldescription import model_description, variable_unit
@@ -155,9 +155,14 @@ class _Wiring:
     def __init__(self, instance: FmuInstance, system: System, name: str):
         self.instance = instance
         md_outputs = [v.name for v in instance.description.modelVariables
-                      if v.causality == "output" and v.type in TABLE_TYPES and not v.is_array]
-        self.output_names = md_outputs
+                      if v.causality == "output" and v.type in TABLE_TYPES]
         self.output_batches = instance.batches(md_outputs)
+        # the name of each value in the modelDescription's order (an array's elements:
+        # name[i]), and the variable of each
+        by_reference = {v.valueReference: v for v in instance.variables.values()}
+        self.variable_of = {element: name for name in md_outputs for element in
+                            element_names(instance.variables[name], by_reference)}
+        self.output_names = list(self.variable_of)
         links = {c.end_connector: (c.start_component, c.start_connector)
                  for c in system.connections if c.end_component == name}
         self.input_batches = [InputBatch(batch, [links[n] for n in names], names)
@@ -439,5 +444,6 @@ def columns(order, wirings) -> list[str]:
 
 def units(order, wirings) -> list[str | None]:
     """The unit of each result column (modelDescription; None for none or a non-Real)."""
-    variables = [wirings[c].instance.variables[n] for c, n in _column_variables(order, wirings)]
+    variables = [wirings[c].instance.variables[wirings[c].variable_of.get(n, n)]
+                 for c, n in _column_variables(order, wirings)]
     return [variable_unit(v) if v.type == "Real" else None for v in variables]

@@ -361,7 +361,8 @@ def native_loop(calls: list[Call], wirings: dict, table, settings, writer,
     for name, wiring in wirings.items():
         if not hasattr(wiring.instance, "native_function"):   # an FMU in a process of its own
             return None
-        if any(values.batch.value_type not in VALUE_TYPES
+        if any(values.batch.value_type not in VALUE_TYPES or   # or arrays: more values
+               values.batch.count != len(values.batch.ref_list)   # than references
                for values in [*table.inputs(name), *table.outputs(name)]):
             return None
     compiled = library()
