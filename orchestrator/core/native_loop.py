@@ -356,7 +356,7 @@ def native_loop(calls: list[Call], wirings: dict, table, settings, writer,
         return None
     if watchdog is not None and not hasattr(watchdog, "header_addresses"):
         return None
-    if table.has_texts:   # String or Binary columns: their texts are Python's
+    if table.has_side_values:   # Strings, Binaries, 64-bit integers: values Python holds
         return None
     for name, wiring in wirings.items():
         if not hasattr(wiring.instance, "native_function"):   # an FMU in a process of its own

@@ -6,10 +6,12 @@ Batch) are a contiguous run of columns, and the batch's ctypes buffer *is* that 
 array: fmi2GetReal writes the outputs straight into the table, fmi2SetReal reads the inputs
 from it, and setting the inputs is one gather from the source columns into the input
 columns. The other types' values (and a Real batch whose columns are not contiguous) have
-buffers of their own and are copied to or from the table; as doubles they are exact up to
-2**53 (every integer type but FMI 3.0's 64-bit ones, whose larger values are rounded; `kinds`
-says how to write them). So a step allocates nothing, and a row
-of results is the array itself (`values`, a memoryview of its doubles).
+buffers of their own and are copied to or from the table; as doubles they are exact
+(`kinds` says how to write them). So a step allocates nothing, and a row of results is the
+array itself (`values`, a memoryview of its doubles). Strings, Binaries and FMI 3.0's 64-bit
+integers, which a double cannot hold exactly, are held beside the table (`side`, by column;
+the table holds 0 for a text, the nearest double for an integer) and a row with them is a
+list (`row`).
 
 It uses no numpy: the run's child process (core/run_host.py) steps in C (core/native_loop.py)
 and starts sooner without it (numpy's import is some 70 ms).
@@ -22,41 +24,29 @@ from .fmu import Batch, binary_values, put_binary_values
 
 # The C types of float values and their memoryview format (checked for finiteness).
 FLOAT_TYPES = {ctypes.c_double: "d", ctypes.c_float: "f"}
-# The FMI types whose values are texts: the table holds a code, TextPool the text.
-TEXT_KINDS = {"String": str, "Binary": bytes}
+# The FMI types whose values the table of doubles cannot hold exactly: Strings, Binaries
+# and FMI 3.0's 64-bit integers. Their columns' values are held beside it (ValueTable.side).
+SIDE_KINDS = {"String": str, "Binary": bytes, "Int64": int, "UInt64": int}
+EMPTY = {str: "", bytes: b"", int: 0}
 
 
-class TextPool:
-    """The distinct String and Binary values a run has met, each given a code (a whole
-    number, which the table of values holds as a double): code 0 is the empty text, which
-    every column holds until its first value is got."""
-
-    def __init__(self, binary: bool = False):
-        self.texts: list = [""]
-        self._codes = {text: code for code, text in enumerate(self.texts)}
-
-    def code(self, text) -> int:
-        code = self._codes.get(text)
-        if code is None:
-            code = self._codes[text] = len(self.texts)
-            self.texts.append(text)
-        return code
-
-    @staticmethod
-    def got(batch: Batch) -> list:
-        """The texts a String or Binary batch just got."""
-        if batch.type == "Binary":
-            return binary_values(batch)
+def _got(batch: Batch) -> list:
+    """The values a String, Binary or 64-bit integer batch just got, as Python's."""
+    if batch.type == "Binary":
+        return binary_values(batch)
+    if batch.type == "String":
         return [(value or b"").decode("utf-8", "replace") for value in batch.values]
+    return list(batch.values)
 
-    def put(self, batch: Batch, codes: list[float]) -> None:
-        """Fill a String or Binary batch's buffer with the texts of `codes`."""
-        texts = [self.texts[int(code)] for code in codes]
-        if batch.type == "Binary":
-            put_binary_values(batch, [b"" if isinstance(t, str) else t for t in texts])
-        else:
-            batch.values[:] = [(t.encode("utf-8") if isinstance(t, str) else t)
-                               for t in texts]
+
+def _put(batch: Batch, values: list) -> None:
+    """Fill a String, Binary or 64-bit integer batch's buffer with `values`."""
+    if batch.type == "Binary":
+        put_binary_values(batch, values)
+    elif batch.type == "String":
+        batch.values[:] = [value.encode("utf-8") for value in values]
+    else:
+        batch.values[:] = values
 
 
 class Outputs(NamedTuple):
@@ -103,12 +93,16 @@ class ValueTable:
         self._typed: list[tuple[int, type]] = []
         for bound in [b for batches in self._outputs.values() for b in batches] + \
                 [b for batches in self._inputs.values() for b in batches]:
-            kind = TEXT_KINDS.get(bound.batch.type) or \
+            kind = SIDE_KINDS.get(bound.batch.type) or \
                 (float if bound.batch.value_type in FLOAT_TYPES else int)
             if kind is not float:
                 self._typed += [(column, kind) for column in bound.columns]
-        self._texts = sorted(column for column, kind in self._typed if kind in (str, bytes))
-        self.pool = TextPool()
+        # the exact value of each column of SIDE_KINDS (the table holds a double near it:
+        # 0 for a text)
+        self.side = {column: EMPTY[SIDE_KINDS[bound.batch.type]]
+                     for bound in [b for batches in self._outputs.values() for b in batches] +
+                     [b for batches in self._inputs.values() for b in batches]
+                     if bound.batch.type in SIDE_KINDS for column in bound.columns}
 
     def _view(self, batch: Batch, columns: list[int]) -> bool:
         """Make a Real batch's buffer the table's run of columns; False if it cannot be."""
@@ -126,7 +120,7 @@ class ValueTable:
 
     def _bind_inputs(self, batch, names, sources, columns) -> Inputs:
         viewed = self._view(batch, columns)   # an input batch's columns are one run
-        convert = TEXT_KINDS.get(batch.type) or \
+        convert = SIDE_KINDS.get(batch.type) or \
             (float if batch.value_type in FLOAT_TYPES else int)
         return Inputs(batch, names, tuple(sources), tuple(columns), viewed, convert)
 
@@ -140,10 +134,11 @@ class ValueTable:
         """After the batch was got: copy it to the table if it is not a view of it; the name
         of its first value that is not finite, or None. A sum is NaN or infinite if any
         term is, so one sum clears the common case."""
-        if outputs.batch.type in TEXT_KINDS:
-            values, code = self.values, self.pool.code
-            for column, value in zip(outputs.columns, self.pool.got(outputs.batch)):
-                values[column] = code(value)
+        if outputs.batch.type in SIDE_KINDS:
+            values, side = self.values, self.side
+            for column, value in zip(outputs.columns, _got(outputs.batch)):
+                side[column] = value
+                values[column] = value if isinstance(value, int) else 0.0
             return None
         if not outputs.viewed:
             values = self.values
@@ -161,30 +156,36 @@ class ValueTable:
         values = self.values
         for source, column in zip(inputs.sources, inputs.columns):
             values[column] = values[source]
-        if inputs.batch.type in TEXT_KINDS:
-            self.pool.put(inputs.batch, [values[source] for source in inputs.sources])
+        if inputs.batch.type in SIDE_KINDS:
+            side = self.side
+            for source, column in zip(inputs.sources, inputs.columns):
+                side[column] = side[source]
+            _put(inputs.batch, [side[column] for column in inputs.columns])
         elif not inputs.viewed:
             convert = inputs.convert
             inputs.batch.values[:] = [convert(values[source]) for source in inputs.sources]
 
-    def held(self, inputs: Inputs) -> list[float]:
+    def held(self, inputs: Inputs) -> list:
         """The values the inputs' columns hold."""
+        if inputs.batch.type in SIDE_KINDS:
+            return [self.side[column] for column in inputs.columns]
         return self.values[inputs.columns[0]:inputs.columns[-1] + 1].tolist()
 
     def row(self):
-        """A row of results: the table's values, the text columns' codes replaced by their
-        texts (str, bytes) when there are any (then a list, else the table's memoryview)."""
-        if not self._texts:
+        """A row of results: the table's values, those of the side columns (texts, 64-bit
+        integers) exact when there are any (then a list, else the table's memoryview)."""
+        if not self.side:
             return self.values
-        row, texts = self.values.tolist(), self.pool.texts
-        for column in self._texts:
-            row[column] = texts[int(row[column])]
+        row = self.values.tolist()
+        for column, value in self.side.items():
+            row[column] = value
         return row
 
     @property
-    def has_texts(self) -> bool:
-        """Whether a column holds String or Binary values (rows are then lists: `row`)."""
-        return bool(self._texts)
+    def has_side_values(self) -> bool:
+        """Whether a column holds Strings, Binaries or 64-bit integers (rows are then
+        lists: `row`)."""
+        return bool(self.side)
 
     def kinds(self) -> list[type]:
         """How each column's values are written (results.CsvWriter): float for the float
