@@ -2,8 +2,8 @@
 
 
 class OrchestratorError(Exception):
-    """A user-facing error: printed without a traceback, exit code 2 (input), 3 (run) or
-    130 (interrupted)."""
+    """A user-facing error: printed without a traceback, exit code 2 (input), 3 (run), 4
+    (a defect of the master's own) or 130 (interrupted)."""
 
     exit_code = 2
     results = None   # a failed run's results up to the failure (core.results.Results)
@@ -67,3 +67,14 @@ class ClusterLost(SimulationError):
     """The Dask cluster of a campaign was lost while it ran (its scheduler stopped answering):
     exit code 3; every run that finished is kept and stored, and the same command runs the
     rest."""
+
+
+class InternalError(OrchestratorError):
+    """A defect of the master's own, not of the input or of an FMU (an unexpected exception
+    while a run was under way): exit code 4, printed as the internal-error line, with
+    whatever results the run had computed."""
+
+    exit_code = 4
+
+    def __str__(self) -> str:
+        return f"internal error, please report it: {super().__str__()}"

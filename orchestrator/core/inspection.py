@@ -15,20 +15,32 @@ def _variables(md, causalities=("parameter", "input", "output")) -> list[dict]:
         if v.causality not in causalities:
             continue
         rows.append({"name": v.name, "causality": v.causality, "variability": v.variability,
-                     "type": v.type, "start": v.start, "unit": variable_unit(v)
-                     if v.type == "Real" else None, "min": getattr(v, "min", None),
-                     "max": getattr(v, "max", None), "description": v.description})
+                     "type": v.type, "fmi_type": v.fmi_type, "start": v.start,
+                     "unit": variable_unit(v) if v.type == "Real" else None,
+                     "min": getattr(v, "min", None), "max": getattr(v, "max", None),
+                     "dimensions": [d.start if d.start is not None else
+                                    f"valueReference {d.valueReference}"
+                                    for d in v.dimensions],
+                     "description": v.description})
     return rows
 
 
 def describe_fmu(fmu) -> dict:
     """An FMU's identity and interface (as `fmpy info` shows it)."""
     md = model_description(Path(fmu))
-    cs = md.coSimulation
+    cs, me = md.coSimulation, md.modelExchange
+    experiment = md.defaultExperiment
     return {"model_name": md.modelName, "fmi_version": md.fmiVersion,
             # FMI 3.0 calls the GUID the instantiation token
             "generation_tool": md.generationTool, "guid": md.guid or md.instantiationToken,
             "co_simulation": cs.modelIdentifier if cs is not None else None,
+            "model_exchange": me.modelIdentifier if me is not None else None,
+            "scheduled_execution": md.scheduledExecution,
+            "continuous_states": md.numberOfContinuousStates,
+            "event_indicators": md.numberOfEventIndicators,
+            "default_experiment": None if experiment is None else {
+                "start_time_s": experiment.startTime, "stop_time_s": experiment.stopTime,
+                "step_size_s": experiment.stepSize, "tolerance": experiment.tolerance},
             "description": md.description, "variables": _variables(md)}
 
 
