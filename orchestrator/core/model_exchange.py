@@ -125,6 +125,34 @@ class ModelExchangeInstance(FmuInstance):
         self.read("ContinuousStates", self.states)
         self.integrator.restart(time_s)
 
+    # -- inputs ---------------------------------------------------------------------------------
+    def setter(self, batch):
+        """`set(time)`: set the batch's values; in continuous-time mode, a batch with discrete
+        variables whose values changed is set in event mode (FMI 2.0, 3.2.3: a discrete
+        input changes only at an event), and the solver starts again after it."""
+        plain = super().setter(batch)
+        by_reference = {v.valueReference: v for v in self.variables.values()}
+        discrete = any(by_reference[reference].variability != "continuous"
+                       for reference in batch.ref_list)
+        if not discrete:
+            return plain
+        held = [None]
+
+        def set_inputs(time_s):
+            if self.integrator is None:   # initialization: any variable may be set
+                plain(time_s)
+                return
+            values = batch.values[:]
+            if values == held[0]:
+                return
+            held[0] = values
+            self._checked("EnterEventMode", self.binding.enter_event_mode(), time_s)
+            plain(time_s)
+            self._update_discrete_states(time_s)
+            self.read("ContinuousStates", self.states)
+            self.integrator.restart(time_s)
+        return set_inputs
+
     # -- a step ---------------------------------------------------------------------------------
     def stepper(self):
         """`step(time, step_size)`: integrate from `time` to `time + step_size`."""

@@ -249,10 +249,12 @@ def feedthrough_chain(version: int):
     return System(Path("chain.ssp"), "chain", components, connections, [], Experiment()), pairs
 
 
+@pytest.mark.parametrize("interface", (None, "ModelExchange"), ids=("cs", "me"))
 @pytest.mark.parametrize("version", (2, 3))
-def test_two_feedthroughs_carry_every_type_through_connections(version):
+def test_two_feedthroughs_carry_every_type_through_connections(version, interface):
     from orchestrator.core.checks import check_system
     system, pairs = feedthrough_chain(version)
+    system.components["b"].interface = interface   # ME: its discrete inputs set at events
     inputs = {"Float64_continuous_input": "2.5", "Int32_input": "-7", "Boolean_input": "true",
               "String_input": "caf\u00e9, \"x\"", "Enumeration_input": "2"}
     if version == 3:
