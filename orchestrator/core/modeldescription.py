@@ -264,9 +264,11 @@ class DefaultExperiment(_Record):
 class DeclaredType(_Record):
     """A type of TypeDefinitions (FMI 2.0 SimpleType, FMI 3.0 Float64Type ...) that a variable
     names as its declaredType: name; type (FMI 2.0: Real, Integer ...; FMI 3.0: Float64,
-    Int32 ...); quantity, unit, displayUnit; min, max, nominal as the XML's text, in `unit`."""
+    Int32 ...); quantity, unit, displayUnit; min, max, nominal as the XML's text, in `unit`;
+    items, an Enumeration's {item name: value} ({} for the other types)."""
 
-    __slots__ = ("name", "type", "quantity", "unit", "displayUnit", "min", "max", "nominal")
+    __slots__ = ("name", "type", "quantity", "unit", "displayUnit", "min", "max", "nominal",
+                 "items")
 
 
 class CoSimulation(_Record):
@@ -471,9 +473,20 @@ def _declared_types(root, fmi3: bool) -> dict[str, DeclaredType]:
                 continue   # a variable naming it is refused as naming an undefined type
             kind, attributes = kind_element.tag, kind_element
         types[definition.get("name")] = DeclaredType(
-            name=definition.get("name"), type=kind,
+            name=definition.get("name"), type=kind, items=_items(attributes),
             **{key: attributes.get(key) for key in _TYPE_ATTRIBUTES})
     return types
+
+
+def _items(element) -> dict[str, int]:
+    """An Enumeration type's Item children: {name: value}; items without a whole value are
+    left out (a value set by name then names no item)."""
+    items = {}
+    for item in element.iterfind("Item"):
+        text = (item.get("value") or "").strip()
+        if item.get("name") is not None and text.lstrip("+-").isdigit():
+            items[item.get("name")] = int(text)
+    return items
 
 
 def _value_reference(element, file: str) -> int:

@@ -14,9 +14,11 @@ wins when applied in order. A set name found in no binding is a ParameterError l
 names available. An override keeps its value as text, with `type=None`: it is typed against the
 FMU's modelDescription by `coerce_value`, so that "1" can feed a Real, an Integer or a String.
 
-Typing (`coerce_value`): a Real variable takes Real or Integer values, Integer (and Enumeration)
-takes Integer only (1.5 is refused), Boolean takes Boolean, String takes String. Reals must be
-finite; numbers must lie inside the FMU's min/max (the variable's, else its declaredType's).
+Typing (`coerce_value`): a Real variable takes Real or Integer values, Integer takes Integer
+only (1.5 is refused), Enumeration an Integer or the name of one of its items, Boolean takes
+Boolean, String takes String, Binary (FMI 3.0) hexadecimal digits. Reals must be finite and a
+Float32 within its range; an integer must lie in its FMI type's range (Int8: -128 .. 127, ...),
+and every number inside the FMU's min/max (the variable's, else its declaredType's).
 """
 import difflib
 import math
@@ -183,6 +185,15 @@ def coerce_value(value: ParameterValue, variable):
                              f"{len(variable.dimensions)} dimensions) cannot be given one value",
                              file=value.origin, element=element, value=value.value)
     integer_range = _integer_range(variable)
+    items = getattr(variable.declaredType, "items", None) or {}
+    if fmi_type == "Enumeration" and isinstance(value.value, str) and \
+            value.value.strip() in items:   # an item named (SSV Enumeration, --set)
+        return items[value.value.strip()]
+    if value.type == "Enumeration":
+        raise ParameterError(f"names no item of the enumeration "
+                             f"{getattr(variable.declaredType, 'name', '')!r} (items: "
+                             f"{', '.join(items) or 'none'})", file=value.origin,
+                             element=element, value=value.value)
     if value.type is None:  # an override: text typed by the variable
         text_type = "Integer" if fmi_type == "Enumeration" else fmi_type
         try:
@@ -191,6 +202,9 @@ def coerce_value(value: ParameterValue, variable):
         except ValueError:
             within = f" (an integer in {integer_range[0]} .. {integer_range[1]})" \
                 if integer_range else ""
+            if fmi_type == "Enumeration":
+                within = f" (an integer, or one of its items: " \
+                         f"{', '.join(repr(name) for name in items) or 'none'})"
             raise ParameterError(f"value does not convert to {_type_name(variable)}{within}",
                                  file=value.origin, element=element,
                                  value=value.value) from None

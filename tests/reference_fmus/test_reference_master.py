@@ -287,3 +287,14 @@ def test_a_float32_takes_an_ssc_real_connector_and_int8_an_ssc_integer():
     assert connectors["Float32_continuous_input"].type == "Real"
     assert connectors["Int8_input"].type == "Integer"
     check_system(system, [])   # raises on a type mismatch
+
+
+@pytest.mark.parametrize("version", (2, 3))
+def test_an_enumeration_is_set_by_its_value_or_its_item_name(version):
+    from orchestrator.core.errors import ParameterError
+    for text in ("2", "Option 2"):
+        sink, _ = run_master(fmu(version, "Feedthrough"), 1.0, 0.5,
+                             values=[("Enumeration_input", text)])
+        assert sink.column("Feedthrough.Enumeration_output")[-1] == 2
+    with pytest.raises(ParameterError, match="'Option 1', 'Option 2'"):
+        run_master(fmu(version, "Feedthrough"), 1.0, 0.5, values=[("Enumeration_input", "3rd")])
