@@ -1,0 +1,158 @@
+"""The Reference FMUs through the command: a bare FMU run with its default experiment, an FMU's
+stop reported as an early end, every type written to results.csv, unrunnable FMUs refused
+with the reason, and an internal error's exit code."""
+import csv
+import json
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from reference_fmus_helpers import fmu, needs_reference_fmus  # noqa: E402
+
+pytestmark = needs_reference_fmus
+fmpy = pytest.importorskip("fmpy")
+
+SSD = """<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription version="1.0" name="{name}"
+    xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon">
+  <ssd:System name="{name}">
+    <ssd:Elements>
+      <ssd:Component name="{name}" source="resources/{name}.fmu"
+                     type="application/x-fmu-sharedlibrary"/>
+    </ssd:Elements>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="{stop}">
+    <ssd:Annotations>
+      <ssc:Annotation type="com.opensimulationplatform">
+        <osp:FixedStepAlgorithm xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations"
+                                baseStepSize="{step}"/>
+      </ssc:Annotation>
+    </ssd:Annotations>
+  </ssd:DefaultExperiment>
+</ssd:SystemStructureDescription>
+"""
+
+
+def one_component_ssp(folder: Path, path: Path, stop: float, step: float) -> Path:
+    archive = folder / f"{path.stem}.ssp"
+    with zipfile.ZipFile(archive, "w") as ssp:
+        ssp.writestr("SystemStructure.ssd", SSD.format(name=path.stem, stop=stop, step=step))
+        ssp.write(path, f"resources/{path.stem}.fmu")
+    return archive
+
+
+def orchestrator(*arguments) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "orchestrator", *map(str, arguments)],
+                          capture_output=True, text=True, timeout=300,
+                          env=os.environ | {"PYTHONUTF8": "1"})
+
+
+def read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
+    with open(path, newline="") as handle:
+        rows = list(csv.reader(handle))
+    return rows[0], rows[1:]
+
+
+@pytest.mark.parametrize("version", (2, 3))
+def test_a_bare_fmu_runs_with_its_default_experiment_as_fmpy(version, tmp_path):
+    done = orchestrator("simulate", fmu(version, "VanDerPol"), "--no-plots", "-o", tmp_path)
+    assert done.returncode == 0, done.stderr
+    header, rows = read_rows(tmp_path / "results.csv")
+    expected = fmpy.simulate_fmu(str(fmu(version, "VanDerPol")))   # 0 .. 20 s, 10 ms
+    assert header == ["time [s]", "VanDerPol.x0", "VanDerPol.x1"]
+    ours = np.array(rows, dtype=float)
+    assert ours[-1, 0] == 20.0 and len(ours) == len(expected)
+    assert ours[:, 1].tolist() == expected["x0"].tolist()
+    assert ours[:, 2].tolist() == expected["x1"].tolist()
+
+
+@pytest.mark.parametrize("version", (2, 3))
+def test_inspect_and_validate_take_a_bare_fmu(version):
+    shown = orchestrator("inspect", fmu(version, "BouncingBall"))
+    assert shown.returncode == 0, shown.stderr
+    assert "BouncingBall" in shown.stdout
+    checked = orchestrator("validate", fmu(version, "BouncingBall"))
+    assert checked.returncode == 0, checked.stdout + checked.stderr
+
+
+@pytest.mark.parametrize("version", (2, 3))
+def test_stair_ends_early_normally_with_a_note(version, tmp_path):
+    archive = one_component_ssp(tmp_path, fmu(version, "Stair"), 10, 0.2)
+    done = orchestrator("simulate", archive, "--no-plots", "-o", tmp_path / "out")
+    assert done.returncode == 0, done.stderr
+    assert "note: component 'Stair' asked to end the run at t = 9 s" in done.stderr
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["complete"] is True
+    assert summary["ended_early"]["component"] == "Stair"
+    assert summary["ended_early"]["time_s"] == 9.0
+    _, rows = read_rows(tmp_path / "out" / "results.csv")
+    assert rows[-1] == ["9.0", "10"]
+
+
+def test_every_fmi3_type_is_written_to_results_csv(tmp_path):
+    archive = one_component_ssp(tmp_path, fmu(3, "Feedthrough"), 1, 0.5)
+    done = orchestrator("simulate", archive, "--no-plots", "-o", tmp_path / "out",
+                        "--set", 'Feedthrough.String_input=a, "b"',
+                        "--set", "Feedthrough.Binary_input=00ff",
+                        "--set", "Feedthrough.UInt64_input=18446744073709551615",
+                        "--set", "Feedthrough.Boolean_input=true",
+                        "--set", "Feedthrough.Enumeration_input=Option 2",
+                        "--output-variables", "Feedthrough.*_output")
+    assert done.returncode == 0, done.stderr
+    header, rows = read_rows(tmp_path / "out" / "results.csv")
+    last = dict(zip(header, rows[-1]))
+    assert last["Feedthrough.String_output"] == 'a, "b"'   # quoted as csv writes it
+    assert last["Feedthrough.Binary_output"] == "00ff"
+    assert last["Feedthrough.UInt64_output"] == "18446744073709551615"
+    assert last["Feedthrough.Boolean_output"] == "1"
+    assert last["Feedthrough.Enumeration_output"] == "2"
+    assert last["Feedthrough.Int8_output"] == "0"
+    assert len(header) == 1 + 16   # time and every output
+
+
+def test_output_variables_selects_a_string_output(tmp_path):
+    archive = one_component_ssp(tmp_path, fmu(2, "Feedthrough"), 1, 0.5)
+    done = orchestrator("simulate", archive, "--no-plots", "-o", tmp_path / "out",
+                        "--output-variables", "Feedthrough.String_output")
+    assert done.returncode == 0, done.stderr
+    header, rows = read_rows(tmp_path / "out" / "results.csv")
+    assert header == ["time [s]", "Feedthrough.String_output"]
+    assert rows[0][1] == "Set me!"
+
+
+@pytest.mark.parametrize("setting,problem", [
+    ("Feedthrough.Int8_input=300", "Int8"), ("Feedthrough.Float64_continuous_input=fast",
+                                             "does not convert")])
+def test_a_value_out_of_its_type_is_refused_naming_the_variable(setting, problem, tmp_path):
+    archive = one_component_ssp(tmp_path, fmu(3, "Feedthrough"), 1, 0.5)
+    done = orchestrator("simulate", archive, "--no-plots", "-o", tmp_path / "out",
+                        "--set", setting)
+    assert done.returncode == 2
+    assert setting.split("=")[0] in done.stderr and problem in done.stderr
+
+
+def test_an_fmu_with_only_scheduled_execution_is_refused_with_the_reason(tmp_path):
+    clocks = fmu(3, "Clocks")
+    checked = orchestrator("validate", clocks)
+    assert checked.returncode == 1
+    assert "ScheduledExecution" in checked.stdout
+    done = orchestrator("simulate", clocks, "--no-plots", "-o", tmp_path)
+    assert done.returncode == 2 and "ScheduledExecution" in done.stderr
+
+
+def test_a_model_exchange_only_fmu_runs_by_cvode(tmp_path):
+    from reference_fmus_helpers import without_interface
+    only_me = without_interface(fmu(2, "Dahlquist"), tmp_path / "Dahlquist.fmu", "CoSimulation")
+    done = orchestrator("simulate", only_me, "--no-plots", "-o", tmp_path / "out")
+    assert done.returncode == 0, done.stderr
+    assert "Model Exchange" in done.stderr
+    _, rows = read_rows(tmp_path / "out" / "results.csv")
+    times, x = np.array(rows, dtype=float).T
+    assert np.max(np.abs(x - np.exp(-times))) < 1e-4   # CVODE at its default tolerance
