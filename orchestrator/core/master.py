@@ -31,7 +31,6 @@ from typing import NamedTuple
 from . import timeline
 from .errors import InitializationRefused, ParameterError, RunInterrupted, SimulationError
 from .fmu import Batch, FmuInstance, StopAsked, element_names
-from .isolation import IsolatedFmu
 from .model_exchange import ModelExchangeInstance, runs_as_model_exchange
 from .modeldescription import model_description, variable_unit
 from .native_loop import Call, native_loop
@@ -268,7 +267,7 @@ def python_step(calls: list[Call], wirings: dict[str, _Wiring]):
 
 def run(system: System, values: list[ParameterValue], settings: Settings, writer,
         progress=None, stop_request: StopRequest | None = None, watchdog=None,
-        isolated=(), unzip_root: Path | None = None) -> "Outcome":
+        instance_classes=None, unzip_root: Path | None = None) -> "Outcome":
     """Simulate; write a row to `writer` at each communication point it asks for
     (`writer.due(k)`, a results.Recorder; a writer without `due` gets every point): the run's
     table of values (core/value_table.py), a memoryview of float64 valid during the call only,
@@ -276,7 +275,8 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
     early end an FMU asked for;
     `progress(steps_done, total_steps, time_s)` is called after each step (the C loop of
     core/native_loop: after each chunk of steps, some milliseconds apart).
-    The components named in `isolated` run in processes of their own (core/isolation.py).
+    `instance_classes` maps a component to the class of its instance (default FmuInstance),
+    e.g. process.isolation.IsolatedFmu for one in a process of its own.
     The FMUs are unpacked into `unzip_root`, the caller's to remove, or else into a folder
     of this run's.
 
@@ -295,7 +295,8 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
             scratch_folder("fmus") as unzip_root:
         try:
             for name in order:
-                instances[name] = _instance(system, name, isolated, Path(unzip_root))
+                instances[name] = _instance(system, name, instance_classes or {},
+                                            Path(unzip_root))
                 instances[name].watchdog = watchdog
                 instances[name].instantiate()
             timeline.mark("FMUs instantiated")
@@ -361,19 +362,21 @@ def _end_early(asked: StopAsked, order, wirings, writer, table) -> EarlyEnd:
     return EarlyEnd(asked.component, asked.time_s, asked.call)
 
 
-def _instance(system: System, name: str, isolated, unzip_root: Path) -> FmuInstance:
-    """The component's FMU instance: co-simulation in this process or in one of its own, or
-    Model Exchange integrated by its solver (core/model_exchange.py)."""
+def _instance(system: System, name: str, instance_classes: dict,
+              unzip_root: Path) -> FmuInstance:
+    """The component's FMU instance: co-simulation, of its class in `instance_classes`
+    (default FmuInstance), or Model Exchange integrated by its solver
+    (core/model_exchange.py)."""
     component = system.components[name]
     label = f"{system.archive}: {component.source}"
     md = model_description(component.fmu_path, label)
     if runs_as_model_exchange(component, md):
-        if name in isolated:
+        if instance_classes.get(name, FmuInstance) is not FmuInstance:
             raise SimulationError("a Model Exchange component cannot run isolated in a "
                                   "process of its own", file=label, element=name)
         return ModelExchangeInstance(name, component.fmu_path, unzip_root, label=label,
                                      solver=component.solver)
-    kind = IsolatedFmu if name in isolated else FmuInstance
+    kind = instance_classes.get(name, FmuInstance)
     return kind(name, component.fmu_path, unzip_root, label=label)
 
 

@@ -13,7 +13,7 @@ integers, which a double cannot hold exactly, are held beside the table (`side`,
 the table holds 0 for a text, the nearest double for an integer) and a row with them is a
 list (`row`).
 
-It uses no numpy: the run's child process (core/run_host.py) steps in C (core/native_loop.py)
+It uses no numpy: the run's child process (core/process/worker.py) steps in C (core/native_loop.py)
 and starts sooner without it (numpy's import is some 70 ms).
 """
 import ctypes
