@@ -35,8 +35,14 @@ def validate(path, log=print) -> list[str]:
     path = Path(path)
     if not path.exists():
         raise OrchestratorError("no such file", file=path)
-    if path.suffix.lower() == ".fmu":
-        return [f"{path}: {p}" for p in modeldescription.validate_fmu(path)]
+    if path.suffix.lower() == ".fmu":   # fmpy's checks, then what this master can run
+        problems = [f"{path}: {p}" for p in modeldescription.validate_fmu(path)]
+        try:
+            findings = checks.find_problems(ssp.load_ssp(path, path.parent), [])
+        except OrchestratorError as error:
+            return problems + [str(error)]
+        return problems + [str(error) for error in findings.errors] + \
+            [f"{path}: note: {note}" for note in findings.notes]
     problems: list[str] = []
     warnings: list[str] = []
     notes: list[str] = []

@@ -5,10 +5,19 @@ numbers (Booleans 0 and 1, as fmpy writes them), Strings as the csv module write
 hexadecimal digits (as SSP's xs:hexBinary and the Reference FMUs' CSVs give them).
 
 A column's kind is Python's type of its values (core/value_table.ValueTable.kinds): float,
-int, str or bytes.
+int, ExactInt (FMI 3.0's 64-bit integers), str or bytes.
 """
 
 _NEEDS_QUOTES = (",", '"', "\r", "\n")
+
+
+class ExactInt(int):
+    """The kind of an FMI 3.0 Int64 or UInt64 column: whole numbers a double cannot hold
+    exactly, kept as Python's ints from the FMU to results.csv."""
+
+
+# The kinds whose values travel as Python objects, not float64 (rows are then lists).
+EXACT_KINDS = (str, bytes, ExactInt)
 
 
 def text_cell(text: str) -> str:
@@ -24,9 +33,19 @@ def cell(kind: type, value) -> str:
         return text_cell(value if isinstance(value, str) else "")
     if kind is bytes:
         return value.hex() if isinstance(value, (bytes, bytearray)) else ""
-    if kind is int:
+    if kind is int or kind is ExactInt:
         return repr(int(value))
     return repr(value)
+
+
+def read_cell(kind: type, text: str):
+    """A String's or Binary's value from its cell (the csv module has undone the quoting)."""
+    if kind is bytes:
+        try:
+            return bytes.fromhex(text)
+        except ValueError:
+            return None
+    return text
 
 
 def portable_value(value):

@@ -92,7 +92,7 @@ def _readable_descriptions(system: System, findings: Findings) -> dict:
     and FMI 3.0 co-simulation); an FMU that is not is an error of its own."""
     descriptions = {}
     for component in system.components.values():
-        label = f"{system.archive}/{component.source}"
+        label = system.label_of(component)
         try:
             md = model_description(component.fmu_path, label)
         except OrchestratorError as error:
@@ -147,7 +147,7 @@ def _fmu_variables(system: System, descriptions: dict, findings: Findings) -> di
     variables: dict[str, dict] = {}
     for name, md in descriptions.items():
         component = system.components[name]
-        label = f"{system.archive}/{component.source}"
+        label = system.label_of(component)
         variables[component.name] = {v.name: v for v in md.modelVariables}
         for connector in component.connectors.values():
             problem = _connector_problem(connector, variables[component.name].get(

@@ -368,7 +368,7 @@ def _instance(system: System, name: str, instance_classes: dict,
     (default FmuInstance), or Model Exchange integrated by its solver
     (core/model_exchange.py)."""
     component = system.components[name]
-    label = f"{system.archive}: {component.source}"
+    label = system.label_of(component, ": ")
     md = model_description(component.fmu_path, label)
     if runs_as_model_exchange(component, md):
         if instance_classes.get(name, FmuInstance) is not FmuInstance:

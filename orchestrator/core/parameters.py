@@ -30,7 +30,7 @@ from .system import ParameterSet, ParameterValue, System
 
 # FMI variable type -> the ParameterValue types it accepts.
 ACCEPTED_VALUE_TYPES = {"Real": ("Real", "Integer"), "Integer": ("Integer",),
-                        "Enumeration": ("Integer",), "Boolean": ("Boolean",),
+                        "Enumeration": ("Integer", "Enumeration"), "Boolean": ("Boolean",),
                         "String": ("String",), "Binary": ("Binary",)}
 
 # xs:double, plus "inf", "infinity" and "nan" in any case so that a typed-in override reaches the
@@ -47,7 +47,7 @@ def convert_text(type_name: str, text: str, integer_range=(INT32_MIN, INT32_MAX)
 
     Raises ValueError when `text` is not a valid literal of `type_name`.
     """
-    if type_name == "String":
+    if type_name in ("String", "Enumeration"):   # an Enumeration: an item's name (SSV)
         return text
     if type_name == "Binary":   # xs:hexBinary
         try:

@@ -11,7 +11,8 @@ from pathlib import Path
 from typing import NamedTuple
 
 from . import checks, master, parameters, results, scratch, ssp, timeline
-from .errors import OrchestratorError, OutputError, SimulationError
+from .cells import portable_value
+from .errors import InternalError, OrchestratorError, OutputError
 from .modeldescription import model_description
 from .process import isolation, supervisor, worker_handle
 from .process.watchdog import CallWatchdog
@@ -115,11 +116,11 @@ def run_archive(archive, options: RunOptions = RunOptions(), *, output_dir=None,
                            tuple(stale_files), tuple(sorted(isolated)), measured_columns,
                            tuple(command_options))
             if output_dir is None:
-                return _run(run, None, measures, progress, stop_request, child)
+                return _run(run, None, measures, progress, stop_request, child, log)
             folder = Path(output_dir).absolute()   # an FMU may change the working folder
             with results.FolderLock(folder):
                 return _finished(_run, finish, run, folder, measures, progress, stop_request,
-                                 child)
+                                 child, log)
     finally:
         if child is not None:
             child.discard()   # no run took it (bad input): it ends
@@ -169,7 +170,7 @@ def _typed_start(variable):
         return None
     text_type = "Integer" if variable.type == "Enumeration" else variable.type
     try:
-        return parameters.convert_text(text_type, str(variable.start))
+        return portable_value(parameters.convert_text(text_type, str(variable.start)))
     except ValueError:
         return str(variable.start)
 
@@ -191,14 +192,15 @@ def provenance(archive: Path, system, parameter_set, values) -> dict:
         variable = model_description(system.components[value.component].fmu_path)
         typed = parameters.coerce_value(value, next(
             v for v in variable.modelVariables if v.name == value.variable))
-        in_effect[value.component][value.variable] = typed
+        in_effect[value.component][value.variable] = portable_value(typed)
     return {
         "archive_sha256": _sha256(archive),
         "parameter_sets_applied": [
             {"name": s.name, "component": s.component, "source": s.source}
             for s in parameters.applied_sets(system, parameter_set)],
-        "parameter_values": [{"name": f"{v.component}.{v.variable}", "value": v.value,
-                              "origin": v.origin} for v in values],
+        "parameter_values": [{"name": f"{v.component}.{v.variable}",
+                              "value": portable_value(v.value), "origin": v.origin}
+                             for v in values],
         # each FMU's parameters as the run set them: its start value, else the value applied
         "parameters_in_effect": in_effect,
         "fmus": fmus,
@@ -273,6 +275,7 @@ class _Ended(NamedTuple):
     units: dict
     measured: Mapping
     time: object   # numpy array, or None for a run that recorded nothing
+    early_end: object = None   # master.EarlyEnd: an FMU asked to end the run there
 
 
 def _sink(run, folder: Path | None):
@@ -284,7 +287,7 @@ def _sink(run, folder: Path | None):
                                run.kept_columns)
 
 
-def _ended(run, sink, failure, path: Path | None) -> _Ended:
+def _ended(run, sink, failure, path: Path | None, early_end=None) -> _Ended:
     """The run's columns: in memory (a MemoryTable), or from its file, read when first used;
     the measured ones as kept while the file was written (after a run too long to keep them,
     those alone read back from the file), or all the file's when the measures did not say
@@ -292,14 +295,16 @@ def _ended(run, sink, failure, path: Path | None) -> _Ended:
     if isinstance(sink, results.MemoryTable):
         table = sink.table()
         return _Ended(failure, None, table, dict(zip(sink.columns, sink.units)), table,
-                      table.get("time"))
+                      table.get("time"), early_end)
+    texts = sink.text_columns   # the String and Binary columns, read back as such
     columns, units = ({}, {}) if path is None else \
-        (results.CsvColumns(path), results.read_units(path))
+        (results.CsvColumns(path, texts), results.read_units(path))
     kept = sink.kept_table()
     if kept is None:   # a long run: its measured columns from the file
-        kept = {} if path is None else results.read_csv(path, run.kept_columns)
+        kept = {} if path is None else results.read_csv(path, run.kept_columns, texts)
     return _Ended(failure, path, columns, units,
-                  kept if run.measured_columns is not None else columns, kept.get("time"))
+                  kept if run.measured_columns is not None else columns, kept.get("time"),
+                  early_end)
 
 
 def _run_here(run, folder, summary, started, progress, stop_request):
@@ -313,21 +318,22 @@ def _run_here(run, folder, summary, started, progress, stop_request):
     watchdog = None if step_timeout is None else CallWatchdog(
         step_timeout or None, stop_request, lambda reason, code: _emergency_stop(
             writer, folder, summary, started, reason, code))
+    early_end = None
     try:
-        master.run(run.system, run.values, settings, writer, progress=progress,
-                   stop_request=stop_request, watchdog=watchdog,
-                   instance_classes=isolation.instance_classes(run.isolated))
-        reached_stop = True
+        outcome = master.run(run.system, run.values, settings, writer, progress=progress,
+                             stop_request=stop_request, watchdog=watchdog,
+                             instance_classes=isolation.instance_classes(run.isolated))
+        early_end, reached_stop = outcome.early_end, True
     except OrchestratorError as error:   # an FMU's failure, a refusal, a full disk...
         failure = error
     except Exception as error:   # noqa: BLE001 - whatever it is, the run did not end
-        failure = SimulationError(f"the run stopped on an unexpected "
-                                  f"{type(error).__name__}: {error}", file=run.archive)
+        failure = InternalError(f"the run stopped on an unexpected "
+                                f"{type(error).__name__}: {error}", file=run.archive)
     finally:
         if watchdog is not None:
             watchdog.close()
         path = writer.close(complete=reached_stop)
-    return _ended(run, sink, failure, path)
+    return _ended(run, sink, failure, path, early_end)
 
 
 def _run_supervised(run, folder, progress, stop_request, child, meanwhile):
@@ -339,7 +345,7 @@ def _run_supervised(run, folder, progress, stop_request, child, meanwhile):
         run.system, run.values, run.settings, sink, recording=run.recording,
         isolated=run.isolated, progress=progress, stop_request=stop_request,
         step_timeout=run.options.step_timeout, child=child, meanwhile=meanwhile)
-    return _ended(run, sink, outcome.failure, outcome.path)
+    return _ended(run, sink, outcome.failure, outcome.path, outcome.early_end)
 
 
 class _RunSpec(NamedTuple):
@@ -361,7 +367,7 @@ class _RunSpec(NamedTuple):
 
 
 def _run(run: _RunSpec, folder: Path | None, measures, progress, stop_request,
-         child=None) -> results.Results:
+         child=None, log=print) -> results.Results:
     """The run itself, in its locked output folder, or in memory when `folder` is None (see
     run_archive)."""
     archive, settings = run.archive, run.settings
@@ -390,6 +396,11 @@ def _run(run: _RunSpec, folder: Path | None, measures, progress, stop_request,
     summary["simulated_time_s"] = 0.0 if t is None or len(t) == 0 else \
         float(t[-1] - t[0])
     summary["complete"] = failure is None
+    if ended.early_end is not None:
+        early = ended.early_end
+        summary["ended_early"] = {"component": early.component, "time_s": early.time_s,
+                                  "call": early.call, "reason": early.note()}
+        log(f"note: {early.note()}")
     summary["results_csv"] = str(path) if path else None
     if failure is not None:
         summary["error"] = str(failure)

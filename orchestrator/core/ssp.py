@@ -17,11 +17,12 @@ from lxml import etree
 
 from .errors import ParameterError, SspError
 from .parameters import component_for, convert_text
+from .bare_fmu import fmu_system, is_bare_fmu
 from .ssp_archive import extract
 from .ssp_xml import (NS_OSP, NS_SSC, NS_SSD, NS_SSV, SSD_SCHEMA, SSV_SCHEMA, describe_element,
                       qualified_name, tag, validate_against_schema)
-from .system import (Component, Connection, Connector, Experiment, ParameterSet, ParameterValue,
-                     System)
+from .system import (SOLVER_METHODS, Component, Connection, Connector, Experiment, ParameterSet,
+                     ParameterValue, Solver, System)
 from .xmlsafe import DEFAULT_LIMITS, ArchiveLimits, read_xml_file
 
 SSD_NAME = "SystemStructure.ssd"
@@ -34,7 +35,16 @@ OUTPUT_ANNOTATION_TYPE = "orchestrator.output"
 NS_OUTPUT = "urn:orchestrator:output"
 FMU_MIME_TYPE = "application/x-fmu-sharedlibrary"
 PARAMETER_SET_MIME_TYPE = "application/x-ssp-parameter-set"
-SCALAR_TYPES = ("Real", "Integer", "Boolean", "String")
+SCALAR_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
+# How a Model Exchange component is integrated, an annotation of its ssd:Component
+# (core/system.Solver, docs/ssp-reading.md):
+#   <ssc:Annotation type="orchestrator.solver">
+#     <slv:Solver xmlns:slv="urn:orchestrator:solver" method="cvode" relativeTolerance="1e-6"
+#                 absoluteTolerance="1e-9" step="0.001"/>
+SOLVER_ANNOTATION_TYPE = "orchestrator.solver"
+NS_SOLVER = "urn:orchestrator:solver"
+IMPLEMENTATIONS = {"any": None, "CoSimulation": "CoSimulation",
+                   "ModelExchange": "ModelExchange"}
 
 
 def _referenced_entries(ssd_path: Path, label: str, limits: ArchiveLimits) -> set[str]:
@@ -126,10 +136,6 @@ def _scalar_type_element(element, file: str):
             continue
         if qname.localname in SCALAR_TYPES:
             return qname.localname, child
-        if qname.localname in ("Enumeration", "Binary"):
-            raise SspError(f"{qname.localname} types are not supported (use Real, Integer, "
-                           f"Boolean or String)", file=file, element=describe_element(element),
-                           value=qname.localname)
     return None, None
 
 
@@ -138,8 +144,9 @@ def _read_connector(element, file: str) -> Connector:
     type_name, type_element = _scalar_type_element(element, file)
     if type_name is None:
         raise SspError("connector has no type: declare it with a child <ssc:Real/>, "
-                       "<ssc:Integer/>, <ssc:Boolean/> or <ssc:String/>", file=file,
-                       element=describe_element(element), value=name)
+                       "<ssc:Integer/>, <ssc:Boolean/>, <ssc:String/>, <ssc:Enumeration/> or "
+                       "<ssc:Binary/>", file=file, element=describe_element(element),
+                       value=name)
     unit = type_element.get("unit") if type_name == "Real" else None
     return Connector(name=name, kind=element.get("kind"), type=type_name, unit=unit)
 
@@ -156,9 +163,10 @@ def _read_component(element, context: _Context, broken: set) -> tuple[Component,
                        f"component-to-component systems are supported", file=file,
                        element=where, value=mime_type)
     implementation = element.get("implementation", "any")
-    if implementation == "ModelExchange":
-        raise SspError("only co-simulation FMUs are supported", file=file, element=where,
-                       value=implementation)
+    if implementation not in IMPLEMENTATIONS:
+        raise SspError(f"implementation must be one of {', '.join(IMPLEMENTATIONS)}",
+                       file=file, element=where, value=implementation)
+    solver = _read_solver_annotation(element, file)
     source = element.get("source")
     _, fmu_path = resolve_source(source, context, file, where)
     connectors: dict[str, Connector] = {}
@@ -177,7 +185,35 @@ def _read_component(element, context: _Context, broken: set) -> tuple[Component,
                     broken.add(connector_element.get("name"))
                 continue
             connectors[connector.name] = connector
-    return Component(name=name, source=source, fmu_path=fmu_path, connectors=connectors), element
+    return Component(name=name, source=source, fmu_path=fmu_path, connectors=connectors,
+                     interface=IMPLEMENTATIONS[implementation], solver=solver), element
+
+
+def _read_solver_annotation(element, file: str) -> Solver | None:
+    """A component's solver annotation (SOLVER_ANNOTATION_TYPE), or None."""
+    annotations = _child(element, NS_SSD, "Annotations")
+    if annotations is None:
+        return None
+    for annotation in _children(annotations, NS_SSC, "Annotation"):
+        if annotation.get("type") != SOLVER_ANNOTATION_TYPE:
+            continue
+        for given in annotation.iter(tag(NS_SOLVER, "Solver")):
+            where = describe_element(given)
+            method = given.get("method", "cvode")
+            if method not in SOLVER_METHODS:
+                raise SspError(f"unknown solver (expected one of {', '.join(SOLVER_METHODS)})",
+                               file=file, element=where, value=method)
+            numbers = {key: _float_attribute(given, attribute, file) for key, attribute in (
+                ("step_s", "step"), ("relative_tolerance", "relativeTolerance"),
+                ("absolute_tolerance", "absoluteTolerance"))}
+            for key, value in numbers.items():
+                if value is not None and not value > 0:
+                    raise ParameterError("must be > 0", file=file, element=where,
+                                         value=value)
+            return Solver(method=method, step_s=numbers["step_s"],
+                          relative_tolerance=numbers["relative_tolerance"] or 1e-5,
+                          absolute_tolerance=numbers["absolute_tolerance"])
+    return None
 
 
 def _read_connection(element, components: dict[str, Component], file: str,
@@ -466,6 +502,8 @@ def load_ssp(archive: Path, workdir: Path, *, limits: ArchiveLimits | None = Non
     limits = DEFAULT_LIMITS if limits is None else limits
     if not archive.exists():
         raise SspError("SSP archive not found", file=str(archive))
+    if is_bare_fmu(archive):   # an FMU alone: a system of one component (core/bare_fmu.py)
+        return fmu_system(archive)
     case_ssd = f"{case}.ssd" if case else SSD_NAME
     if archive.is_dir():
         root = archive.resolve()

@@ -105,6 +105,13 @@ class System:
     ssd_name: str = "SystemStructure.ssd"   # the SSD read: the default, or a case's
     variants: list[str] = field(default_factory=list)   # the cases of the archive's other SSDs
 
+    def label_of(self, component: Component, separator: str = "/") -> str:
+        """How errors name a component's FMU: the archive and the FMU's source in it, or the
+        FMU's own path for a bare FMU's system (core/bare_fmu.py)."""
+        if Path(component.fmu_path) == Path(self.archive):
+            return str(self.archive)
+        return f"{self.archive}{separator}{component.source}"
+
     def set_names(self) -> list[str]:
         """The names of the selectable parameter sets: the SSD's, in document order, then the
         archive's other SSDs' (its cases, docs/ssp-reading.md), without repeats."""

@@ -20,14 +20,15 @@ import ctypes
 import math
 from typing import NamedTuple
 
+from .cells import ExactInt
 from .fmu import Batch, binary_values, put_binary_values
 
 # The C types of float values and their memoryview format (checked for finiteness).
 FLOAT_TYPES = {ctypes.c_double: "d", ctypes.c_float: "f"}
 # The FMI types whose values the table of doubles cannot hold exactly: Strings, Binaries
 # and FMI 3.0's 64-bit integers. Their columns' values are held beside it (ValueTable.side).
-SIDE_KINDS = {"String": str, "Binary": bytes, "Int64": int, "UInt64": int}
-EMPTY = {str: "", bytes: b"", int: 0}
+SIDE_KINDS = {"String": str, "Binary": bytes, "Int64": ExactInt, "UInt64": ExactInt}
+EMPTY = {str: "", bytes: b"", ExactInt: 0}
 
 
 def _got(batch: Batch) -> list:
@@ -190,8 +191,8 @@ class ValueTable:
     def kinds(self) -> list[type]:
         """How each column's values are written (results.CsvWriter): float for the float
         types, int for the integer types, Enumerations and Booleans (0 and 1, in FMI 2.0
-        and 3.0 alike, as fmpy writes them), str for Strings, bytes for Binaries (the row's
-        values are then those, see `row`)."""
+        and 3.0 alike, as fmpy writes them), str for Strings, bytes for Binaries, cells.ExactInt
+        for 64-bit integers (the row's values are then those, see `row`)."""
         kinds = [float] * len(self.values)
         for column, kind in self._typed:
             kinds[column] = kind

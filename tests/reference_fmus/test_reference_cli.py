@@ -65,7 +65,10 @@ def test_a_bare_fmu_runs_with_its_default_experiment_as_fmpy(version, tmp_path):
     done = orchestrator("simulate", fmu(version, "VanDerPol"), "--no-plots", "-o", tmp_path)
     assert done.returncode == 0, done.stderr
     header, rows = read_rows(tmp_path / "results.csv")
-    expected = fmpy.simulate_fmu(str(fmu(version, "VanDerPol")))   # 0 .. 20 s, 10 ms
+    # its default experiment: 0 .. 20 s at 10 ms, each step recorded (fmpy's own default
+    # records every other step: it keeps a run under 1000 rows)
+    expected = fmpy.simulate_fmu(str(fmu(version, "VanDerPol")), step_size=0.01,
+                                 output_interval=0.01)
     assert header == ["time [s]", "VanDerPol.x0", "VanDerPol.x1"]
     ours = np.array(rows, dtype=float)
     assert ours[-1, 0] == 20.0 and len(ours) == len(expected)

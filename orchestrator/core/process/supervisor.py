@@ -21,8 +21,8 @@ from pathlib import Path
 from typing import NamedTuple
 
 from .. import lazy, timeline
-from ..errors import (InitializationRefused, OrchestratorError, OutputError, ParameterError,
-                      RunInterrupted, SimulationError, SspError)
+from ..errors import (InitializationRefused, InternalError, OrchestratorError, OutputError,
+                      ParameterError, RunInterrupted, SimulationError, SspError)
 from ..modeldescription import described
 from .lifecycle import how_it_ended
 from .row_ring import RowRing
@@ -34,14 +34,15 @@ DRAIN_S = 0.005        # how often the supervisor takes the rows written (the fe
 TAKE_ROWS = 512        # and how many at a time
 # The error classes a child's failure can be rebuilt as (by name; anything else: a run error).
 ERROR_CLASSES = {cls.__name__: cls for cls in (
-    InitializationRefused, OrchestratorError, OutputError, ParameterError, RunInterrupted,
-    SimulationError, SspError)}
+    InitializationRefused, InternalError, OrchestratorError, OutputError, ParameterError,
+    RunInterrupted, SimulationError, SspError)}
 
 
 class Outcome(NamedTuple):
     """How the child's run ended."""
     failure: OrchestratorError | None   # None: it reached the stop time
     path: Path | None                   # the results file (the sink's), under its due name
+    early_end: object = None            # master.EarlyEnd: an FMU asked to end the run there
 
 
 def run_supervised(system, values, settings, sink, *, recording, isolated=(), progress=None,
@@ -74,11 +75,13 @@ def run_supervised(system, values, settings, sink, *, recording, isolated=(), pr
         last_call = child.record.read(whole_only=False)
     finally:
         code = child.end()
+    early_end = None
     if reply is not None:
         failure = _failure_of(reply)
+        early_end = reply[2] if len(reply) > 2 else None
     elif failure is None:
         failure = _crash_error(last_call, code)
-    return Outcome(failure, sink.close(complete=failure is None))
+    return Outcome(failure, sink.close(complete=failure is None), early_end)
 
 
 def _crash_error(call, code: int) -> SimulationError:
@@ -102,8 +105,8 @@ def _failure_of(reply) -> OrchestratorError | None:
 
 
 class _Rows:
-    """The child's messages (start, progress, done) and its rows (in the ring),
-    written to the sink here."""
+    """The child's messages (start, progress, done; a row with texts or 64-bit integers)
+    and its rows (in the ring), written to the sink here."""
 
     def __init__(self, ring: RowRing, sink, progress):
         self.ring = ring
@@ -117,6 +120,9 @@ class _Rows:
             columns, units, kinds = message[1:]
             self.ring.set_width(1 + len(columns))
             self.sink.start(columns, units, kinds)
+        elif kind == "row":   # a row of Strings, Binaries or 64-bit integers, whole
+            self.drain()
+            self.sink.row(message[1], message[2])
         elif kind == "progress":
             self.drain()
             if self.progress is not None:

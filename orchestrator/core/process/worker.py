@@ -17,7 +17,8 @@ import time
 from pathlib import Path
 
 from .. import master, results, scratch, timeline
-from ..errors import OrchestratorError, SimulationError
+from ..cells import EXACT_KINDS
+from ..errors import InternalError, OrchestratorError
 from ..modeldescription import take_described
 from . import isolation
 from .lifecycle import ORPHANED_EXIT, STOP_SIGNALS, exit_child, watch_lifeline
@@ -59,13 +60,19 @@ class RowPipe:
         self.rows = 0
         self.last_time = None
         self.path = None
+        self.as_messages = False
 
     def start(self, columns: list[str], units=None, kinds=None) -> None:
         self.ring.set_width(1 + len(columns))
         self.replies.send(("start", columns, units, kinds))
+        # Strings, Binaries, 64-bit integers: the rows go whole, in order, as messages
+        self.as_messages = any(kind in EXACT_KINDS for kind in kinds or ())
 
     def row(self, time_s: float, values) -> None:
-        self.ring.put(time_s, values)
+        if self.as_messages:
+            self.replies.send(("row", time_s, list(values)))
+        else:
+            self.ring.put(time_s, values)
         self.rows += 1
         self.last_time = time_s
 
@@ -80,25 +87,26 @@ class RowPipe:
 
 
 def run_job(job, record: CallRecord, ring: RowRing, replies: MessagePipe, stop_request,
-            unzip_root: Path) -> tuple | None:
-    """Run the master, recording as the job says; the error's fields, or None."""
+            unzip_root: Path) -> tuple:
+    """Run the master, recording as the job says: (the error's fields or None, the
+    master.EarlyEnd an FMU asked for or None)."""
     system, values, settings, recording, isolated, descriptions = job
     take_described(descriptions)   # read and checked by the supervisor: not read again
     try:
         writer = results.Recorder(RowPipe(replies, ring), recording, settings.step_size,
                                   settings.step_count())
-        master.run(system, values, settings, writer, progress=_Progress(replies),
-                   stop_request=stop_request, watchdog=record,
-                   instance_classes=isolation.instance_classes(isolated),
-                   unzip_root=unzip_root)
-        return None
+        outcome = master.run(system, values, settings, writer, progress=_Progress(replies),
+                             stop_request=stop_request, watchdog=record,
+                             instance_classes=isolation.instance_classes(isolated),
+                             unzip_root=unzip_root)
+        return None, outcome.early_end
     except OrchestratorError as error:
         failure = error
     except Exception as error:   # noqa: BLE001 - whatever it is, the run did not end
-        failure = SimulationError(f"the run stopped on an unexpected {type(error).__name__}: "
-                                  f"{error}", file=system.archive)
+        failure = InternalError(f"the run stopped on an unexpected {type(error).__name__}: "
+                                f"{error}", file=system.archive)
     return (type(failure).__name__, failure.message, failure.file, failure.element,
-            portable(failure.value))
+            portable(failure.value)), None
 
 
 def warm_up_while_waiting(requests: MessagePipe) -> None:
@@ -130,7 +138,7 @@ def main(argv: list[str]) -> int:
     unzip_root = scratch.make_folder("fmus")
     outcome = run_job(job, record, RowRing(Path(argv[5])), replies, stop_request, unzip_root)
     try:
-        replies.send(("done", outcome))
+        replies.send(("done", *outcome))
     except OSError:   # the supervisor is gone (ended, killed): no one left to tell
         return ORPHANED_EXIT
     finally:   # removed once the reply is sent: while the supervisor writes the last rows

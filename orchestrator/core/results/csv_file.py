@@ -13,6 +13,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from .. import lazy
+from ..cells import EXACT_KINDS, cell, read_cell
 from ..errors import OutputError
 
 np = lazy.module("numpy")   # imported at first use (core/lazy.py)
@@ -59,9 +60,17 @@ class CsvWriter:
         self._whole_bytes = 0   # the file's length up to its last whole row
         self._lines: list[str] = []   # rows not yet written
         self._typed: list[tuple[int, type]] = []   # the columns that are not float
+        self._kinds: list[type] = []   # every column's kind (core/cells.py)
+        self._texts = False            # whether a column holds Strings or Binaries
         self.rows = 0
         self.last_time = None   # [s] of the last row given
         self.columns: list[str] = []
+
+    @property
+    def text_columns(self) -> dict[str, type]:
+        """The columns of Strings (str) and Binaries (bytes), by name: how read_csv reads
+        them back."""
+        return {self.columns[1 + i]: kind for i, kind in self._typed if kind in (str, bytes)}
 
     def _error(self, what: str, error: OSError) -> OutputError:
         reason = error.strerror or str(error)
@@ -75,6 +84,8 @@ class CsvWriter:
         as they are written: rows may come as doubles (core/value_table.py)."""
         self.columns = ["time", *columns]
         self._typed = [(i, kind) for i, kind in enumerate(kinds or ()) if kind is not float]
+        self._kinds = list(kinds or [float] * len(columns))
+        self._texts = any(kind in EXACT_KINDS for _i, kind in self._typed)
         units = [None] * len(columns) if units is None else units
         header = ["time [s]", *(header_cell(name, unit) for name, unit in zip(columns, units))]
         try:
@@ -98,9 +109,13 @@ class CsvWriter:
             values = values.tolist()
         elif self._typed:
             values = list(values)
-        for column, kind in self._typed:
-            values[column] = kind(values[column])
-        self._lines.append(",".join([repr(time), *map(repr, values)]))
+        if self._texts:   # Strings, Binaries, 64-bit integers: each by core/cells.py
+            self._lines.append(",".join([repr(time), *[
+                cell(kind, value) for kind, value in zip(self._kinds, values)]]))
+        else:
+            for column, kind in self._typed:
+                values[column] = kind(values[column])
+            self._lines.append(",".join([repr(time), *map(repr, values)]))
         self.rows += 1
         self.last_time = time
         if len(self._lines) >= self.BLOCK_ROWS or \
@@ -199,19 +214,20 @@ def _parsed_rows(rows: list[list[str]]) -> np.ndarray:
         return np.array(good, dtype=float).reshape(len(good), len(rows[0]))
 
 
-def read_csv(path: Path, wanted=None) -> dict[str, np.ndarray]:
+def read_csv(path: Path, wanted=None, texts=None) -> dict[str, np.ndarray]:
     """Read a results CSV (complete or not) into columns; a header alone gives empty columns.
     With `wanted` (a test on a column's name), only time and the columns it accepts.
 
     Only lines that end with a newline are read: a last line cut short by an interruption is
     dropped, and so is a row whose field count differs from the header's or that does not
     parse. Memory: one float64 array of the rows (column-major, so each column is
-    contiguous), filled a chunk of rows at a time."""
+    contiguous), filled a chunk of rows at a time. `texts`: the columns of Strings and
+    Binaries ({name: str or bytes}, CsvWriter.text_columns), read as arrays of objects."""
     with open(path, "rb") as handle:
-        return _read_csv(handle, wanted)
+        return _read_csv(handle, wanted, texts)
 
 
-def _read_csv(handle, wanted=None) -> dict[str, np.ndarray]:
+def _read_csv(handle, wanted=None, texts=None) -> dict[str, np.ndarray]:
     """read_csv of an open binary file, from its start (the file stays open)."""
     complete = _complete_lines(handle)
     if complete == 0:
@@ -221,9 +237,14 @@ def _read_csv(handle, wanted=None) -> dict[str, np.ndarray]:
     try:
         reader = csv.reader(text)
         header = next(reader)
-        picked = [i for i, cell in enumerate(header)
-                  if i == 0 or wanted is None or wanted(split_header_cell(cell)[0])]
+        names = [split_header_cell(cell)[0] for cell in header]
+        texts = texts or {}
+        picked = [i for i, name in enumerate(names)
+                  if (i == 0 or wanted is None or wanted(name)) and name not in texts]
+        textual = [i for i, name in enumerate(names)
+                   if name in texts and (wanted is None or wanted(name))]
         data = np.empty((complete - 1, len(picked)), order="F")
+        read = {i: [] for i in textual}
         filled = 0
         chunk: list[list[str]] = []
 
@@ -237,7 +258,9 @@ def _read_csv(handle, wanted=None) -> dict[str, np.ndarray]:
         for row in itertools.islice(reader, complete - 1):
             if len(row) != len(header):
                 continue
-            chunk.append(row if wanted is None else [row[i] for i in picked])
+            chunk.append(row if wanted is None and not textual else [row[i] for i in picked])
+            for i in textual:
+                read[i].append(read_cell(texts[names[i]], row[i]))
             if len(chunk) == _READ_CHUNK_ROWS:
                 store()
         if chunk:
@@ -245,7 +268,12 @@ def _read_csv(handle, wanted=None) -> dict[str, np.ndarray]:
     finally:
         text.detach()   # the caller's file stays open
     data = data[:filled]
-    return {split_header_cell(header[column])[0]: data[:, i] for i, column in enumerate(picked)}
+    columns = {names[column]: data[:, i] for i, column in enumerate(picked)}
+    for i in textual:
+        column = np.empty(len(read[i]), dtype=object)
+        column[:] = read[i]
+        columns[names[i]] = column
+    return {name: columns[name] for name in names if name in columns}
 
 
 def _header_names(handle) -> list[str]:
@@ -281,8 +309,9 @@ class CsvColumns(Mapping):
     OPEN_LIMIT = 64
     _open: "collections.OrderedDict[int, weakref.ref]" = collections.OrderedDict()
 
-    def __init__(self, path: Path):
+    def __init__(self, path: Path, texts=None):
         self.path = Path(path)
+        self._texts = texts or {}   # the String and Binary columns (read_csv's texts)
         self._handle = open(self.path, "rb")
         self._closer = weakref.finalize(self, self._handle.close)
         self._identity = _identity(os.fstat(self._handle.fileno()))
@@ -302,7 +331,7 @@ class CsvColumns(Mapping):
     def _loaded(self) -> dict[str, np.ndarray]:
         if self._columns is None:
             if self._closer.alive:
-                self._columns = _read_csv(self._handle)
+                self._columns = _read_csv(self._handle, texts=self._texts)
             else:   # let go (OPEN_LIMIT): by its name, if it is still the run's file
                 self._columns = self._read_again()
             self._closer()   # read: the file is no longer needed
@@ -313,7 +342,7 @@ class CsvColumns(Mapping):
         try:
             with open(self.path, "rb") as handle:
                 if _identity(os.fstat(handle.fileno())) == self._identity:
-                    return _read_csv(handle)
+                    return _read_csv(handle, texts=self._texts)
         except OSError:
             pass
         raise OutputError("this run's results file is gone or was replaced (by a later run "

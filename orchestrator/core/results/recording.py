@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .. import lazy
+from ..cells import EXACT_KINDS
 from ..errors import ParameterError
 from ..parameters import did_you_mean
 
@@ -31,15 +32,20 @@ class MemoryTable:
         self._blocks: list[np.ndarray] = []
         self._wanted = wanted
         self._picked: list[int] | None = None   # the indices of the kept values; None: all
+        # the kept columns of Strings, Binaries and 64-bit integers (by index among the kept
+        # values): their values are kept as Python's, beside the float64 blocks
+        self._exact: dict[int, list] = {}
 
     def start(self, columns: list[str], units: list[str | None] | None = None,
-              _kinds=None) -> None:
+              kinds=None) -> None:
         units = units or [None] * len(columns)
         picked = [i for i, name in enumerate(columns)
                   if self._wanted is None or self._wanted(name)]
         self._picked = None if len(picked) == len(columns) else picked
         self.columns = ["time", *(columns[i] for i in picked)]
         self.units = ["s", *(units[i] for i in picked)]
+        kinds = kinds or [float] * len(columns)
+        self._exact = {k: [] for k, i in enumerate(picked) if kinds[i] in EXACT_KINDS}
 
     def row(self, time: float, values) -> None:
         filled = self.rows % self.BLOCK_ROWS
@@ -47,8 +53,13 @@ class MemoryTable:
             self._blocks.append(np.empty((self.BLOCK_ROWS, len(self.columns))))
         block = self._blocks[-1]
         block[filled, 0] = time
-        block[filled, 1:] = values if self._picked is None else \
-            [values[i] for i in self._picked]
+        kept = values if self._picked is None else [values[i] for i in self._picked]
+        if self._exact:
+            kept = list(kept)
+            for k, column in self._exact.items():
+                column.append(kept[k])
+                kept[k] = math.nan
+        block[filled, 1:] = kept
         self.rows += 1
         self.last_time = time
 
@@ -61,7 +72,12 @@ class MemoryTable:
         data = np.concatenate(self._blocks) if self._blocks else \
             np.empty((0, len(self.columns)))
         data = np.asfortranarray(data[:self.rows])
-        return {name: data[:, i] for i, name in enumerate(self.columns)}
+        table = {name: data[:, i] for i, name in enumerate(self.columns)}
+        for k, kept in self._exact.items():   # Strings, Binaries, 64-bit: arrays of objects
+            column = np.empty(len(kept), dtype=object)
+            column[:] = kept
+            table[self.columns[k + 1]] = column
+        return table
 
 
 class KeepingSink:
@@ -108,6 +124,10 @@ class KeepingSink:
     @property
     def columns(self) -> list[str]:
         return self.sink.columns
+
+    @property
+    def text_columns(self) -> dict[str, type]:
+        return self.sink.text_columns
 
 
 @dataclass(frozen=True)
