@@ -151,6 +151,7 @@ class FmuInstance:
         self.standard = fmi_versions.standard_of(self.description)
         self.variables = {v.name: v for v in self.description.modelVariables}
         self.messages: list[tuple[str, str]] = []  # (status name, text)
+        self.messages_before_step = 0   # how many there were when the last step began
         self.binding = None    # the FMU's functions and instance (core/fmi_versions.py)
         self.worst_status = 0  # the worst status an FMI call returned (FMI 2.0 status codes)
         self.watchdog = None   # a core.process.watchdog.CallWatchdog, when the master has one
@@ -304,6 +305,7 @@ class FmuInstance:
         def step(time: float, step_size: float) -> None:
             arguments[1] = time
             arguments[2] = step_size
+            self.messages_before_step = len(self.messages)
             begin(call_id, time)
             try:
                 status = function(*arguments)
@@ -316,8 +318,12 @@ class FmuInstance:
 
     def after_step(self, name: str, status: int, time: float, t_next: float) -> None:
         """What a step's status means: StopAsked when the FMU asks to end the run,
-        SimulationError above Warning, else nothing."""
-        if status == 2 or status <= 1 and self.standard.version.startswith("3"):
+        SimulationError above Warning, else nothing. A step that logged an Error or Fatal
+        message failed, whatever it says of terminating (pythonfmu answers fmi2Terminated
+        true after any failed step)."""
+        logged = self.messages[self.messages_before_step:]
+        failed = any(status_name in ("Error", "Fatal") for status_name, _ in logged)
+        if not failed and (status == 2 or status <= 1 and self.standard.version.startswith("3")):
             stop_at = self.binding.asks_to_stop(status, t_next)
             if stop_at is not None:
                 raise StopAsked(self.name, stop_at, name)

@@ -294,12 +294,8 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
     with nullcontext(unzip_root) if unzip_root is not None else \
             scratch_folder("fmus") as unzip_root:
         try:
-            for name in order:
-                instances[name] = _instance(system, name, instance_classes or {},
-                                            Path(unzip_root))
-                instances[name].watchdog = watchdog
-                instances[name].instantiate()
-            timeline.mark("FMUs instantiated")
+            _instantiate(system, order, instances, instance_classes or {}, watchdog,
+                         Path(unzip_root))
             wirings = {n: _Wiring(instances[n], system, n) for n in order}
             table = value_table(order, wirings)
             writer.start(columns(order, wirings), units(order, wirings), table.kinds())
@@ -360,6 +356,17 @@ def _end_early(asked: StopAsked, order, wirings, writer, table) -> EarlyEnd:
         wirings[name].read_outputs(asked.time_s)
     writer.row(asked.time_s, table.row())
     return EarlyEnd(asked.component, asked.time_s, asked.call)
+
+
+def _instantiate(system: System, order, instances: dict, instance_classes: dict, watchdog,
+                 unzip_root: Path) -> None:
+    """Make and instantiate each component's instance into `instances` (in `order`, so that
+    the caller frees those made when one fails)."""
+    for name in order:
+        instances[name] = _instance(system, name, instance_classes, unzip_root)
+        instances[name].watchdog = watchdog
+        instances[name].instantiate()
+    timeline.mark("FMUs instantiated")
 
 
 def _instance(system: System, name: str, instance_classes: dict,

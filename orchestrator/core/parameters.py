@@ -171,29 +171,39 @@ def _type_name(variable) -> str:
 
 
 def coerce_value(value: ParameterValue, variable):
-    """The value to set on `variable` (a modeldescription.ModelVariable): float, int, bool or str.
+    """The value to set on `variable` (a modeldescription.ModelVariable): float, int, bool,
+    str or bytes.
 
     Raises ParameterError naming the origin (.ssv file or --set), component.variable and value.
     """
     fmi_type = variable.type
     element = f"{value.component}.{value.variable}"
+
+    def refused(message: str) -> ParameterError:
+        return ParameterError(message, file=value.origin, element=element, value=value.value)
     if fmi_type not in ACCEPTED_VALUE_TYPES:
-        raise ParameterError(f"variable of unsupported type {fmi_type}", file=value.origin,
-                             element=element, value=value.value)
+        raise refused(f"variable of unsupported type {fmi_type}")
     if getattr(variable, "is_array", False):
-        raise ParameterError(f"an array variable ({variable.fmi_type}, "
-                             f"{len(variable.dimensions)} dimensions) cannot be given one value",
-                             file=value.origin, element=element, value=value.value)
-    integer_range = _integer_range(variable)
+        raise refused(f"an array variable ({variable.fmi_type}, {len(variable.dimensions)} "
+                      f"dimensions) cannot be given one value")
     items = getattr(variable.declaredType, "items", None) or {}
     if fmi_type == "Enumeration" and isinstance(value.value, str) and \
             value.value.strip() in items:   # an item named (SSV Enumeration, --set)
         return items[value.value.strip()]
     if value.type == "Enumeration":
-        raise ParameterError(f"names no item of the enumeration "
-                             f"{getattr(variable.declaredType, 'name', '')!r} (items: "
-                             f"{', '.join(items) or 'none'})", file=value.origin,
-                             element=element, value=value.value)
+        raise refused(f"names no item of the enumeration "
+                      f"{getattr(variable.declaredType, 'name', '')!r} (items: "
+                      f"{', '.join(items) or 'none'})")
+    typed = _typed(value, variable, refused, items)
+    _check_range(typed, variable, refused)
+    return typed
+
+
+def _typed(value: ParameterValue, variable, refused, items: dict):
+    """The value of the variable's type: an override's text converted, a parameter set's
+    value of an accepted type; a String's text valid UTF-8, a Real finite."""
+    fmi_type = variable.type
+    integer_range = _integer_range(variable)
     if value.type is None:  # an override: text typed by the variable
         text_type = "Integer" if fmi_type == "Enumeration" else fmi_type
         try:
@@ -205,38 +215,36 @@ def coerce_value(value: ParameterValue, variable):
             if fmi_type == "Enumeration":
                 within = f" (an integer, or one of its items: " \
                          f"{', '.join(repr(name) for name in items) or 'none'})"
-            raise ParameterError(f"value does not convert to {_type_name(variable)}{within}",
-                                 file=value.origin, element=element,
-                                 value=value.value) from None
+            raise refused(f"value does not convert to {_type_name(variable)}{within}") \
+                from None
     elif value.type in ACCEPTED_VALUE_TYPES[fmi_type]:
         typed = value.value
     else:
-        raise ParameterError(f"{value.type} value cannot set the {fmi_type} variable",
-                             file=value.origin, element=element, value=value.value)
+        raise refused(f"{value.type} value cannot set the {fmi_type} variable")
     if fmi_type == "String":
         try:
             typed.encode("utf-8")
         except UnicodeEncodeError:   # bytes that were not UTF-8 on the command line
-            raise ParameterError("text is not valid UTF-8", file=value.origin,
-                                 element=element, value=value.value) from None
+            raise refused("text is not valid UTF-8") from None
     if fmi_type == "Real":
         typed = float(typed)
         if not math.isfinite(typed):
-            raise ParameterError("Real value must be finite", file=value.origin,
-                                 element=element, value=value.value)
-        if variable.fmi_type == "Float32" and abs(typed) > FLOAT32_MAX:
-            raise ParameterError(f"outside the range of Float32 (|x| <= {FLOAT32_MAX:.9g})",
-                                 file=value.origin, element=element, value=value.value)
+            raise refused("Real value must be finite")
+    return typed
+
+
+def _check_range(typed, variable, refused) -> None:
+    """Refuse a number outside its FMI type's range or the FMU's min and max."""
+    fmi_type = variable.type
+    integer_range = _integer_range(variable)
+    if getattr(variable, "fmi_type", None) == "Float32" and abs(typed) > FLOAT32_MAX:
+        raise refused(f"outside the range of Float32 (|x| <= {FLOAT32_MAX:.9g})")
     if integer_range is not None and not integer_range[0] <= typed <= integer_range[1]:
-        raise ParameterError(f"outside the range of {_type_name(variable)} "
-                             f"({integer_range[0]} .. {integer_range[1]})",
-                             file=value.origin, element=element, value=value.value)
+        raise refused(f"outside the range of {_type_name(variable)} "
+                      f"({integer_range[0]} .. {integer_range[1]})")
     if fmi_type in ("Real", "Integer", "Enumeration"):
         low, high = _bound(variable, "min"), _bound(variable, "max")
         if low is not None and typed < low:
-            raise ParameterError(f"below the FMU's min = {low:g}", file=value.origin,
-                                 element=element, value=value.value)
+            raise refused(f"below the FMU's min = {low:g}")
         if high is not None and typed > high:
-            raise ParameterError(f"above the FMU's max = {high:g}", file=value.origin,
-                                 element=element, value=value.value)
-    return typed
+            raise refused(f"above the FMU's max = {high:g}")
