@@ -52,7 +52,8 @@ def run_options(args) -> RunOptions:
         stop_time=args.stop_time, step_size=args.step_size, algorithm=args.algorithm,
         overrides=tuple(args.set or ()), output_interval=args.output_interval,
         output_variables=args.output_variables, step_timeout=args.step_timeout,
-        isolate=_isolate(args.isolate), supervise=not args.in_process)
+        isolate=_isolate(args.isolate), supervise=not args.in_process,
+        solvers=tuple(args.solver or ()))
 
 
 def cmd_simulate(args) -> int:
@@ -342,6 +343,12 @@ def _simulate_options(p) -> None:
                    "and the results so far kept: auto (default) isolates the FMUs that cannot "
                    "share the master's process (pythonfmu FMUs of another version or with a "
                    "module of the same name), all, none, or comma-separated component names")
+    p.add_argument("--solver", action="append", metavar="[NAME=]METHOD[,step=S][,rtol=R]",
+                   help="how Model Exchange components are integrated: cvode (default), euler "
+                   "or rk4, with a fixed step, relative and absolute tolerances (,atol=A); "
+                   "NAME= runs that component as Model Exchange even when its FMU has "
+                   "co-simulation too (default: each component's SSD annotation, else "
+                   "cvode,rtol=1e-5); may be repeated")
     p.add_argument("--in-process", action="store_true", help="run the master in this process, "
                    "not in a supervised child (for profilers and debuggers): an FMU that "
                    "crashes then ends the command without a summary")

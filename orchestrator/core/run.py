@@ -17,6 +17,7 @@ from .modeldescription import model_description
 from .process import isolation, supervisor, worker_handle
 from .process.watchdog import CallWatchdog
 from .run_options import RunOptions
+from .solver_options import apply_solvers
 
 
 def experiment_settings(system, *, start_time=None, stop_time=None, step_size=None,
@@ -97,6 +98,7 @@ def run_archive(archive, options: RunOptions = RunOptions(), *, output_dir=None,
     try:
         with scratch.scratch_folder("ssp") as workdir:
             system = ssp.load_ssp(archive, Path(workdir), case=options.parameter_set)
+            apply_solvers(system, options.solvers)
             timeline.mark("archive read")
             values = parameters.resolve_parameters(system, options.parameter_set,
                                                    list(options.overrides))
@@ -229,6 +231,8 @@ def reproducing_command(run) -> str:
         words += ["--isolate", ",".join(run.isolated)]
     if not run.options.supervise:
         words += ["--in-process"]
+    for text in run.options.solvers:
+        words += ["--solver", text]
     words += run.command_options
     if run.recording.variables:   # last: its patterns take every word up to the next option
         words += ["--output-variables", *run.recording.variables]

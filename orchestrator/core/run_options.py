@@ -10,6 +10,7 @@ from pathlib import Path
 
 from .errors import ParameterError
 from .master import is_finite_number
+from .solver_options import parse_solver
 
 GAUSS_SEIDEL = "gauss-seidel"
 
@@ -28,7 +29,9 @@ class RunOptions:
     step_timeout [s]: the wall time one FMI call may take (None or 0: no limit).
     isolate: which components run in processes of their own: "auto", "all", "none" or
         component names.
-    supervise: the master in a child process this one watches (False: in this process)."""
+    supervise: the master in a child process this one watches (False: in this process).
+    solvers: `[COMPONENT=]METHOD[,step=S][,rtol=R][,atol=A]` texts, how Model Exchange
+        components are integrated (core/solver_options.py)."""
 
     parameter_set: str | None = None
     start_time: float | None = None
@@ -41,10 +44,15 @@ class RunOptions:
     step_timeout: float | None = None
     isolate: str | tuple[str, ...] = "auto"
     supervise: bool = True
+    solvers: tuple[str, ...] = ()
 
     def __post_init__(self):
         set_field = object.__setattr__.__get__(self)
         set_field("overrides", tuple(override_texts(self.overrides)))
+        set_field("solvers", (self.solvers,) if isinstance(self.solvers, str)
+                  else tuple(self.solvers))
+        for text in self.solvers:
+            parse_solver(text)   # refused now, naming it, rather than when the run starts
         variables = self.output_variables
         if isinstance(variables, str):
             variables = variables.split()
@@ -69,7 +77,8 @@ class RunOptions:
         change the results when any is given (the experiment's times, an algorithm other
         than Gauss-Seidel, the recording; `extra`, the caller's own, e.g. a settling time)."""
         return default_output_dir(
-            archive, self.parameter_set, self.overrides, start_time=self.start_time,
+            archive, self.parameter_set, self.overrides + self.solvers,
+            start_time=self.start_time,
             stop_time=self.stop_time, step_size=self.step_size, algorithm=self.algorithm,
             output_interval=self.output_interval, output_variables=self.output_variables,
             **extra)

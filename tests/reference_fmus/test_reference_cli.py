@@ -159,3 +159,119 @@ def test_a_model_exchange_only_fmu_runs_by_cvode(tmp_path):
     _, rows = read_rows(tmp_path / "out" / "results.csv")
     times, x = np.array(rows, dtype=float).T
     assert np.max(np.abs(x - np.exp(-times))) < 1e-4   # CVODE at its default tolerance
+
+
+@pytest.mark.parametrize("version", (2, 3))
+def test_solver_option_runs_a_component_as_model_exchange_by_rk4(version, tmp_path):
+    done = orchestrator("simulate", fmu(version, "Dahlquist"), "--no-plots", "-o", tmp_path,
+                        "--solver", "Dahlquist=rk4,step=0.01")
+    assert done.returncode == 0, done.stderr
+    assert "Model Exchange interface, integrated by rk4 at 0.01 s" in done.stderr
+    _, rows = read_rows(tmp_path / "results.csv")
+    times, x = np.array(rows, dtype=float).T
+    assert np.max(np.abs(x - np.exp(-times)) / np.exp(-times)) < 1e-4   # analytic
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert "--solver Dahlquist=rk4,step=0.01" in summary["command"]
+
+
+@pytest.mark.parametrize("text", ["Dahlquist=heun", "Dahlquist=rk4,step=-1", "Nobody=rk4",
+                                  "rk4,order=5"])
+def test_a_bad_solver_is_refused_naming_it(text, tmp_path):
+    done = orchestrator("simulate", fmu(2, "Dahlquist"), "--no-plots", "-o", tmp_path,
+                        "--solver", text)
+    assert done.returncode == 2 and f"--solver: {text}" in done.stderr
+
+
+CHAIN_SSD = """<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription version="1.0" name="chain"
+    xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues">
+  <ssd:System name="chain">
+    <ssd:Elements>
+      <ssd:Component name="a" source="resources/Feedthrough.fmu"
+                     type="application/x-fmu-sharedlibrary">
+        <ssd:Connectors>
+          <ssd:Connector name="Enumeration_output" kind="output"><ssc:Enumeration name="Option"/></ssd:Connector>
+          <ssd:Connector name="Binary_output" kind="output"><ssc:Binary/></ssd:Connector>
+          <ssd:Connector name="Float32_continuous_output" kind="output"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="Int8_output" kind="output"><ssc:Integer/></ssd:Connector>
+        </ssd:Connectors>
+        <ssd:ParameterBindings>
+          <ssd:ParameterBinding>
+            <ssd:ParameterValues>
+              <ssv:ParameterSet version="1.0" name="inputs">
+                <ssv:Parameters>
+                  <ssv:Parameter name="Enumeration_input"><ssv:Enumeration value="Option 2"/></ssv:Parameter>
+                  <ssv:Parameter name="Binary_input"><ssv:Binary value="c0ffee"/></ssv:Parameter>
+                  <ssv:Parameter name="Int8_input"><ssv:Integer value="-5"/></ssv:Parameter>
+                </ssv:Parameters>
+              </ssv:ParameterSet>
+            </ssd:ParameterValues>
+          </ssd:ParameterBinding>
+        </ssd:ParameterBindings>
+      </ssd:Component>
+      <ssd:Component name="b" source="resources/Feedthrough.fmu" implementation="ModelExchange"
+                     type="application/x-fmu-sharedlibrary">
+        <ssd:Connectors>
+          <ssd:Connector name="Enumeration_input" kind="input"><ssc:Enumeration name="Option"/></ssd:Connector>
+          <ssd:Connector name="Binary_input" kind="input"><ssc:Binary/></ssd:Connector>
+          <ssd:Connector name="Float32_continuous_input" kind="input"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="Int8_input" kind="input"><ssc:Integer/></ssd:Connector>
+        </ssd:Connectors>
+        <ssd:Annotations>
+          <ssc:Annotation type="orchestrator.solver">
+            <slv:Solver xmlns:slv="urn:orchestrator:solver" method="euler" step="0.25"/>
+          </ssc:Annotation>
+        </ssd:Annotations>
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="a" startConnector="Enumeration_output" endElement="b" endConnector="Enumeration_input"/>
+      <ssd:Connection startElement="a" startConnector="Binary_output" endElement="b" endConnector="Binary_input"/>
+      <ssd:Connection startElement="a" startConnector="Float32_continuous_output" endElement="b" endConnector="Float32_continuous_input"/>
+      <ssd:Connection startElement="a" startConnector="Int8_output" endElement="b" endConnector="Int8_input"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="1">
+    <ssd:Annotations>
+      <ssc:Annotation type="com.opensimulationplatform">
+        <osp:FixedStepAlgorithm xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations"
+                                baseStepSize="0.5"/>
+      </ssc:Annotation>
+    </ssd:Annotations>
+  </ssd:DefaultExperiment>
+</ssd:SystemStructureDescription>
+"""
+
+
+def test_an_ssd_connects_enumerations_and_binaries_and_sets_them_from_an_ssv(tmp_path):
+    archive = tmp_path / "chain.ssp"
+    with zipfile.ZipFile(archive, "w") as ssp:
+        ssp.writestr("SystemStructure.ssd", CHAIN_SSD)
+        ssp.write(fmu(3, "Feedthrough"), "resources/Feedthrough.fmu")
+    checked = orchestrator("validate", archive)
+    assert checked.returncode == 0, checked.stdout
+    assert "component 'b' runs its FMU's Model Exchange interface, integrated by euler at " \
+           "0.25 s" in checked.stdout
+    done = orchestrator("simulate", archive, "--no-plots", "-o", tmp_path / "out",
+                        "--set", "a.Float32_continuous_input=0.5")
+    assert done.returncode == 0, done.stderr
+    header, rows = read_rows(tmp_path / "out" / "results.csv")
+    last = dict(zip(header, rows[-1]))
+    assert last["b.Enumeration_output"] == "2" and last["b.Binary_output"] == "c0ffee"
+    assert last["b.Int8_output"] == "-5" and last["b.Float32_continuous_output"] == "0.5"
+
+
+def test_an_unexpected_exception_exits_4_with_the_internal_error_line(tmp_path, monkeypatch,
+                                                                     capsys):
+    from orchestrator import cli
+    from orchestrator.core import master
+
+    def broken(*_arguments, **_keywords):
+        raise KeyError("String")   # a defect of the master's own, as issue 29 met one
+    monkeypatch.setattr(master, "run", broken)
+    code = cli.main(["simulate", str(fmu(2, "Dahlquist")), "--no-plots", "--in-process",
+                     "-o", str(tmp_path)])
+    assert code == 4
+    assert "error: internal error, please report it" in capsys.readouterr().err
