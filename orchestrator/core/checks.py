@@ -15,6 +15,7 @@ Values: the variable exists with causality parameter or input (and is not consta
 value coerces (`parameters.coerce_value`). Inputs no connection feeds are warnings, not errors.
 """
 from .errors import OrchestratorError, ParameterError, SspError
+from .fmu import array_shape, element_names
 from .fmi_versions import SUPPORTED_VERSIONS
 from .model_exchange import runs_as_model_exchange
 from .process.isolation import pythonfmu_conflicts
@@ -25,7 +26,7 @@ from .system import ParameterValue, Solver, System
 # SSD connector kind -> FMI 2.0 causality ('inout' has none).
 KIND_TO_CAUSALITY = {"input": "input", "output": "output", "parameter": "parameter",
                      "calculatedParameter": "calculatedParameter"}
-SETTABLE_CAUSALITIES = ("parameter", "input")
+SETTABLE_CAUSALITIES = ("parameter", "input", "structuralParameter")
 
 
 class Findings:
@@ -271,7 +272,10 @@ def _check_values(values: list[ParameterValue], variables: dict, fed_by: dict,
                                      f"{variable.causality!r}, variability "
                                      f"{variable.variability!r})", file=value.origin,
                                      element=element, value=value.value)
-            coerce_value(value, variable)
+            typed = coerce_value(value, variable)
+            if variable.is_array:
+                _check_array_length(value, variable, by_name, typed, _sizes(values, by_name,
+                                                                            value.component))
             feeder = fed_by.get((value.component, value.variable))
             if feeder is not None:
                 message = f"this input is set by its connection {feeder}: a value changes nothing"
@@ -284,3 +288,30 @@ def _check_values(values: list[ParameterValue], variables: dict, fed_by: dict,
             continue
         bound.add((value.component, value.variable))
     return bound
+
+
+def _sizes(values: list[ParameterValue], by_name: dict, component: str) -> dict[int, int]:
+    """{valueReference: value} of the structural parameters the values set on a component."""
+    sizes = {}
+    for value in values:
+        variable = by_name.get(value.variable)
+        if value.component == component and variable is not None and \
+                variable.causality == "structuralParameter":
+            try:
+                sizes[variable.valueReference] = int(coerce_value(value, variable))
+            except (OrchestratorError, TypeError):
+                continue   # its own error is reported where it is checked
+    return sizes
+
+
+def _check_array_length(value: ParameterValue, variable, by_name: dict, typed: list,
+                        sizes: dict) -> None:
+    """An array's values are as many as its shape holds (its dimensions' sizes: fixed, or
+    its structural parameters' values)."""
+    by_reference = {v.valueReference: v for v in by_name.values()}
+    count = len(element_names(variable, by_reference, sizes))
+    if len(typed) != count:
+        shape = list(array_shape(variable, by_reference, sizes))
+        raise ParameterError(f"{len(typed)} values for an array of {count} "
+                             f"({variable.fmi_type}{shape})", file=value.origin,
+                             element=f"{value.component}.{value.variable}", value=value.value)

@@ -246,9 +246,19 @@ class Fmi3(Binding):
            for action in ("Get", "Set")},
     }
 
+    # structural parameters are set in configuration mode
+    optional_prototypes = {"fmi3EnterConfigurationMode": (STATUS, [INSTANCE]),
+                           "fmi3ExitConfigurationMode": (STATUS, [INSTANCE])}
+
     @staticmethod
     def function(action: str, vtype: str) -> str:
         return f"fmi3{action}{FMI3_FUNCTION_TYPES.get(vtype, vtype)}"
+
+    def enter_configuration(self) -> int:
+        return self.functions["fmi3EnterConfigurationMode"](self.component)
+
+    def exit_configuration(self) -> int:
+        return self.functions["fmi3ExitConfigurationMode"](self.component)
 
     @staticmethod
     def _token(md) -> str:

@@ -83,12 +83,12 @@ class Batch:
         self.values = (self.value_type * self.count)()
 
 
-def batches_of(variables: dict, names: list[str], standard=fmi_versions.Fmi2
+def batches_of(variables: dict, names: list[str], standard=fmi_versions.Fmi2, sizes=None
                ) -> list[tuple[Batch, list[str]]]:
     """Group variable names by FMI type into batches (Real, Integer, Boolean, Enumeration;
     FMI 3.0: Float32 ... UInt64, Boolean, Enumeration); `variables` maps names to
     ModelVariables (core/modeldescription), `standard` is the FMU's FMI version
-    (core/fmi_versions)."""
+    (core/fmi_versions), `sizes` the structural parameters set ({valueReference: value})."""
     grouped: dict[str, list[str]] = {}
     for name in names:
         grouped.setdefault(variables[name].fmi_type, []).append(name)
@@ -96,19 +96,23 @@ def batches_of(variables: dict, names: list[str], standard=fmi_versions.Fmi2
     batches = []
     for vtype, group in grouped.items():
         elements = [element for name in group
-                    for element in element_names(variables[name], by_reference)]
+                    for element in element_names(variables[name], by_reference, sizes)]
         batches.append((Batch(vtype, [variables[n].valueReference for n in group], standard,
                               len(elements)), elements))
     return batches
 
 
-def array_shape(variable, by_reference: dict) -> tuple[int, ...]:
+def array_shape(variable, by_reference: dict, sizes=None) -> tuple[int, ...]:
     """The sizes of an FMI 3.0 array variable's dimensions: each its fixed start, or the
-    start of the structural parameter it names (() for a scalar)."""
+    value of the structural parameter it names (`sizes`, {valueReference: value}, those the
+    run sets; else its start) (() for a scalar)."""
     shape = []
     for dimension in variable.dimensions:
         if dimension.start is not None:
             shape.append(dimension.start)
+            continue
+        if sizes and dimension.valueReference in sizes:
+            shape.append(int(sizes[dimension.valueReference]))
             continue
         parameter = by_reference.get(dimension.valueReference)
         try:
@@ -120,10 +124,10 @@ def array_shape(variable, by_reference: dict) -> tuple[int, ...]:
     return tuple(shape)
 
 
-def element_names(variable, by_reference: dict) -> list[str]:
+def element_names(variable, by_reference: dict, sizes=None) -> list[str]:
     """The names of a variable's values: its own for a scalar, `name[i]` (`name[i,j]` ...,
     1-based, the last index fastest: FMI 3.0's serialization order) for an array."""
-    shape = array_shape(variable, by_reference)
+    shape = array_shape(variable, by_reference, sizes)
     if not shape:
         return [variable.name]
     indices = [()]
@@ -152,6 +156,7 @@ class FmuInstance:
         self.variables = {v.name: v for v in self.description.modelVariables}
         self.messages: list[tuple[str, str]] = []  # (status name, text)
         self.messages_before_step = 0   # how many there were when the last step began
+        self.sizes: dict[int, int] = {}  # the structural parameters set: {reference: value}
         self.binding = None    # the FMU's functions and instance (core/fmi_versions.py)
         self.worst_status = 0  # the worst status an FMI call returned (FMI 2.0 status codes)
         self.watchdog = None   # a core.process.watchdog.CallWatchdog, when the master has one
@@ -237,7 +242,7 @@ class FmuInstance:
 
     # -- values ----------------------------------------------------------------------------
     def batches(self, names: list[str]) -> list[tuple[Batch, list[str]]]:
-        return batches_of(self.variables, names, self.standard)
+        return batches_of(self.variables, names, self.standard, self.sizes)
 
     def _plan(self, action: str, batch: Batch) -> "CallPlan":
         """The call that gets or sets `batch`, its arguments made once (the ctypes function
@@ -353,8 +358,12 @@ class FmuInstance:
         self.send(batch, time)
 
     def set_start_value(self, name: str, value) -> None:
-        """Set one parameter or input before initialization (any type, strings included)."""
+        """Set one parameter or input before initialization (any type, strings included; an
+        FMI 3.0 array's values as a list, as many as its shape holds)."""
         variable = self.variables[name]
+        if variable.is_array:
+            self._set_array(variable, value)
+            return
         if variable.type == "String":
             self.call(f"{self.fmi}SetString {name}", lambda: self.binding.set_string(
                 variable.valueReference, str(value)))
@@ -365,6 +374,32 @@ class FmuInstance:
             self.send(batch, None)
             return
         self.set(batch, [value], None)
+
+    def _set_array(self, variable, values: list) -> None:
+        by_reference = {v.valueReference: v for v in self.variables.values()}
+        count = len(element_names(variable, by_reference, self.sizes))
+        if len(values) != count:
+            raise SimulationError(f"{len(values)} values given to an array of {count}",
+                                  file=self.label, element=f"{self.name}.{variable.name}",
+                                  value=values)
+        batch = Batch(variable.fmi_type, [variable.valueReference], self.standard, count)
+        self.set(batch, values, None)
+
+    def configure(self, values: dict) -> None:
+        """Set structural parameters ({name: value}) in FMI 3.0's configuration mode, before
+        the other values; the arrays they size are then as large as they say (`sizes`)."""
+        if not values:
+            return
+        for what in ("Enter", "Exit"):
+            if f"fmi3{what}ConfigurationMode" not in self.binding.functions:
+                raise self.failure("the FMU has no configuration mode: its structural "
+                                   "parameters cannot be set")
+        self.call("fmi3EnterConfigurationMode", self.binding.enter_configuration)
+        for name, value in values.items():
+            batch = Batch(self.variables[name].fmi_type, [self.variables[name].valueReference],
+                          self.standard)
+            self.set(batch, [value], None)
+        self.call("fmi3ExitConfigurationMode", self.binding.exit_configuration)
 
     def enter_initialization(self, start_time: float, stop_time: float | None) -> None:
         """FMI 2.0: fmi2SetupExperiment and fmi2EnterInitializationMode; FMI 3.0:

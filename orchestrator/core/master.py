@@ -160,7 +160,8 @@ class _Wiring:
         # name[i]), and the variable of each
         by_reference = {v.valueReference: v for v in instance.variables.values()}
         self.variable_of = {element: name for name in md_outputs for element in
-                            element_names(instance.variables[name], by_reference)}
+                            element_names(instance.variables[name], by_reference,
+                                          instance.sizes)}
         self.output_names = list(self.variable_of)
         links = {c.end_connector: (c.start_component, c.start_connector)
                  for c in system.connections if c.end_component == name}
@@ -296,12 +297,13 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
         try:
             _instantiate(system, order, instances, instance_classes or {}, watchdog,
                          Path(unzip_root))
+            structural = _structural_values(instances, values)
             wirings = {n: _Wiring(instances[n], system, n) for n in order}
             table = value_table(order, wirings)
             writer.start(columns(order, wirings), units(order, wirings), table.kinds())
             due = getattr(writer, "due", None) or (lambda _step: True)
             try:
-                _initialize(order, instances, wirings, values, settings)
+                _initialize(order, instances, wirings, values, settings, structural)
             except SimulationError as error:
                 raise InitializationRefused(
                     f"refused at initialization, before any step: {error.message}",
@@ -412,13 +414,31 @@ class _PythonLoop:
                 return
 
 
-def _initialize(order, instances, wirings, values, settings) -> None:
-    """Parameter values, the experiment and initialization mode, the propagation passes of
-    the module docstring, the end of initialization; the outputs are then those at t0."""
+def _structural_values(instances, values) -> dict[str, dict]:
+    """{component: {name: value}} of the structural parameters among the values (the last
+    given of each), each instance's `sizes` made from them (the arrays they size)."""
+    structural: dict[str, dict] = {}
     for value in values:
         instance = instances[value.component]
         variable = instance.variables[value.variable]
-        instance.set_start_value(value.variable, coerce_value(value, variable))
+        if variable.causality == "structuralParameter":
+            typed = coerce_value(value, variable)
+            structural.setdefault(value.component, {})[value.variable] = typed
+            instance.sizes[variable.valueReference] = typed
+    return structural
+
+
+def _initialize(order, instances, wirings, values, settings, structural=None) -> None:
+    """Structural parameters (FMI 3.0's configuration mode), the other parameter values,
+    the experiment and initialization mode, the propagation passes of the module docstring,
+    the end of initialization; the outputs are then those at t0."""
+    for name, given in (structural or {}).items():
+        instances[name].configure(given)
+    for value in values:
+        instance = instances[value.component]
+        variable = instance.variables[value.variable]
+        if variable.causality != "structuralParameter":
+            instance.set_start_value(value.variable, coerce_value(value, variable))
     t0 = settings.start_time
     for name in order:
         instances[name].enter_initialization(t0, settings.stop_time)

@@ -20,6 +20,7 @@ Boolean, String takes String, Binary (FMI 3.0) hexadecimal digits. Reals must be
 Float32 within its range; an integer must lie in its FMI type's range (Int8: -128 .. 127, ...),
 and every number inside the FMU's min/max (the variable's, else its declaredType's).
 """
+import copy
 import difflib
 import math
 import re
@@ -184,8 +185,7 @@ def coerce_value(value: ParameterValue, variable):
     if fmi_type not in ACCEPTED_VALUE_TYPES:
         raise refused(f"variable of unsupported type {fmi_type}")
     if getattr(variable, "is_array", False):
-        raise refused(f"an array variable ({variable.fmi_type}, {len(variable.dimensions)} "
-                      f"dimensions) cannot be given one value")
+        return _array_value(value, variable)
     items = getattr(variable.declaredType, "items", None) or {}
     if fmi_type == "Enumeration" and isinstance(value.value, str) and \
             value.value.strip() in items:   # an item named (SSV Enumeration, --set)
@@ -197,6 +197,26 @@ def coerce_value(value: ParameterValue, variable):
     typed = _typed(value, variable, refused, items)
     _check_range(typed, variable, refused)
     return typed
+
+
+def _array_value(value: ParameterValue, variable) -> list:
+    """An FMI 3.0 array's values: an override's text of elements separated by spaces or
+    commas (as the modelDescription writes a start, `1 2 3`), each typed and checked as a
+    scalar of the array's type would be; the number of elements is checked against the
+    array's shape where it is set (fmu.FmuInstance.set_start_value)."""
+    if value.type is not None:
+        raise ParameterError("an array variable takes its values from --set as one text "
+                             "(elements separated by spaces)", file=value.origin,
+                             element=f"{value.component}.{value.variable}", value=value.value)
+    texts = str(value.value).replace(",", " ").split()
+    if not texts:
+        raise ParameterError("an array needs at least one value", file=value.origin,
+                             element=f"{value.component}.{value.variable}", value=value.value)
+    scalar = copy.copy(variable)
+    scalar.dimensions = ()
+    return [coerce_value(ParameterValue(value.component, f"{value.variable}[{i + 1}]", None,
+                                        text, value.origin), scalar)
+            for i, text in enumerate(texts)]
 
 
 def _typed(value: ParameterValue, variable, refused, items: dict):

@@ -298,3 +298,36 @@ def test_an_enumeration_is_set_by_its_value_or_its_item_name(version):
         assert sink.column("Feedthrough.Enumeration_output")[-1] == 2
     with pytest.raises(ParameterError, match="'Option 1', 'Option 2'"):
         run_master(fmu(version, "Feedthrough"), 1.0, 0.5, values=[("Enumeration_input", "3rd")])
+
+
+# -- arrays -----------------------------------------------------------------------------------
+
+def test_an_array_input_set_as_one_text_equals_fmpy_start_values():
+    sink, _ = run_master(fmu(3, "StateSpace"), 10.0, 1.0, values=[("u", "1 2 4")])
+    expected = fmpy_columns(fmpy.simulate_fmu(str(fmu(3, "StateSpace")), step_size=1.0,
+                                              output_interval=1.0, start_values={"u": [1, 2, 4]}))
+    for i in (1, 2, 3):
+        assert sink.column(f"StateSpace.y[{i}]") == expected[f"y[{i}]"].tolist()
+    assert sink.rows[0][1:] == [1.0, 2.0, 4.0]   # y = C x + D u, x0 = 0, C = D = I
+
+
+def test_an_array_of_the_wrong_length_is_refused_by_the_checks():
+    from orchestrator.core.checks import check_system
+    from orchestrator.core.errors import ParameterError
+    system = bare_fmu.fmu_system(fmu(3, "StateSpace"))
+    with pytest.raises(ParameterError, match=r"2 values for an array of 3 \(Float64\[3\]\)"):
+        check_system(system, [ParameterValue("StateSpace", "u", None, "1 2", "--set")])
+    # a structural parameter set sizes the arrays it names: C is r x n
+    with pytest.raises(ParameterError, match=r"9 values for an array of 6 \(Float64\[2, 3\]\)"):
+        check_system(system, [ParameterValue("StateSpace", "r", None, "2", "--set"),
+                              ParameterValue("StateSpace", "C", None, "1 0 0 0 1 0 0 0 1",
+                                             "--set")])
+
+
+def test_a_structural_parameter_is_set_in_configuration_mode():
+    # the Reference StateSpace's own setter then refuses r (its log says why; fmpy, which sets
+    # it outside configuration mode, is refused too): the refusal is the FMU's, named
+    from orchestrator.core.errors import InitializationRefused
+    with pytest.raises(InitializationRefused, match="Expected nValues >= 2 but was 1") as error:
+        run_master(fmu(3, "StateSpace"), 1.0, 0.5, values=[("r", "3")])
+    assert "Structural variables can only be set" not in str(error.value)
