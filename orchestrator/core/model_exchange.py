@@ -26,7 +26,7 @@ import ctypes
 import math
 
 from .errors import SimulationError
-from .fmu import FmuInstance, StopAsked
+from .fmu import FmuInstance, StopAsked, element_names
 from .me_binding import me_standard_of
 from .system import Solver
 
@@ -41,9 +41,7 @@ class ModelExchangeInstance(FmuInstance):
         super().__init__(name, fmu_path, unzip_root, label)
         self.standard = me_standard_of(self.description)
         self.solver_options = solver or Solver()
-        md = self.description
-        self.states = (ctypes.c_double * md.numberOfContinuousStates)()
-        self.indicators = (ctypes.c_double * md.numberOfEventIndicators)()
+        self.states = self.indicators = None   # sized once structural parameters are set
         self.next_event_time = None   # [s]
         self.integrator = None
         self.time = None              # [s] the FMU's time
@@ -96,9 +94,23 @@ class ModelExchangeInstance(FmuInstance):
         """End initialization: the event iteration, continuous-time mode, the solver made."""
         super().exit_initialization(time)
         self.time = time
+        md = self.description
+        self.states = (ctypes.c_double * self._count(
+            md.derivativeReferences, md.numberOfContinuousStates))()
+        self.indicators = (ctypes.c_double * self._count(
+            md.eventIndicatorReferences, md.numberOfEventIndicators))()
         self._update_discrete_states(time)
         self.read("ContinuousStates", self.states)
         self.integrator = make_integrator(self, self.solver_options, time)
+
+    def _count(self, references: tuple[int, ...], declared: int) -> int:
+        """How many values the ModelStructure's entries hold: FMI 3.0 counts an array's
+        elements (its shape from the structural parameters set); FMI 2.0 its count."""
+        if not references:
+            return declared
+        by_reference = {v.valueReference: v for v in self.variables.values()}
+        return sum(len(element_names(by_reference[reference], by_reference, self.sizes))
+                   if reference in by_reference else 1 for reference in references)
 
     def _update_discrete_states(self, time_s: float) -> bool:
         """Update the discrete states until the FMU needs no more, then enter continuous-time

@@ -316,15 +316,20 @@ class ModelDescription(_Record):
     a ModelExchange is a CoSimulation record of its own attributes), scheduledExecution
     (bool: FMI 3.0's ScheduledExecution interface), defaultExperiment (a DefaultExperiment
     or None), numberOfEventIndicators and numberOfContinuousStates (ints, from the
-    ModelStructure) and modelVariables (a list of ModelVariable, in the file's order)."""
+    ModelStructure: an FMI 3.0 array counts once), derivativeReferences and
+    eventIndicatorReferences (FMI 3.0: the value references of the ModelStructure's
+    ContinuousStateDerivative and EventIndicator elements) and modelVariables (a list of
+    ModelVariable, in the file's order)."""
 
     __slots__ = ("fmiVersion", "modelName", "instantiationToken", "description", "author",
                  "version", "copyright", "license", "generationTool", "generationDateAndTime",
                  "variableNamingConvention", "coSimulation", "modelExchange",
                  "scheduledExecution", "defaultExperiment", "numberOfEventIndicators",
-                 "numberOfContinuousStates", "modelVariables")
+                 "numberOfContinuousStates", "derivativeReferences",
+                 "eventIndicatorReferences", "modelVariables")
     _defaults = {"scheduledExecution": False, "numberOfEventIndicators": 0,
-                 "numberOfContinuousStates": 0}
+                 "numberOfContinuousStates": 0, "derivativeReferences": (),
+                 "eventIndicatorReferences": ()}
 
     @property
     def guid(self) -> str | None:
@@ -405,7 +410,22 @@ def read_description(root, file: str) -> ModelDescription:
         numberOfContinuousStates=len(root.findall(
             "ModelStructure/ContinuousStateDerivative" if fmi3 else
             "ModelStructure/Derivatives/Unknown")),
+        derivativeReferences=_structure_references(root, "ContinuousStateDerivative", fmi3),
+        eventIndicatorReferences=_structure_references(root, "EventIndicator", fmi3),
         modelVariables=variables)
+
+
+def _structure_references(root, tag: str, fmi3: bool) -> tuple[int, ...]:
+    """FMI 3.0: the value references of the ModelStructure's `tag` elements (each may name an
+    array: its elements count one by one); FMI 2.0: ()."""
+    if not fmi3:
+        return ()
+    found = []
+    for element in root.iterfind(f"ModelStructure/{tag}"):
+        number = _reference_number(element.get("valueReference") or "")
+        if number is not None:
+            found.append(number)
+    return tuple(found)
 
 
 def _default_experiment(element, file: str) -> DefaultExperiment | None:

@@ -331,3 +331,32 @@ def test_a_structural_parameter_is_set_in_configuration_mode():
     with pytest.raises(InitializationRefused, match="Expected nValues >= 2 but was 1") as error:
         run_master(fmu(3, "StateSpace"), 1.0, 0.5, values=[("r", "3")])
     assert "Structural variables can only be set" not in str(error.value)
+
+
+@pytest.mark.parametrize("version", (2, 3))
+@pytest.mark.parametrize("model", ("Dahlquist", "VanDerPol", "Stair", "Resource"))
+def test_model_exchange_euler_matches_the_reference_csv(version, model):
+    # the reference outputs come from the FMUs' own forward Euler at the communication step:
+    # Model Exchange integrated by Euler at that step gives them to the CSV's digits
+    stop, step = EXPERIMENTS[model]
+    sink, _ = run_master(fmu(version, model), stop, step, interface="ModelExchange",
+                         solver=Solver("euler"))
+    reference = reference_csv(model)
+    index = {round(t, 9): i for i, t in enumerate(sink.column("time"))}
+    rows = [sink.rows[index[round(float(t), 9)]] for t in reference["time"]]
+    for name, texts in reference.items():
+        if name == "time":
+            continue
+        ours = np.array([row[sink.columns.index(f"{model}.{name}")] for row in rows])
+        assert np.allclose(ours, [float(text) for text in texts], rtol=1e-7, atol=1e-8), name
+
+
+def test_state_space_model_exchange_sizes_its_states_from_the_arrays():
+    # x is an array of n = 3 states: y = u e^t exactly (A = B = C = D = I, x0 = 0)
+    sink, _ = run_master(fmu(3, "StateSpace"), 2.0, 0.5, interface="ModelExchange",
+                         solver=Solver("cvode", relative_tolerance=1e-10,
+                                       absolute_tolerance=1e-12))
+    times = np.array(sink.column("time"))
+    for i, u in enumerate((1.0, 2.0, 3.0)):
+        ours = np.array(sink.column(f"StateSpace.y[{i + 1}]"))
+        assert np.max(np.abs(ours - u * np.exp(times)) / (u * np.exp(times))) < 1e-6
