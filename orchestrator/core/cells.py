@@ -39,7 +39,13 @@ def cell(kind: type, value) -> str:
 
 
 def read_cell(kind: type, text: str):
-    """A String's or Binary's value from its cell (the csv module has undone the quoting)."""
+    """A String's, Binary's or 64-bit integer's value from its cell (the csv module has undone
+    the quoting)."""
+    if kind is ExactInt:
+        try:
+            return int(text)
+        except ValueError:
+            return None
     if kind is bytes:
         try:
             return bytes.fromhex(text)

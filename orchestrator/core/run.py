@@ -300,7 +300,7 @@ def _ended(run, sink, failure, path: Path | None, early_end=None) -> _Ended:
         table = sink.table()
         return _Ended(failure, None, table, dict(zip(sink.columns, sink.units)), table,
                       table.get("time"), early_end)
-    texts = sink.text_columns   # the String and Binary columns, read back as such
+    texts = sink.exact_columns   # the String and Binary columns, read back as such
     columns, units = ({}, {}) if path is None else \
         (results.CsvColumns(path, texts), results.read_units(path))
     kept = sink.kept_table()

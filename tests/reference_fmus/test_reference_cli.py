@@ -275,3 +275,20 @@ def test_an_unexpected_exception_exits_4_with_the_internal_error_line(tmp_path, 
                      "-o", str(tmp_path)])
     assert code == 4
     assert "error: internal error, please report it" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("in_folder", (False, True), ids=("in memory", "from results.csv"))
+def test_the_api_results_hold_every_type_exactly(in_folder, tmp_path):
+    from orchestrator import api
+    run = api.simulate(fmu(3, "Feedthrough"), make_plots=False, log=lambda _m: None,
+                       output_dir=tmp_path if in_folder else None,
+                       overrides=["Feedthrough.String_input=h\u00e9, \"x\"",
+                                  "Feedthrough.UInt64_input=18446744073709551615",
+                                  "Feedthrough.Binary_input=0aff", "Feedthrough.Int8_input=-3"])
+    assert run["Feedthrough.String_output"][-1] == "h\u00e9, \"x\""
+    assert run["Feedthrough.Binary_output"][-1] == bytes.fromhex("0aff")
+    assert run["Feedthrough.UInt64_output"][-1] == 2**64 - 1   # exact, not 2**64
+    assert run["Feedthrough.Int8_output"][-1] == -3
+    assert run.summary["complete"] is True
+    assert {"name": "Feedthrough.Binary_input", "value": "0aff", "origin": "--set"} in \
+        run.summary["parameter_values"]

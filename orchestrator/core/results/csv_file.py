@@ -67,10 +67,10 @@ class CsvWriter:
         self.columns: list[str] = []
 
     @property
-    def text_columns(self) -> dict[str, type]:
-        """The columns of Strings (str) and Binaries (bytes), by name: how read_csv reads
-        them back."""
-        return {self.columns[1 + i]: kind for i, kind in self._typed if kind in (str, bytes)}
+    def exact_columns(self) -> dict[str, type]:
+        """The columns of Strings (str), Binaries (bytes) and 64-bit integers
+        (cells.ExactInt), by name: what read_csv reads back as Python's values."""
+        return {self.columns[1 + i]: kind for i, kind in self._typed if kind in EXACT_KINDS}
 
     def _error(self, what: str, error: OSError) -> OutputError:
         reason = error.strerror or str(error)
@@ -221,8 +221,8 @@ def read_csv(path: Path, wanted=None, texts=None) -> dict[str, np.ndarray]:
     Only lines that end with a newline are read: a last line cut short by an interruption is
     dropped, and so is a row whose field count differs from the header's or that does not
     parse. Memory: one float64 array of the rows (column-major, so each column is
-    contiguous), filled a chunk of rows at a time. `texts`: the columns of Strings and
-    Binaries ({name: str or bytes}, CsvWriter.text_columns), read as arrays of objects."""
+    contiguous), filled a chunk of rows at a time. `texts`: the columns of Strings, Binaries
+    and 64-bit integers ({name: kind}, CsvWriter.exact_columns), read as arrays of objects."""
     with open(path, "rb") as handle:
         return _read_csv(handle, wanted, texts)
 

@@ -126,8 +126,8 @@ class KeepingSink:
         return self.sink.columns
 
     @property
-    def text_columns(self) -> dict[str, type]:
-        return self.sink.text_columns
+    def exact_columns(self) -> dict[str, type]:
+        return self.sink.exact_columns
 
 
 @dataclass(frozen=True)
