@@ -350,11 +350,16 @@ class FmuInstance:
         call(time)
 
     def get(self, batch: Batch, time: float) -> list:
+        """The batch's values got, as Python's (a Binary's as bytes)."""
         self.fetch(batch, time)
-        return batch.values[:]
+        return binary_values(batch) if batch.type == "Binary" else batch.values[:]
 
     def set(self, batch: Batch, values: list, time: float | None) -> None:
-        batch.values[:] = values
+        """Set `values` (Python's: a Binary's as bytes)."""
+        if batch.type == "Binary":
+            put_binary_values(batch, values)
+        else:
+            batch.values[:] = values
         self.send(batch, time)
 
     def set_start_value(self, name: str, value) -> None:
@@ -369,10 +374,6 @@ class FmuInstance:
                 variable.valueReference, str(value)))
             return
         batch = Batch(variable.fmi_type, [variable.valueReference], self.standard)
-        if variable.fmi_type == "Binary":
-            put_binary_values(batch, [value])
-            self.send(batch, None)
-            return
         self.set(batch, [value], None)
 
     def _set_array(self, variable, values: list) -> None:

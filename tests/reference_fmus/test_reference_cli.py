@@ -292,3 +292,18 @@ def test_the_api_results_hold_every_type_exactly(in_folder, tmp_path):
     assert run.summary["complete"] is True
     assert {"name": "Feedthrough.Binary_input", "value": "0aff", "origin": "--set"} in \
         run.summary["parameter_values"]
+
+
+def test_an_isolated_fmu_carries_every_type_and_its_stop(tmp_path):
+    done = orchestrator("simulate", fmu(3, "Feedthrough"), "--no-plots", "-o", tmp_path / "a",
+                        "--isolate", "all", "--set", "Feedthrough.Binary_input=0a0b",
+                        "--set", "Feedthrough.UInt64_input=18446744073709551615")
+    assert done.returncode == 0, done.stderr
+    header, rows = read_rows(tmp_path / "a" / "results.csv")
+    last = dict(zip(header, rows[-1]))
+    assert last["Feedthrough.Binary_output"] == "0a0b"
+    assert last["Feedthrough.UInt64_output"] == "18446744073709551615"
+    stair = orchestrator("simulate", fmu(3, "Stair"), "--no-plots", "-o", tmp_path / "b",
+                         "--isolate", "all")
+    assert stair.returncode == 0 and "asked to end the run at t = 9 s" in stair.stderr
+    assert read_rows(tmp_path / "b" / "results.csv")[1][-1] == ["9.0", "10"]

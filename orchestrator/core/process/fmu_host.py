@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from ..errors import OrchestratorError
-from ..fmu import Batch, FmuInstance
+from ..fmu import Batch, FmuInstance, StopAsked
 from .lifecycle import exit_child, watch_lifeline
 from .pipes import MessagePipe, portable
 
@@ -22,10 +22,10 @@ class Host:
         self.fmu: FmuInstance | None = None
         self._batches: dict[tuple, Batch] = {}
 
-    def batch(self, vtype: str, refs: list[int]) -> Batch:
-        key = (vtype, tuple(refs))
+    def batch(self, vtype: str, refs: list[int], count: int | None = None) -> Batch:
+        key = (vtype, tuple(refs), count)
         if key not in self._batches:
-            self._batches[key] = Batch(vtype, refs, self.fmu.standard)
+            self._batches[key] = Batch(vtype, refs, self.fmu.standard, count)
         return self._batches[key]
 
     def open(self, name, fmu_path, unzip_root, label):
@@ -37,6 +37,9 @@ class Host:
     def set_start_value(self, name, value):
         self.fmu.set_start_value(name, value)
 
+    def configure(self, values):
+        self.fmu.configure(values)
+
     def enter_initialization(self, start_time, stop_time):
         self.fmu.enter_initialization(start_time, stop_time)
 
@@ -44,20 +47,20 @@ class Host:
         self.fmu.exit_initialization(time)
 
     def apply(self, sets, time):
-        """Set values: `sets` is a list of (type, value references, values)."""
-        for vtype, refs, values in sets:
-            self.fmu.set(self.batch(vtype, refs), values, time)
+        """Set values: `sets` is a list of (type, value references, values, their count)."""
+        for vtype, refs, values, count in sets:
+            self.fmu.set(self.batch(vtype, refs, count), values, time)
 
-    def get(self, sets, vtype, refs, time):
+    def get(self, sets, vtype, refs, time, count=None):
         self.apply(sets, time)
-        return self.fmu.get(self.batch(vtype, refs), time)
+        return self.fmu.get(self.batch(vtype, refs, count), time)
 
     def step(self, sets, time, step_size, gets):
         """The pending inputs, one doStep, then the outputs asked for: one round trip."""
         self.apply(sets, time)
         self.fmu.do_step(time, step_size)
-        return [self.fmu.get(self.batch(vtype, refs), time + step_size)
-                for vtype, refs in gets]
+        return [self.fmu.get(self.batch(vtype, refs, count), time + step_size)
+                for vtype, refs, count in gets]
 
     def free(self):
         if self.fmu is not None:
@@ -75,6 +78,8 @@ def serve(requests: MessagePipe, replies: MessagePipe) -> None:
             return
         try:
             reply = ("ok", getattr(host, operation)(*arguments))
+        except StopAsked as asked:   # not a failure: the master ends the run there
+            reply = ("stop", asked.component, asked.time_s, asked.call)
         except OrchestratorError as error:
             reply = ("error", type(error).__name__, error.message, error.file, error.element,
                      portable(error.value))

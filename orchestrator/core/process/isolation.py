@@ -21,7 +21,7 @@ from typing import NamedTuple
 
 from ..errors import OrchestratorError, ParameterError, SimulationError
 from ..fmi_versions import standard_of
-from ..fmu import Batch, batches_of
+from ..fmu import Batch, StopAsked, batches_of, binary_values, put_binary_values
 from ..modeldescription import model_description, pythonfmu_modules
 from .lifecycle import end_child, how_it_ended, start_child
 
@@ -114,6 +114,7 @@ class IsolatedFmu:
         self._read_after_step: dict[int, Batch] = {}   # batches the master reads each step
         self._stepped: dict[int, list] = {}            # their values from the last doStep
         self._freed = False
+        self.sizes: dict[int, int] = {}   # the structural parameters set (fmu.FmuInstance)
         self._start()
         self._request("open", (name, str(self.fmu_path), str(unzip_root), self.label),
                       what="loading the FMU")
@@ -141,6 +142,8 @@ class IsolatedFmu:
                 watchdog.call = None
         if reply[0] == "ok":
             return reply[1]
+        if reply[0] == "stop":   # the FMU asked to end the run (fmu.StopAsked)
+            raise StopAsked(*reply[1:])
         _, kind, message, file, element, value = reply
         error_class = {"ParameterError": ParameterError}.get(kind, SimulationError)
         raise error_class(message, file=file, element=element, value=value)
@@ -162,11 +165,14 @@ class IsolatedFmu:
         self._request("instantiate", (), what=f"{self.fmi}Instantiate")
 
     def batches(self, names: list[str]) -> list[tuple[Batch, list[str]]]:
-        return batches_of(self.variables, names, self.standard)
+        return batches_of(self.variables, names, self.standard, self.sizes)
 
     def set_start_value(self, name: str, value) -> None:
         self._stepped.clear()
         self._request("set_start_value", (name, value), what=f"setting {name}")
+
+    def configure(self, values: dict) -> None:
+        self._request("configure", (values,), what="fmi3ExitConfigurationMode")
 
     def enter_initialization(self, start_time: float, stop_time: float | None) -> None:
         self._request("enter_initialization", (start_time, stop_time),
@@ -182,7 +188,8 @@ class IsolatedFmu:
 
     def send(self, batch: Batch, time: float) -> None:
         """Kept until the next request: the inputs travel with the doStep (or get) after."""
-        self._pending.append((batch.type, batch.ref_list, batch.values[:]))
+        values = binary_values(batch) if batch.type == "Binary" else batch.values[:]
+        self._pending.append((batch.type, batch.ref_list, values, batch.count))
         self._stepped.clear()
 
     def fetch(self, batch: Batch, time: float) -> None:
@@ -203,8 +210,12 @@ class IsolatedFmu:
         values = self._stepped.pop(id(batch), None)
         if values is None:
             sets, self._pending = self._pending, []
-            values = self._request("get", (sets, batch.type, batch.ref_list, time),
+            values = self._request("get", (sets, batch.type, batch.ref_list, time,
+                                           batch.count),
                                    what=self.standard.function("Get", batch.type), time=time)
+        if batch.type == "Binary":
+            put_binary_values(batch, values)
+            return values
         for i, value in enumerate(values):
             batch.values[i] = value
         return values
@@ -212,7 +223,8 @@ class IsolatedFmu:
     def do_step(self, time: float, step: float) -> None:
         sets, self._pending = self._pending, []
         reads = list(self._read_after_step.values())
-        values = self._request("step", (sets, time, step, [(b.type, b.ref_list) for b in reads]),
+        values = self._request("step", (sets, time, step,
+                                        [(b.type, b.ref_list, b.count) for b in reads]),
                                what=f"{self.fmi}DoStep", time=time)
         self._stepped = {id(b): v for b, v in zip(reads, values)}
 
