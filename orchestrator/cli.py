@@ -82,14 +82,24 @@ def cmd_simulate(args) -> int:
 
 
 def _print_fmu(info: dict) -> None:
+    interfaces = ", ".join(f"{label}: {info.get(key)}" for key, label in (
+        ("co_simulation", "co-simulation"), ("model_exchange", "model exchange"))
+        if info.get(key)) or "no CoSimulation or ModelExchange interface"
     print(f"FMU {info['model_name']} (FMI {info['fmi_version']}, {info['generation_tool']}, "
-          f"co-simulation: {info['co_simulation']})")
+          f"{interfaces})")
+    experiment = info.get("default_experiment")
+    if experiment:
+        given = ", ".join(f"{key.removesuffix('_s').replace('_', ' ')} {value:g}"
+                          for key, value in experiment.items() if value is not None)
+        print(f"  default experiment: {given or 'none given'}")
     if info["description"]:
         print(f"  {info['description']}")
-    for causality in ("parameter", "input", "output"):
+    for causality, heading in (("structuralParameter", "Structural parameters"),
+                               ("parameter", "Parameters"), ("input", "Inputs"),
+                               ("output", "Outputs")):
         rows = [v for v in info["variables"] if v["causality"] == causality]
         if rows:
-            print(f"{causality.capitalize()}s:")
+            print(f"{heading}:")
             _print_variables(rows)
 
 
@@ -100,7 +110,10 @@ def _print_variables(rows: list[dict]) -> None:
             f" in [{v['min'] if v['min'] is not None else ''}, " \
             f"{v['max'] if v['max'] is not None else ''}]"
         start = "" if v["start"] is None else f" = {v['start']}"
-        print(f"  {v['name']:<22} {v['type']:<8}{start}{unit}{bounds}  {v['description'] or ''}")
+        kind = v.get("fmi_type") or v["type"]   # FMI 3.0's own type: Float32, Int8 ...
+        if v.get("dimensions"):
+            kind += "[" + ", ".join(map(str, v["dimensions"])) + "]"
+        print(f"  {v['name']:<22} {kind:<8}{start}{unit}{bounds}  {v['description'] or ''}")
 
 
 def cmd_inspect(args) -> int:

@@ -7,9 +7,12 @@ from .modeldescription import model_description, variable_unit
 from .scratch import scratch_folder
 
 
-def _variables(md, causalities=("parameter", "input", "output")) -> list[dict]:
+def _variables(md, causalities=("structuralParameter", "parameter", "input", "output")
+               ) -> list[dict]:
     """The variables of a modelDescription a user sets or reads, with type, start, unit,
-    range and description."""
+    range, an array's dimensions (each a size, or the structural parameter that holds it)
+    and description."""
+    names = {v.valueReference: v.name for v in md.modelVariables}
     rows = []
     for v in md.modelVariables:
         if v.causality not in causalities:
@@ -19,7 +22,7 @@ def _variables(md, causalities=("parameter", "input", "output")) -> list[dict]:
                      "unit": variable_unit(v) if v.type == "Real" else None,
                      "min": getattr(v, "min", None), "max": getattr(v, "max", None),
                      "dimensions": [d.start if d.start is not None else
-                                    f"valueReference {d.valueReference}"
+                                    names.get(d.valueReference, d.valueReference)
                                     for d in v.dimensions],
                      "description": v.description})
     return rows

@@ -291,6 +291,9 @@ def format_summary(summary: dict) -> str:
     lines = [f"  {label:<28} {value:>12.4f} {unit}" for label, value, unit in rows
              if value is not None]
     status = "complete" if summary.get("complete") else "INCOMPLETE"
+    early = summary.get("ended_early")
+    if early and summary.get("complete"):
+        status = f"complete, ended early at {early['time_s']:g} s (asked by {early['component']})"
     warning = oscillation_warning(summary)
     return "\n".join([f"Run {status}: {summary.get('ssp', '')} "
                       f"[{summary.get('parameter_set') or 'default set'}, "

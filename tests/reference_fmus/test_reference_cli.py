@@ -307,3 +307,13 @@ def test_an_isolated_fmu_carries_every_type_and_its_stop(tmp_path):
                          "--isolate", "all")
     assert stair.returncode == 0 and "asked to end the run at t = 9 s" in stair.stderr
     assert read_rows(tmp_path / "b" / "results.csv")[1][-1] == ["9.0", "10"]
+
+
+def test_inspect_names_fmi3_types_interfaces_and_array_dimensions():
+    shown = orchestrator("inspect", fmu(3, "StateSpace"))
+    assert shown.returncode == 0, shown.stderr
+    assert "co-simulation: StateSpace, model exchange: StateSpace" in shown.stdout
+    assert "Structural parameters:" in shown.stdout
+    assert "Float64[r, n]" in shown.stdout   # C's dimensions, by their structural parameters
+    feedthrough = orchestrator("inspect", fmu(3, "Feedthrough")).stdout
+    assert "Int8_input" in feedthrough and " Int8 " in feedthrough
