@@ -360,3 +360,26 @@ def test_state_space_model_exchange_sizes_its_states_from_the_arrays():
     for i, u in enumerate((1.0, 2.0, 3.0)):
         ours = np.array(sink.column(f"StateSpace.y[{i + 1}]"))
         assert np.max(np.abs(ours - u * np.exp(times)) / (u * np.exp(times))) < 1e-6
+
+
+@pytest.mark.parametrize("version,model", [(v, m) for v in (2, 3)
+                                           for m in ("Feedthrough", "Resource", "Stair")] +
+                         [(3, "StateSpace")])
+def test_model_exchange_of_the_other_models_agrees_with_fmpy(version, model):
+    # no states (Feedthrough, Resource, Stair: time events only) or linear ones (StateSpace)
+    stop, step = EXPERIMENTS[model]
+    sink, _ = run_master(fmu(version, model), stop, step, interface="ModelExchange",
+                         solver=Solver("cvode", relative_tolerance=1e-8))
+    expected = by_time(fmpy_columns(fmpy.simulate_fmu(
+        str(fmu(version, model)), stop_time=stop, fmi_type="ModelExchange",
+        relative_tolerance=1e-8, output_interval=step)), sink.column("time"))
+    # Stair asks to end at its time event at 9 s: fmpy's ME loop records that row before
+    # the event (counter 9), the master after it (10, as the co-simulation and its CSV do)
+    last = -1 if model == "Stair" else None
+    for name, values in expected.items():
+        ours = np.array(sink.column(name if name == "time" else f"{model}.{name}"),
+                        dtype=float)
+        assert np.allclose(ours[:last], values.astype(float)[:last], rtol=1e-5, atol=1e-9), \
+            name
+    if model == "Stair":
+        assert sink.rows[-1] == [9.0, 10.0] and reference_csv("Stair")["counter"][-1] == "10"
