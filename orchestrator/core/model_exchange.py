@@ -32,6 +32,7 @@ from .system import Solver
 
 # Two times closer than this fraction of the step are one (an event at the step's end).
 TIME_EPSILON = 1e-10
+MAX_EVENTS_AT_ONE_TIME = 1000
 
 
 class ModelExchangeInstance(FmuInstance):
@@ -181,16 +182,23 @@ class ModelExchangeInstance(FmuInstance):
         now = time
         marker = self._marker
         marker.begin(marker.call_id(f"{self.fmi} integration", self.name), time)
+        events = 0   # at one time: an FMU that always asks for one more is refused
         try:
             while end - now > close:
+                if self.next_event_time is not None and self.next_event_time <= now + close:
+                    events += 1   # a time event at the time the last one left it
+                    self._zeno(events, now)
+                    self._event(now)
+                    continue
                 target = end
-                timed = self.next_event_time is not None and \
-                    self.next_event_time < end - close
-                if timed:
-                    target = max(self.next_event_time, now)
+                if self.next_event_time is not None and self.next_event_time < end - close:
+                    target = self.next_event_time
+                before = now
                 now, state_event = self.integrator.advance(now, target)
                 if abs(now - target) <= close:
                     now = target
+                events = events + 1 if now - before <= close else 0
+                self._zeno(events, now)
                 self.set_time(now)
                 step_event = self._completed_step(now)
                 time_event = self.next_event_time is not None and \
@@ -201,6 +209,12 @@ class ModelExchangeInstance(FmuInstance):
             raise self.failure(f"{self.fmi} integration failed: {error}", now) from None
         finally:
             marker.end()
+
+    def _zeno(self, events: int, time_s: float) -> None:
+        """Refuse an FMU that keeps asking for events at one time (no progress)."""
+        if events > MAX_EVENTS_AT_ONE_TIME:
+            raise self.failure(f"more than {MAX_EVENTS_AT_ONE_TIME} events at one time: the "
+                               f"integration makes no progress", time_s)
 
     def _completed_step(self, time_s: float) -> bool:
         """fmi2CompletedIntegratorStep: whether the FMU asks for an event now."""
