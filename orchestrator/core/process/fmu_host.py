@@ -84,7 +84,7 @@ def serve(requests: MessagePipe, replies: MessagePipe) -> None:
             reply = ("error", type(error).__name__, error.message, error.file, error.element,
                      portable(error.value))
         except Exception as error:  # noqa: BLE001 - reported to the master, which decides
-            reply = ("error", "SimulationError", f"the FMU host failed in {operation}: "
+            reply = ("error", "InternalError", f"the FMU host failed in {operation}: "
                      f"{type(error).__name__}: {error}", None, None, None)
         try:
             replies.send(reply)

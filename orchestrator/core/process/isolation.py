@@ -19,7 +19,7 @@ from pathlib import Path
 from time import monotonic
 from typing import NamedTuple
 
-from ..errors import OrchestratorError, ParameterError, SimulationError
+from ..errors import InternalError, OrchestratorError, ParameterError, SimulationError
 from ..fmi_versions import standard_of
 from ..fmu import Batch, StopAsked, batches_of, binary_values, put_binary_values
 from ..modeldescription import model_description, pythonfmu_modules
@@ -145,7 +145,8 @@ class IsolatedFmu:
         if reply[0] == "stop":   # the FMU asked to end the run (fmu.StopAsked)
             raise StopAsked(*reply[1:])
         _, kind, message, file, element, value = reply
-        error_class = {"ParameterError": ParameterError}.get(kind, SimulationError)
+        error_class = {"ParameterError": ParameterError,
+                       "InternalError": InternalError}.get(kind, SimulationError)
         raise error_class(message, file=file, element=element, value=value)
 
     def _ended(self, what: str, time) -> SimulationError:
