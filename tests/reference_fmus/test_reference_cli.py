@@ -12,8 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))
-from reference_fmus_helpers import fmu, needs_reference_fmus  # noqa: E402
+from support.reference_fmus import fmu, needs_reference_fmus
 
 pytestmark = needs_reference_fmus
 fmpy = pytest.importorskip("fmpy")
@@ -151,7 +150,7 @@ def test_an_fmu_with_only_scheduled_execution_is_refused_with_the_reason(tmp_pat
 
 
 def test_a_model_exchange_only_fmu_runs_by_cvode(tmp_path):
-    from reference_fmus_helpers import without_interface
+    from support.reference_fmus import without_interface
     only_me = without_interface(fmu(2, "Dahlquist"), tmp_path / "Dahlquist.fmu", "CoSimulation")
     done = orchestrator("simulate", only_me, "--no-plots", "-o", tmp_path / "out")
     assert done.returncode == 0, done.stderr

@@ -3,7 +3,6 @@ bit, Model Exchange within its solver's tolerance (Euler bit for bit), Dahlquist
 analytic solution, and each model against its reference CSV. Each runs as the one-component
 system of a bare FMU (core/bare_fmu.py), through master.run."""
 import math
-import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -13,10 +12,8 @@ import pytest
 from orchestrator.core import bare_fmu, master
 from orchestrator.core.system import ParameterValue, Solver
 
-sys.path.insert(0, str(Path(__file__).parent))
-from reference_fmus_helpers import (  # noqa: E402
-    FMI3_ONLY, MODELS, ListSink, fmpy_columns, fmu, needs_reference_fmus, reference_csv,
-    without_interface)
+from support.reference_fmus import (FMI3_ONLY, MODELS, ListSink, fmpy_columns, fmu,
+                                    needs_reference_fmus, reference_csv, without_interface)
 
 pytestmark = needs_reference_fmus
 fmpy = pytest.importorskip("fmpy")

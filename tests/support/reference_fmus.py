@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from lxml import etree
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[2]   # tests/support/ -> the repository
 REFERENCE_FMUS = (ROOT / ".." / "shared" / "reference-fmus").resolve()
 MODELS = ("BouncingBall", "Dahlquist", "Feedthrough", "Resource", "Stair", "VanDerPol")
 FMI3_ONLY = ("StateSpace",)
