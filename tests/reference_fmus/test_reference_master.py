@@ -380,3 +380,16 @@ def test_model_exchange_of_the_other_models_agrees_with_fmpy(version, model):
             name
     if model == "Stair":
         assert sink.rows[-1] == [9.0, 10.0] and reference_csv("Stair")["counter"][-1] == "10"
+
+
+def test_roberts_stiff_model_exchange_reaches_the_known_solution_at_40_s():
+    # Robertson's stiff chemical kinetics, from y = (1, 0, 0): at t = 40 s the solution is
+    # y1 = 0.7158271, y2 = 9.185535e-6, y3 = 0.2841637 (the problem's published values)
+    sink, _ = run_master(fmu(3, "Roberts"), 40.0, 0.4, interface="ModelExchange",
+                         solver=Solver("cvode", relative_tolerance=1e-8,
+                                       absolute_tolerance=1e-12))
+    last = dict(zip(sink.columns, sink.rows[-1]))
+    assert last["time"] == 40.0
+    assert last["Roberts.y1"] == pytest.approx(0.7158271, rel=1e-6)
+    assert last["Roberts.y2"] == pytest.approx(9.185535e-6, rel=1e-5)
+    assert last["Roberts.y3"] == pytest.approx(0.2841637, rel=1e-6)
