@@ -306,7 +306,7 @@ class Fmi3(Binding):
         the run (terminateSimulation), or None: its lastSuccessfulTime if it returned early,
         else the step's end."""
         _event, terminate, early, last = self._reported
-        if status > 1 or not terminate.value:
+        if status > 2 or not terminate.value:   # with Discard, terminate still asks
             return None
         return last.value if early.value and last.value < t_next else t_next
 

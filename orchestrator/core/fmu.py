@@ -321,14 +321,19 @@ class FmuInstance:
             self.after_step(name, status, time, time + step_size)
         return step
 
+    def logged_failure(self) -> bool:
+        """Whether the FMU logged an Error or Fatal message since its last step began (in the
+        C step loop: since the run's steps began)."""
+        return any(status_name in ("Error", "Fatal")
+                   for status_name, _ in self.messages[self.messages_before_step:])
+
     def after_step(self, name: str, status: int, time: float, t_next: float) -> None:
         """What a step's status means: StopAsked when the FMU asks to end the run,
         SimulationError above Warning, else nothing. A step that logged an Error or Fatal
         message failed, whatever it says of terminating (pythonfmu answers fmi2Terminated
         true after any failed step)."""
-        logged = self.messages[self.messages_before_step:]
-        failed = any(status_name in ("Error", "Fatal") for status_name, _ in logged)
-        if not failed and (status == 2 or status <= 1 and self.standard.version.startswith("3")):
+        if not self.logged_failure() and \
+                (status == 2 or status <= 1 and self.standard.version.startswith("3")):
             stop_at = self.binding.asks_to_stop(status, t_next)
             if stop_at is not None:
                 raise StopAsked(self.name, stop_at, name)

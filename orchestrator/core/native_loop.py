@@ -253,6 +253,8 @@ class NativeLoop:
         wiring, values, name = self._steps[self.loop.stop_operation]
         time_s = self.loop.stop_time_s
         if self.loop.stop == STOP_ASKED:   # fmi3DoStep's terminateSimulation
+            if self.loop.status > 1 and wiring.instance.logged_failure():
+                wiring.instance._refused(name, self.loop.status, time_s)
             raise StopAsked(wiring.instance.name, time_s, name)
         if self.loop.stop == STOP_REFUSED and values is None:   # a step: Discard may ask
             t_next = settings.time(self.done + 1)                # to end the run (FMI 2.0)

@@ -179,14 +179,13 @@ static int operate(Loop *loop, int64_t index, double t, double t_next)
     if (loop->spent_s) loop->spent_s[op->component] += now_s() - started;
     loop->stop_operation = index;
     loop->stop_time_s = time_s;
-    if (status > 1) {                   /* above Warning (FMI 2.0 and 3.0) */
-        loop->status = status;
-        return loop->stop = STOP_REFUSED;
-    }
-    if (!isnan(stop_at)) {              /* the FMU asks to end the run (FMI 3.0) */
-        loop->stop_time_s = stop_at;
+    loop->status = status;
+    if (!isnan(stop_at) && status <= 2) {   /* the FMU asks to end the run (FMI 3.0), */
+        loop->stop_time_s = stop_at;        /* with Discard too: Python judges its log */
         return loop->stop = STOP_ASKED;
     }
+    if (status > 1)                     /* above Warning (FMI 2.0 and 3.0) */
+        return loop->stop = STOP_REFUSED;
     if (op->kind == OP_GET) {
         int64_t bad = store(loop, op);
         if (bad >= 0) {
