@@ -308,11 +308,11 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
                 raise InitializationRefused(
                     f"refused at initialization, before any step: {error.message}",
                     file=error.file, element=error.element) from None
+            except StopAsked as asked:   # at its initial event: the run is its first row
+                return Outcome(0, _end_early(asked, order, wirings, writer, table))
             writer.row(settings.time(0), table.row())
             timeline.mark("initialized")
-            calls = STEP_STRATEGIES[settings.algorithm].calls(order)
-            stepping = native_loop(calls, wirings, table, settings, writer, watchdog) or \
-                _PythonLoop(python_step(calls, wirings), due, table.row)
+            stepping = _stepping(order, wirings, table, settings, writer, watchdog, due)
             try:
                 stepping.run(settings, writer, progress, stop_request)
             except StopAsked as asked:
@@ -358,6 +358,14 @@ def _end_early(asked: StopAsked, order, wirings, writer, table) -> EarlyEnd:
         wirings[name].read_outputs(asked.time_s)
     writer.row(asked.time_s, table.row())
     return EarlyEnd(asked.component, asked.time_s, asked.call)
+
+
+def _stepping(order, wirings, table, settings: Settings, writer, watchdog, due):
+    """The loop that makes the algorithm's calls of every step: in C when it can run
+    (core/native_loop.py), else in Python."""
+    calls = STEP_STRATEGIES[settings.algorithm].calls(order)
+    return native_loop(calls, wirings, table, settings, writer, watchdog) or \
+        _PythonLoop(python_step(calls, wirings), due, table.row)
 
 
 def _instantiate(system: System, order, instances: dict, instance_classes: dict, watchdog,
