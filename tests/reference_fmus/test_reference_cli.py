@@ -316,3 +316,11 @@ def test_inspect_names_fmi3_types_interfaces_and_array_dimensions():
     assert "Float64[r, n]" in shown.stdout   # C's dimensions, by their structural parameters
     feedthrough = orchestrator("inspect", fmu(3, "Feedthrough")).stdout
     assert "Int8_input" in feedthrough and " Int8 " in feedthrough
+
+
+def test_output_variables_takes_an_array_element_by_its_name(tmp_path):
+    done = orchestrator("simulate", fmu(3, "StateSpace"), "--no-plots", "-o", tmp_path,
+                        "--output-variables", "StateSpace.y[2]")
+    assert done.returncode == 0, done.stderr
+    header, rows = read_rows(tmp_path / "results.csv")
+    assert header == ["time [s]", "StateSpace.y[2]"] and rows[0] == ["0.0", "2.0"]

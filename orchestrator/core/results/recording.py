@@ -146,12 +146,16 @@ class Recording:
         if not self.variables:
             return list(range(len(columns)))
         for pattern in self.variables:
-            if pattern != "time" and not fnmatch.filter(columns, pattern):
+            if pattern != "time" and pattern not in columns and \
+                    not fnmatch.filter(columns, pattern):
                 raise ParameterError(f"matches no output or connected input of the system"
                                      f"{did_you_mean(pattern, columns)}", file=source,
                                      element="output variable", value=pattern)
+        # a pattern that is a column's very name picks it (an array's element: `y[2]`,
+        # which fnmatch would read as a set of characters)
         return [i for i, name in enumerate(columns)
-                if any(fnmatch.fnmatchcase(name, pattern) for pattern in self.variables)]
+                if any(name == pattern or fnmatch.fnmatchcase(name, pattern)
+                       for pattern in self.variables)]
 
     def stride(self, step_size: float, source: str = "--output-interval") -> int:
         """Communication steps between two recorded rows."""
