@@ -24,13 +24,16 @@ CO_SIMULATION_ATTRIBUTES = ("modelIdentifier", "needsExecutionTool",
                             "canHandleVariableCommunicationStepSize",
                             "canBeInstantiatedOnlyOncePerProcess", "canGetAndSetFMUstate",
                             "canSerializeFMUstate")
-VARIABLE_ATTRIBUTES = ("name", "valueReference", "type", "causality", "variability", "initial",
+VARIABLE_ATTRIBUTES = ("name", "valueReference", "causality", "variability", "initial",
                        "description", "start", "quantity", "unit", "displayUnit", "min", "max",
                        "nominal")
 DECLARED_TYPE_ATTRIBUTES = ("name", "type", "quantity", "unit", "displayUnit", "min", "max",
                             "nominal")
 # The master names the FMI 3.0 types it runs as FMI 2.0 does (modeldescription._name_types_as_fmi2).
-AS_FMI2 = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean", "String": "String"}
+# FMI 3.0's types as the master's `type` names them, SSP 1.0's connector types (its FMI type
+# stays in `fmi_type`)
+AS_FMI2 = {"Float64": "Real", "Float32": "Real",
+           **{f"{sign}Int{bits}": "Integer" for sign in ("", "U") for bits in (8, 16, 32, 64)}}
 # fmpy reads no quantity, min or max of FMI 3.0's unsigned types (it looks for names starting
 # "Float" or "Int"); ours reads them as for every other number type.
 FMPY_UNREAD_UNSIGNED = ("quantity", "min", "max")
@@ -57,6 +60,15 @@ def differences(ours, theirs) -> list[str]:
         unsigned = other.type.startswith("UInt")
         compare(mine.name, mine, other, [a for a in VARIABLE_ATTRIBUTES
                                          if not (unsigned and a in FMPY_UNREAD_UNSIGNED)])
+        if hasattr(other, "fmi_type"):   # two of the master's own readings
+            named, fmi_type = other.type, other.fmi_type
+        else:   # fmpy's: its type names are the FMI types
+            named = AS_FMI2.get(other.type, other.type) if ours.fmiVersion.startswith("3.") \
+                else other.type
+            fmi_type = other.type
+        if (mine.type, mine.fmi_type) != (named, fmi_type):
+            found.append(f"{mine.name}.type, fmi_type: {mine.type!r}, {mine.fmi_type!r} != "
+                         f"{named!r}, {fmi_type!r}")
         if (mine.declaredType is None) != (other.declaredType is None):
             found.append(f"{mine.name}.declaredType: {mine.declaredType!r} != "
                          f"{other.declaredType!r}")
@@ -67,12 +79,9 @@ def differences(ours, theirs) -> list[str]:
 
 
 def fmpy_as_the_master_names_types(path: Path):
-    """fmpy's reading, with FMI 3.0 types named as the master names them."""
-    theirs = read_model_description(str(path), validate=False)
-    if theirs.fmiVersion.startswith("3."):
-        for variable in theirs.modelVariables:
-            variable.type = AS_FMI2.get(variable.type, variable.type)
-    return theirs
+    """fmpy's reading (its type names are the FMI types; `differences` compares the
+    master's `type` with their SSP names, its `fmi_type` with them)."""
+    return read_model_description(str(path), validate=False)   # `differences` renames
 
 
 def extracted(folder: Path, text: str) -> Path:
@@ -225,7 +234,9 @@ def test_the_synthetic_descriptions_hold_what_the_comparison_must_see(tmp_path):
     assert {v.type for v in two.modelVariables} == {"Real", "Integer", "Boolean", "String",
                                                     "Enumeration"}
     assert {v.type for v in three.modelVariables} == {
-        "Real", "Float32", "Int8", "UInt8", "Int16", "UInt16", "Integer", "UInt32", "Int64",
+        "Real", "Integer", "Boolean", "String", "Binary", "Clock", "Enumeration"}
+    assert {v.fmi_type for v in three.modelVariables} == {
+        "Float64", "Float32", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64",
         "UInt64", "Boolean", "String", "Binary", "Clock", "Enumeration"}
     assert (by_name["ratio"].causality, by_name["state"].causality) == ("input", "local")
     assert by_name["state"].variability == "continuous" and by_name["state"].initial == \
