@@ -242,39 +242,23 @@ def test_overlay_draws_any_list_of_runs(built, circle_run):
     plots.plt.close(fig)
 
 
-def test_the_html_report_is_self_contained_and_draws_its_charts(built, tmp_path):
+def test_the_html_report_is_self_contained(built, tmp_path):
+    """The page holds plotly.js and the run's charts; nothing is fetched (a script or style
+    sheet of its own by address). Drawn in a browser: test_report_in_browser.py."""
     run = run_cli("simulate", built["ssp"]["circle"], "-o", tmp_path, "--stop-time", "20")
     assert run.returncode == 0, run.stderr
     assert f"report:  {tmp_path / 'report.html'}" in run.stdout
     page = (tmp_path / "report.html").read_text()
-    assert "<script src" not in page and "http://" not in page.replace(
-        "http://www.w3.org/2000/svg", "") and "https://" not in page   # nothing to fetch
+    assert "<script src" not in page and "<link" not in page   # nothing to fetch
+    assert "plotly.js v" in page and "Plotly.newPlot(" in page
     assert "Run again with: <code>orchestrator simulate" in page
     for title in ("Trajectory (NED seen from above)", "Heading", "Speed", "Propeller thrusts"):
         assert f"<h2>{title}</h2>" in page, title
-    if shutil.which("node") is not None:   # else the page's script is not run
-        charts = drawn_charts(tmp_path / "report.html")
-        trajectory = charts["trajectory"]
-        assert trajectory["paths"] == 2 and trajectory["tip"].startswith("path: (")
-        assert "vehicle: (" in trajectory["tip"] and " at t = " in trajectory["tip"]
-        assert trajectory["zoomed_ticks"] != trajectory["ticks"]   # the wheel zoomed in
-        errors = charts["chart0"]
-        assert errors["paths"] == 2 and "x_e: " in errors["tip"] and "y_e: " in errors["tip"]
     # --no-report: the plots without the page (the previous run's page is gone too)
     again = run_cli("simulate", built["ssp"]["circle"], "-o", tmp_path, "--stop-time", "2",
                     "--no-report")
     assert again.returncode == 0 and "report:" not in again.stdout
     assert (tmp_path / "trajectory.png").exists() and not (tmp_path / "report.html").exists()
-
-
-def drawn_charts(page: Path) -> dict:
-    """The page's own script run by node on a minimal DOM (report_dom.js): for each chart,
-    the paths drawn, the hover text at the plot's middle, the x ticks before and after one
-    wheel step."""
-    drawn = subprocess.run(["node", str(Path(__file__).with_name("report_dom.js")),
-                            str(page)], capture_output=True, text=True, timeout=60)
-    assert drawn.returncode == 0, drawn.stderr
-    return json.loads(drawn.stdout)
 
 
 def test_the_progress_bar_shows_elapsed_eta_and_simulated_time():
