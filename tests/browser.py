@@ -4,8 +4,8 @@ page drew, read from the rendered page, and its screenshot.
 The page is copied with two scripts of the test's own: one at the top of <head> that keeps
 every script error, one at the end of <body> that waits for the page's charts
 (`window.chartsDrawn`), reads what plotly.js drew (the traces it was given, the lines in
-the SVG, the hover label of one point, the pixels per unit of each axis) and writes it as
-JSON into a <pre id="probe">, which `--dump-dom` prints once the page has loaded."""
+the SVG, the hover label of one point, the pixels per unit of each axis, the page's height)
+and writes it as JSON into a <pre id="probe">, which `--dump-dom` prints once the page has loaded."""
 import html
 import json
 import os
@@ -22,6 +22,7 @@ ARTIFACTS = Path(os.environ.get("AUH_TEST_ARTIFACTS",
 FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
          "--hide-scrollbars", "--virtual-time-budget=20000")
+WIDTH = 1000   # px: the window's width, for the probe's layout and the screenshot
 
 CATCH_ERRORS = """<script>
 window.pageErrors = [];
@@ -51,7 +52,8 @@ function probeChart(gd) {
 (window.chartsDrawn || Promise.reject("the page set no window.chartsDrawn")).then(() => {
   const charts = {};
   for (const gd of document.querySelectorAll(".js-plotly-plot")) charts[gd.id] = probeChart(gd);
-  probeWrite({errors: window.pageErrors, charts: charts});
+  probeWrite({errors: window.pageErrors, charts: charts,
+              height: document.documentElement.scrollHeight});
 }, reason => probeWrite({errors: window.pageErrors.concat([String(reason)]), charts: {}}));
 </script>"""
 
@@ -78,17 +80,19 @@ def drawn(page: Path, scratch: Path) -> dict:
     probed = scratch / f"probed_{page.name}"
     probed.write_text(text.replace("<head>", "<head>" + CATCH_ERRORS, 1)
                       .replace("</body>", PROBE + "</body>", 1))
-    dom = _run(probed, scratch / "profile-dom", "--dump-dom").stdout
+    dom = _run(probed, scratch / "profile-dom", f"--window-size={WIDTH},1000",
+               "--dump-dom").stdout
     found = re.search(r'<pre id="probe">(.*?)</pre>', dom, re.S)
     assert found, "the probe wrote nothing: " + dom[-2000:]
     return json.loads(html.unescape(found.group(1)))
 
 
 def screenshot(page: Path, scratch: Path, height: int) -> Path:
-    """A PNG of the whole page (width 1000 px, `height` px), kept in ARTIFACTS."""
+    """A PNG of the page, WIDTH px wide and `height` px high (the probe's "height": all of
+    it), kept in ARTIFACTS."""
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     target = ARTIFACTS / f"{page.stem}.png"
-    _run(page, scratch / "profile-shot", f"--window-size=1000,{height}",
+    _run(page, scratch / "profile-shot", f"--window-size={WIDTH},{height}",
          f"--screenshot={target}")
     assert target.stat().st_size > 20_000, target
     print(f"screenshot: {target}")

@@ -43,6 +43,9 @@ class Chart(NamedTuple):
 
 
 DEG = float(np.degrees(1.0))   # deg per rad
+UNWRAPPED = ("psi", "psi_d")     # headings drawn continuous across +-180 deg
+WRAPPED = ("beta", "beta_hat")   # small angles drawn in (-180, 180] deg (COLOS's beta_hat,
+                                 # chi_d - psi_d, is given unwrapped: a 2 pi jump on a turn)
 TIME_CHARTS = (
     Chart("Path errors", "error", "m", (Series("x_e", "x_e", "guidance"),
                                          Series("y_e", "y_e", "guidance"))),
@@ -132,10 +135,12 @@ def _values(columns, series: Series, stride: int):
     name = find_column(columns, series.variable, (series.component,))
     if name is None:
         return None
-    values = columns[name][::stride] * series.scale
-    if series.variable in ("psi", "psi_d"):
-        values = np.unwrap(values / series.scale) * series.scale
-    return values
+    values = columns[name][::stride]   # in its SI unit
+    if series.variable in UNWRAPPED:
+        values = np.unwrap(values)
+    elif series.variable in WRAPPED:
+        values = np.angle(np.exp(1j * values))
+    return values * series.scale
 
 
 def _trajectory(columns, stride: int) -> dict | None:

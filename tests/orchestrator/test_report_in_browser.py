@@ -55,6 +55,10 @@ def test_the_run_report_draws_the_runs_data(built, scratch):
     errors = page["charts"]["chart0"]["traces"]
     assert np.allclose(errors[0]["x"], columns["time"][::stride])
     assert np.allclose(errors[1]["y"], columns["guidance.y_e"][::stride], rtol=1e-5, atol=1e-9)
+    heading = np.array(page["charts"]["chart1"]["traces"][0]["y"])
+    assert np.abs(np.diff(heading)).max() < 90   # unwrapped: no jump across +-180 deg
+    beta_hat = np.array(page["charts"]["chart5"]["traces"][1]["y"])
+    assert np.abs(beta_hat).max() <= 180   # wrapped (the run's beta_hat jumps by 2 pi at 27 s)
     east, north = page["charts"]["trajectory"]["pixels_per_unit"]
     assert east == pytest.approx(north, rel=1e-6)   # one metre as long on both axes
     assert " m" in page["charts"]["trajectory"]["hover"] and "t = " in page["charts"][
@@ -62,7 +66,7 @@ def test_the_run_report_draws_the_runs_data(built, scratch):
     assert "y_e: " in page["charts"]["chart0"]["hover"] and " m" in page["charts"][
         "chart0"]["hover"]
     assert " deg" in page["charts"]["chart1"]["hover"]
-    browser.screenshot(folder / "report.html", scratch, height=4700)
+    browser.screenshot(folder / "report.html", scratch, page["height"])
 
 
 def test_the_comparison_page_draws_each_laws_run(built, scratch):
@@ -83,4 +87,4 @@ def test_the_comparison_page_draws_each_laws_run(built, scratch):
     east, north = page["charts"]["trajectory"]["pixels_per_unit"]
     assert east == pytest.approx(north, rel=1e-6)
     assert "N.m" in page["charts"]["compare_tau_N"]["hover"]
-    browser.screenshot(folder / "compare.html", scratch, height=2200)
+    browser.screenshot(folder / "compare.html", scratch, page["height"])
