@@ -5,7 +5,8 @@ The page is copied with two scripts of the test's own: one at the top of <head> 
 every script error, one at the end of <body> that waits for the page's charts
 (`window.chartsDrawn`), reads what plotly.js drew (the traces it was given, the lines in
 the SVG, the hover label of one point, the pixels per unit of each axis, the page's height)
-and writes it as JSON into a <pre id="probe">, which `--dump-dom` prints once the page has loaded."""
+and writes it as JSON into a <pre id="probe">, which `--dump-dom` prints once the page has
+loaded."""
 import html
 import json
 import os
