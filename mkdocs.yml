@@ -13,7 +13,9 @@ plugins:
   - search
   - mkdocs-jupyter:
       include: ["examples/*.ipynb"]
-      execute: false
+      # the site shows the notebook as committed (no outputs); DOCS_EXECUTE_NOTEBOOK=true runs
+      # it during the build (about a minute) to show its figures
+      execute: !ENV [DOCS_EXECUTE_NOTEBOOK, false]
       include_source: true
 hooks:
   - scripts/mkdocs_hooks.py
