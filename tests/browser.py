@@ -41,7 +41,8 @@ function probeWrite(found) {
 }
 function probeChart(gd) {
   const full = gd._fullLayout;
-  Plotly.Fx.hover(gd, [{curveNumber: gd.data.length - 1, pointNumber: 1}]);
+  if (full.hovermode === "x unified") Plotly.Fx.hover(gd, {xval: gd.data[0].x[1]});
+  else Plotly.Fx.hover(gd, [{curveNumber: gd.data.length - 1, pointNumber: 1}]);
   const hover = gd.querySelector(".hoverlayer").textContent;
   Plotly.Fx.unhover(gd);
   return {traces: gd.data.map(t => ({name: t.name, x: t.x, y: t.y})),

@@ -92,7 +92,8 @@ def time_chart(chart_id: str, title: str, quantity: str, unit: str, lines: list)
     layout = {"height": 340, "margin": {"l": 70, "r": 20, "t": 20, "b": 50},
               "hovermode": "x unified", "showlegend": True,
               "legend": {"orientation": "h", "y": -0.22},
-              "xaxis": {"title": {"text": "time [s]"}, "hoverformat": ".2f"},
+              "xaxis": {"title": {"text": "time [s]"},
+                        "unifiedhovertitle": {"text": "t = %{x:.2f} s"}},
               "yaxis": {"title": {"text": f"{quantity} [{unit}]"}}}
     return {"id": chart_id, "title": title, "data": lines, "layout": layout}
 

@@ -63,9 +63,11 @@ def test_the_run_report_draws_the_runs_data(built, scratch):
     assert east == pytest.approx(north, rel=1e-6)   # one metre as long on both axes
     assert " m" in page["charts"]["trajectory"]["hover"] and "t = " in page["charts"][
         "trajectory"]["hover"]
-    assert "y_e: " in page["charts"]["chart0"]["hover"] and " m" in page["charts"][
-        "chart0"]["hover"]
-    assert " deg" in page["charts"]["chart1"]["hover"]
+    hover = page["charts"]["chart0"]["hover"]   # the time and every line's value at it
+    assert hover.startswith("t = ") and " s" in hover
+    assert "x_e: " in hover and "y_e: " in hover and hover.endswith(" m")
+    assert "psi: " in page["charts"]["chart1"]["hover"] and " deg" in page["charts"][
+        "chart1"]["hover"]
     browser.screenshot(folder / "report.html", scratch, page["height"])
 
 
