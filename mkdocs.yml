@@ -7,6 +7,7 @@ docs_dir: docs
 site_dir: build/site
 theme:
   name: material
+  font: false   # the system's fonts: the site fetches nothing from the network
   features: [navigation.sections, navigation.top, navigation.indexes, content.code.copy,
              search.highlight]
 plugins:
