@@ -40,7 +40,7 @@ def assert_drawn(charts: dict, expected: dict) -> None:
         assert chart["lines"] == len(names) and chart["legend"] == len(names), chart_id
 
 
-def test_the_run_report_draws_the_runs_data(built, scratch):
+def test_the_run_report_draws_the_runs_data(scratch, built):
     folder = scratch / "run"
     run = run_cli("simulate", built["ssp"]["circle"], "-o", folder, "--stop-time", "30")
     assert run.returncode == 0, run.stderr
@@ -71,7 +71,7 @@ def test_the_run_report_draws_the_runs_data(built, scratch):
     browser.screenshot(folder / "report.html", scratch, page["height"])
 
 
-def test_the_comparison_page_draws_each_laws_run(built, scratch):
+def test_the_comparison_page_draws_each_laws_run(scratch, built):
     folder = scratch / "compare"
     run = run_cli("compare", built["ssp"]["circle"], "--laws", "los,ielos", "--stop-time",
                   "20", "-o", folder)
