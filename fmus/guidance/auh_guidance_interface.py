@@ -114,7 +114,8 @@ VARIABLES = (
              "Cross-track error (eq. 2), > 0 right of the path direction"),
     Variable("beta_hat", "Real", "output", "continuous", 0.0, "rad", None, None,
              "Sideslip estimate used in psi_d: LOS 0, ALOS beta_alos, ILOS "
-             "sigma_ilos*y_int/Delta, ELOS ESO estimate, IELOS beta_sat, COLOS chi_d - psi_d"),
+             "sigma_ilos*y_int/Delta, ELOS ESO estimate, IELOS beta_sat, COLOS chi_d - psi_d "
+             "wrapped to (-pi, pi]"),
     Variable("alpha", "Real", "output", "continuous", 0.0, "rad", -math.pi, math.pi,
              "Path-tangential angle atan2(y_k', x_k'), wrapped to (-pi, pi]"),
     Variable("w_path", "Real", "output", "continuous", 0.0, None, None, None, "Path variable w"),

@@ -344,7 +344,8 @@ class GuidanceModel:
         else:
             observer, acceleration = _NO_CURRENT_RATES, 0.0
         return Evaluation(point.x_k, point.y_k, alpha, x_e, y_e, psi_d - alpha,
-                          command.chi_d - psi_d, 0.0, 0.0, u_p, w_dot, alpha_dot,
+                          _laws.wrap_to_pi(command.chi_d - psi_d), 0.0, 0.0, u_p, w_dot,
+                          alpha_dot,
                           ColosRates(observer, y_trim_rate,
                                      (acceleration - colos.along_acceleration)
                                      / self.acceleration_filter))

@@ -435,7 +435,7 @@ static void evaluate_colos(const Settings *s, const PathPoint *point, const Held
     e->rate_along_acceleration = (acceleration - x->along_acceleration)
                                  / s->acceleration_filter;
     e->los_angle = psi_d - e->alpha;
-    e->beta_used = command.chi_d - psi_d;
+    e->beta_used = wrap_to_pi(command.chi_d - psi_d);   /* the crab, with the turning lead */
 }
 
 /* GuidanceModel._evaluate: the path point, the errors, the law. */

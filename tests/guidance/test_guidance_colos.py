@@ -73,11 +73,13 @@ class PointMass:
                 "v": -vn * sin_psi + ve * cos_psi, "tau_X": thrust}
 
 
-def closed_loop(path, current, duration, h=0.01, start=(0.0, 0.0), params=None, plant=MODEL):
+def closed_loop(path, current, duration, h=0.01, start=(0.0, 0.0), params=None, plant=MODEL,
+                watch=None):
     """COLOS steering the point mass (ideal heading; a PI speed loop holds the surge over
     ground at U_ref, as the AUH's autopilot does: COLOS takes the ground speed as at least
     U_ref); the guidance after the run and the |y_e| of its last 30 s. Without the trim unless
-    the params give it: with the plant's own model the rest is exact."""
+    the params give it: with the plant's own model the rest is exact. `watch(outputs)`, if
+    given, sees the guidance's outputs after every step."""
     guidance = GuidanceModel({"law": COLOS, "path": path, "Delta": 3.0, "k_trim": 0.0,
                               **(params or {})})
     plant = PointMass(plant, current, start, (0.5, 0.0))
@@ -91,6 +93,8 @@ def closed_loop(path, current, duration, h=0.01, start=(0.0, 0.0), params=None, 
         thrust = max(0.0, drag_force(MODEL, 0.5) + 1000.0 * error + integral)
         plant.step(heading, thrust, h)
         guidance.step(plant.inputs(heading, thrust), h)
+        if watch is not None:
+            watch(guidance.outputs)
         if (k + 1) * h > duration - 30.0:
             tail.append(abs(guidance.outputs["y_e"]))
     return guidance, tail
@@ -105,6 +109,17 @@ def test_the_observer_finds_the_current_the_plant_was_given(current):
     assert guidance.outputs["current_north"] == pytest.approx(current[0], abs=1e-4)
     assert guidance.outputs["current_east"] == pytest.approx(current[1], abs=1e-4)
     assert tail[-1] < 1e-3   # the course LOS converges with the time constant Delta / U = 6 s
+
+
+def test_the_sideslip_output_stays_wrapped_as_the_heading_crosses_pi():
+    """beta_hat = chi_d - psi_d, wrapped: on the circle the course and the heading cross
+    +-pi at slightly different times, and the difference of the two wrapped angles would
+    jump by 2 pi there; wrapped it stays the crab plus the lead, well under 1 rad."""
+    seen = []
+    closed_loop("circle(cx=0, cy=0, R=10, dir=ccw)", (0.0, 0.2), 40.0, start=(10.0, 0.0),
+                watch=lambda outputs: seen.append((outputs["beta_hat"], outputs["psi_d"])))
+    assert any(abs(psi_d) > 3.0 for _beta, psi_d in seen)   # the heading went through pi
+    assert all(-math.pi < beta <= math.pi and abs(beta) < 1.0 for beta, _psi_d in seen)
 
 
 @pytest.mark.slow
