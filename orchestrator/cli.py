@@ -275,7 +275,7 @@ def cmd_reproduce(args) -> int:
         print(f"  [{'x' if criterion['met'] else ' '}] {criterion['criterion']}: "
               f"{criterion['value']}")
     old = report["criteria"]
-    print(f"issue 5's criteria (replaced where marked): {sum(c['met'] for c in old)} of "
+    print(f"the first criteria (replaced where marked): {sum(c['met'] for c in old)} of "
           f"{len(old)} met")
     for criterion in old:
         print(f"  [{'x' if criterion['met'] else ' '}] {criterion['criterion']}: "

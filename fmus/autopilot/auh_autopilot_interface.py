@@ -7,7 +7,7 @@ Every default is derived in fmus/autopilot/README.md ("Tuning"); the one-line de
 repeated next to each number below.
 
 Design plant: the vehicle's defaults before its one-body coefficients, now its `mixed_bodies`
-set (fmus/vehicle/README.md, "One body"; SPEC section 4 estimates). The default body (the
+set (fmus/vehicle/README.md, "One body"; the first estimates). The default body (the
 envelope) has m_u = 2043.6 kg and m_w = 2350.8 kg; the surge and depth gains below were not
 re-derived for it (surge then has wn = 0.33 rad/s, zeta = 0.65: slower, still stable):
   yaw:   Iz_total = 303.75 + 30.375 = 334.1 kg.m2 (solid disk 0.5 m R^2 plus 10 % appendage
@@ -49,7 +49,7 @@ VARIABLES = (
              "x 2.1 - 30"),
     Variable("N_r", "Real", "parameter", "tunable", 30.0, "N.m.s", 0.0, None,
              "Linear yaw damping of the plant, for the yaw-rate feed-forward and the heading "
-             "design by bandwidth (SPEC section 4)"),
+             "design by bandwidth (first estimate)"),
     Variable("N_rr", "Real", "parameter", "tunable", 119.556, "N.m.s2", 0.0, None,
              "Quadratic yaw damping of the plant, for the yaw-rate feed-forward (vehicle "
              "default)"),
@@ -60,7 +60,7 @@ VARIABLES = (
     Variable("Ki_u", "Real", "parameter", "tunable", 218.9, "N/m", 0.0, None,
              "Surge-speed integral gain: m_u wn^2 = 875.7 x 0.25"),
     Variable("X_u", "Real", "parameter", "tunable", 20.0, "N.s/m", 0.0, None,
-             "Linear surge damping of the plant, for the drag feed-forward (SPEC section 4)"),
+             "Linear surge damping of the plant, for the drag feed-forward (first estimate)"),
     Variable("X_uu", "Real", "parameter", "tunable", 590.4, "kg/m", 0.0, None,
              "Quadratic surge damping of the plant, for the drag feed-forward (vehicle default)"),
     # --- depth PID: poles (s^2 + 2 zeta wn s + wn^2)(s + p) with wn = 0.4 rad/s, zeta = 1.0,
@@ -74,10 +74,10 @@ VARIABLES = (
              "2613.0 x 0.82 - 40"),
     # --- propellers and allocation
     Variable("arm_y", "Real", "parameter", "tunable", 0.6, "m", 0.0, None,
-             "Lateral arm of each horizontal propeller from the centre line (SPEC section 4)"),
+             "Lateral arm of each horizontal propeller from the centre line (first estimate)"),
     Variable("T_max_h", "Real", "parameter", "tunable", 200.0, "N", 0.0, None,
-             "Thrust limit of each horizontal propeller, forward and reverse (SPEC: 400 N for "
-             "the pair)"),
+             "Thrust limit of each horizontal propeller, forward and reverse (the contract: "
+             "400 N for the pair)"),
     Variable("T_max_v", "Real", "parameter", "tunable", 200.0, "N", 0.0, None,
              "Thrust limit of each vertical propeller, up and down (assumed equal to a "
              "horizontal one)"),

@@ -46,7 +46,7 @@ def wrap_to_pi(angle_rad):
 
     Used for the heading error psi_d - psi so that the controller always turns the short way:
     the smallest signed angle (Fossen 2021 Handbook, "ssa"), here on the half-open interval
-    (-pi, pi] of SPEC section 4, so +pi is kept and -pi becomes +pi.
+    (-pi, pi] of the connector contract, so +pi is kept and -pi becomes +pi.
     """
     wrapped = math.remainder(angle_rad, 2.0 * math.pi)   # in [-pi, pi]
     if wrapped <= -math.pi:

@@ -5,9 +5,9 @@ Equation numbers refer to the IELOS paper (see README.md in this folder). The pa
 values are the model's defaults (auh_guidance_model reads them, the tunable parameters and the
 variable names from here); the law codes come from auh_guidance_laws.GuidanceLaw.
 
-The SPEC names the outputs U_d and z_d and also lists "U_d, z_d" among the parameters; FMI needs
-unique names, so the set-points are the parameters U_ref and z_ref and the outputs U_d and z_d
-pass them through to the autopilot.
+The first contract named the outputs U_d and z_d and also listed "U_d, z_d" among the
+parameters; FMI needs unique names, so the set-points are the parameters U_ref and z_ref and
+the outputs U_d and z_d pass them through to the autopilot.
 """
 import math
 from typing import NamedTuple, Optional
@@ -101,7 +101,7 @@ VARIABLES = (
              "Surge velocity over ground"),
     Variable("v", "Real", "input", "continuous", 0.0, "m/s", None, None,
              "Sway velocity over ground"),
-    # ---- outputs (SPEC section 2 contract first, then diagnostics)
+    # ---- outputs (the connector contract first, then diagnostics)
     Variable("psi_d", "Real", "output", "continuous", 0.0, "rad", -math.pi, math.pi,
              "Desired heading, wrapped to (-pi, pi]"),
     Variable("U_d", "Real", "output", "continuous", 0.5, "m/s", None, None,

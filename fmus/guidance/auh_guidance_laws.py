@@ -1,4 +1,5 @@
-"""Guidance laws and path-tangential errors (paper section 3, with the corrections of SPEC section 3).
+"""Guidance laws and path-tangential errors (paper section 3, with the corrections in
+fmus/guidance/README.md).
 
 Equation numbers refer to the paper (Li et al., "An Improved ESO-Based Line-of-Sight Guidance Law
 for Path Following of Underactuated AUH ..."), numbered in the order of its equation environments:
@@ -9,7 +10,7 @@ Sign convention (NED, x north, y east): alpha is the path-tangential angle, x_e 
 and y_e the cross-track error, y_e > 0 when the vehicle is to the right of the path direction.
 Sideslip beta = atan2(v, u), so the course over ground is psi + beta.
 
-Correction (SPEC section 3 item 1): the small-angle expansion of eq. (6),
+Correction 1 (fmus/guidance/README.md): the small-angle expansion of eq. (6),
 y_e_dot = U sin(psi - alpha + beta) - alpha_dot x_e, is
     y_e_dot = U sin(psi - alpha) + U cos(psi - alpha) beta - alpha_dot x_e
 (the paper's eq. 7 prints a minus before the beta term). With g = U cos(psi - alpha) beta the ESO
@@ -181,7 +182,7 @@ def eso_disturbance_estimate(p, y_e, k):
 
 
 def eso_beta_estimate(g_hat, U, heading_angle, min_denominator):
-    """Sideslip estimate from the ESO (Liu 2016; paper text after eq. 8), with the guard of SPEC
+    """Sideslip estimate from the ESO (Liu 2016; paper text after eq. 8), with the guard of
     section 3 item 4:
 
         beta_hat = g_hat / D,  D = U cos(psi_ref - alpha)

@@ -179,7 +179,7 @@ def _check_combination(values):
 
 
 class GuidanceModel:
-    """LOS-family path-following guidance (paper section 3, corrected per SPEC section 3).
+    """LOS-family path-following guidance (paper section 3, corrected: fmus/guidance/README.md).
 
     Inputs: x, y [m], psi [rad], u, v [m/s]. Outputs and states: see auh_guidance_interface.
     """
@@ -386,8 +386,9 @@ class GuidanceModel:
 
     def start(self, inputs):
         """Initial states and outputs: w = w0; beta_alos = y_int = 0; TD at rest v1 = v2 = 0;
-        p(0) = -k_eso y_e(0) so that g_hat(0) = 0 (SPEC section 3). Every sideslip estimate is
-        therefore 0 and psi_d(0) = alpha(w0) + atan(-y_e(0)/Delta) for the paper's laws.
+        p(0) = -k_eso y_e(0) so that g_hat(0) = 0 (fmus/guidance/README.md). Every sideslip
+        estimate is therefore 0 and psi_d(0) = alpha(w0) + atan(-y_e(0)/Delta) for the paper's
+        laws.
         COLOS: no current, no trim, the observer's velocity the measured one, r_d = 0."""
         self._follow_params()
         held = self._held_inputs(inputs)

@@ -4,7 +4,7 @@ Sources:
 - Han, J. (2009), "From PID to active disturbance rejection control", IEEE Trans. Industrial
   Electronics 56(3), 900-906: the time-optimal synthesis function ``fhan`` and the discrete TD.
 - The paper (Li et al., IELOS), eqs. (9)-(10) for the TD and eq. (12) for the saturation, with
-  the two misprints of eq. (10) corrected as recorded in SPEC section 3, item 2:
+  the two misprints of eq. (10) corrected as fmus/guidance/README.md records (correction 2):
   the output line is -r (a/d) fsg(a, d) - r sign(a) (1 - fsg(a, d)) (the paper prints a/b), and
   a2 = a0 + sign(y) (a1 - d) / 2 (the paper divides the whole sum by 2).
 
@@ -36,7 +36,8 @@ def fsg(x, d):
 
 
 def fhan(x1, x2, r, h0):
-    """Han's time-optimal synthesis function (paper eq. 10, corrected per SPEC section 3 item 2).
+    """Han's time-optimal synthesis function (paper eq. 10, with correction 2 of
+    fmus/guidance/README.md).
 
         d  = r h0^2
         a0 = h0 x2

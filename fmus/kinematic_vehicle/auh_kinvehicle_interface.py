@@ -32,7 +32,7 @@ _T_U_S = _VEHICLE_M11_KG / (_VEHICLE_D1_N_S_M + 2.0 * _VEHICLE_D2_KG_M * _DESIGN
 # Depth: the linearized heave time constant m33 / (d1z + 2 d2z w) at w = 0.1 m/s = 8.6 s.
 _T_Z_S = _VEHICLE_M33_KG / (_VEHICLE_D1Z_N_S_M
                            + 2.0 * _VEHICLE_D2Z_KG_M * _DESIGN_HEAVE_SPEED_M_S)
-_DT_MAX_S = 0.01                         # SPEC section 4
+_DT_MAX_S = 0.01                         # the plant's sub-step bound (vehicle README)
 
 
 class Variable(NamedTuple):

@@ -20,7 +20,7 @@ SEAWATER_DENSITY = 1025.0      # kg/m3: sea water of salinity 35 g/kg near 15 C 
 #   a = 0.9 m, c = 0.8 m. Its volume (2.71 m3) is 3.7 times the 0.73 m3 the 750 kg displace:
 #   the rest is water inside the fairing.
 # - the thin equivalent spheroid: a = 0.9 m and c such that rho (4/3) pi a^2 c = m (neutrally
-#   buoyant, SPEC section 4): c = 0.2157 m, a body 0.43 m thick that has the vehicle's volume
+#   buoyant, the first estimate): c = 0.2157 m, a body 0.43 m thick that has the vehicle's volume
 #   but not its outline.
 ENVELOPE_POLAR_SEMI_AXIS_M = 0.5 * AUH_HEIGHT_M
 SPHEROID_POLAR_SEMI_AXIS_M = AUH_MASS_KG / (SEAWATER_DENSITY * 4.0 / 3.0 * math.pi
@@ -39,7 +39,7 @@ HEAVE_DRAG_COEFFICIENT = 0.9        # on the plan disk pi a^2: short cylinder in
                                     # l/d ~ 1 (Cd 0.91, same table), below a thin flat plate
                                     # normal to the flow (1.17, same table)
 YAW_APPENDAGE_DRAG_AREA_M2 = 0.32   # Cd A of thrusters, housings and frame at the rim radius:
-                                    # d2r = 0.5 rho (Cd A) a^3 = 120 N.m.s2 (SPEC section 4)
+                                    # d2r = 0.5 rho (Cd A) a^3 = 120 N.m.s2 (first estimates)
 YAW_ADDED_INERTIA_FRACTION = 0.10   # of Iz: appendage added inertia (README: about 33 kg.m2)
 
 
@@ -139,13 +139,13 @@ ADDED_MASS_HEAVE_KG = _DEFAULT.added_mass_heave_kg                # 1600.79 kg
 IZ_KG_M2 = 0.5 * AUH_MASS_KG * AUH_RADIUS_M ** 2                   # uniform disk: 303.75 kg.m2
 ADDED_INERTIA_YAW_KG_M2 = YAW_ADDED_INERTIA_FRACTION * IZ_KG_M2    # 30.375 kg.m2
 # Damping, positive magnitudes (Fossen's -X_u, -X_|u|u, ...):
-DAMPING_SURGE_SWAY_LINEAR_N_S_M = 20.0                            # SPEC section 4
+DAMPING_SURGE_SWAY_LINEAR_N_S_M = 20.0                            # assumed: README, Damping
 DAMPING_SURGE_SWAY_QUADRATIC_KG_M = _DEFAULT.damping_surge_sway_quadratic_kg_m   # 590.4 kg/m
-# Linear = quadratic at SPEC's surge crossover speed 20/600 = 1/30 m/s: 1173.7 kg/m / 30 = 39,
-# rounded.
+# Linear = quadratic at the estimates' surge crossover speed 20/600 = 1/30 m/s:
+# 1173.7 kg/m / 30 = 39, rounded.
 DAMPING_HEAVE_LINEAR_N_S_M = 40.0
 DAMPING_HEAVE_QUADRATIC_KG_M = _DEFAULT.damping_heave_quadratic_kg_m          # 1173.7 kg/m
-DAMPING_YAW_LINEAR_N_M_S = 30.0                                    # SPEC section 4
+DAMPING_YAW_LINEAR_N_M_S = 30.0                                    # assumed: README, Damping
 DAMPING_YAW_QUADRATIC_KG_M2 = (0.5 * SEAWATER_DENSITY * YAW_APPENDAGE_DRAG_AREA_M2
                                * AUH_RADIUS_M ** 3)                # 119.6 kg.m2 (N.m.s2)
-DT_MAX_S = 0.01                                                    # SPEC section 4
+DT_MAX_S = 0.01                                           # sub-step bound: README, Integration

@@ -87,7 +87,7 @@ VARIABLES = (
              "Heave force (down positive)"),
     Variable("tau_N", "Real", "input", "continuous", 0.0, "N.m", None, None,
              "Yaw moment (bow to starboard positive)"),
-    # --- outputs (SPEC section 2 contract, then extras)
+    # --- outputs (the connector contract first, then extras)
     Variable("x", "Real", "output", "continuous", 0.0, "m", None, None, "North position"),
     Variable("y", "Real", "output", "continuous", 0.0, "m", None, None, "East position"),
     Variable("z", "Real", "output", "continuous", 0.0, "m", None, None, "Depth (NED, down)"),

@@ -114,7 +114,7 @@ def yaw_rate_std_deg_s(columns: dict, window: Window) -> float | None:
 # 0.2 m/s current on the 10 m circle swings the crab angle by +-24 deg over the 126 s lap: r -
 # alpha' keeps a std of 0.9-1.1 deg/s, 0.15-0.45 after the quadratic); a limit cycle (periods of
 # 6-30 s) swings r by tens of deg/s (case 6: 29 deg/s). 1 deg/s is the bar of a settled run
-# (issue 15, item 4).
+# (the recommended sets' measure).
 OSCILLATION_WINDOW_S = 50.0
 OSCILLATION_THRESHOLD_DEG_S = 1.0
 PATH_ANGLE = Column("alpha", "guidance")   # path-tangential angle [rad]

@@ -28,7 +28,7 @@ import numpy as np  # noqa: E402
 from ..core import results  # noqa: E402
 from ..core.results import find_column  # noqa: E402
 
-THRUSTER_COUNT = 6   # the AUH's propellers thrust_1 .. thrust_6 (SPEC section 2)
+THRUSTER_COUNT = 6   # the AUH's propellers thrust_1 .. thrust_6 (the connector contract)
 HEADING_MARKS = 10   # vehicle outlines drawn along a track
 
 

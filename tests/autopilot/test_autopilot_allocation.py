@@ -12,8 +12,8 @@ from scipy.optimize import linprog
 
 import auh_autopilot_model as ap
 
-ARM_Y = 0.6        # SPEC section 4: horizontal propellers at +-0.6 m
-T_MAX_H = 200.0    # SPEC section 2: 400 N for the pair
+ARM_Y = 0.6        # the first estimates: horizontal propellers at +-0.6 m
+T_MAX_H = 200.0    # the contract: 400 N for the pair
 T_MAX_V = 200.0
 YAW_CAPACITY = 2.0 * ARM_Y * T_MAX_H     # 240 N.m with the two propellers fully differential
 VERTICAL_ARM = 0.5  # any symmetric placement; the value does not matter for the moments

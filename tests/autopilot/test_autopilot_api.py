@@ -126,7 +126,7 @@ def test_interface_table_matches_the_model():
     inputs = by_causality("input")
     assert set(model.outputs) == outputs
     assert set(model.states) == by_causality("local")
-    # The SPEC section 2 contract.
+    # The connector contract (docs/connector-contract.md).
     assert {"psi_d", "U_d", "z_d", "psi", "r", "u", "z", "w"} <= inputs
     assert {"tau_X", "tau_Z", "tau_N"} | {f"thrust_{i}" for i in range(1, 7)} <= outputs
     assert set(interface.INITIAL_DEPENDENCIES) == outputs

@@ -12,7 +12,7 @@ from scipy import signal
 
 import auh_autopilot_model as ap
 
-# Test plant from SPEC section 4: Iz = 304 kg.m2 plus 15 % added inertia, yaw damping.
+# Test plant, the first estimates: Iz = 304 kg.m2 plus 15 % added inertia, yaw damping.
 PLANT_IZ = 304.0 * 1.15
 PLANT_NR = 30.0
 PLANT_NRR = 120.0

@@ -1,6 +1,6 @@
 """Surge-speed and depth control in closed loop with plants written here.
 
-Surge plant: m_u u_dot + X_u u + X_uu |u| u = tau_X (SPEC section 4 numbers).
+Surge plant: m_u u_dot + X_u u + X_uu |u| u = tau_X (first estimates).
 Heave plant: m_w w_dot + Z_w w + Z_ww |w| w = tau_Z, z_dot = w (neutral buoyancy).
 Truths: the steady force balance of the plant, and the final values of the set-points.
 """
@@ -10,9 +10,10 @@ import pytest
 import auh_autopilot_model as ap
 
 COMM_STEP = 0.05
-SURGE_PLANT = dict(mass=750.0 + 126.0, linear=20.0, quadratic=600.0)   # SPEC section 4
-# Heave: m + added mass from SPEC; quadratic drag 0.5 rho Cd A of the plan disk with Cd = 0.9
-# (short cylinder in axial flow), A = pi 0.9^2 m2, rho = 1025 kg/m3; linear part assumed.
+SURGE_PLANT = dict(mass=750.0 + 126.0, linear=20.0, quadratic=600.0)   # first estimate
+# Heave: m + added mass from the first estimates; quadratic drag 0.5 rho Cd A of the plan disk
+# with Cd = 0.9 (short cylinder in axial flow), A = pi 0.9^2 m2, rho = 1025 kg/m3; linear part
+# assumed.
 HEAVE_PLANT = dict(mass=750.0 + 1863.0, linear=40.0,
                    quadratic=0.5 * 1025.0 * 0.9 * np.pi * 0.9 ** 2)
 

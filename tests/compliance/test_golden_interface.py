@@ -25,7 +25,7 @@ def test_interface_matches_the_golden_copy(built, name):
 
 
 def test_the_spec_connectors_are_in_the_golden_interfaces():
-    """SPEC section 2: the connector names other tools depend on."""
+    """The connector contract (docs/connector-contract.md): the names other tools depend on."""
     spec = {
         "vehicle.fmu": {"input": ["tau_X", "tau_Z", "tau_N"],
                         "output": ["x", "y", "z", "psi", "u", "v", "w", "r", "U", "beta"]},

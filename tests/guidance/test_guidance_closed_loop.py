@@ -108,8 +108,8 @@ def run_elos_with_sign(monkeypatch, sign, path, start, beta, heading_lag):
 ])
 @pytest.mark.parametrize("heading_lag", [None, 1.0])
 def test_corrected_sign_beats_los_and_the_flipped_sign_loses(monkeypatch, path, start, heading_lag):
-    """SPEC section 3 item 1: with the corrected '+' the ELOS beats LOS on MAE y_e; the same
-    ESO with the sign of beta_hat flipped (the paper's printed eq. 7) is worse than LOS."""
+    """Correction 1 (guidance README): with the corrected '+' the ELOS beats LOS on MAE y_e; the
+    same ESO with the sign of beta_hat flipped (the paper's printed eq. 7) is worse than LOS."""
     beta = 0.2
     _, _, los_cross = simulate({"law": LOS, "path": path}, start, beta, 150.0, heading_lag)
     los_mae = mean_absolute(los_cross)

@@ -1,5 +1,6 @@
-"""The reduced-order ESO (paper eq. 8, corrected error dynamics of SPEC section 3 item 1) and the
-division guard (SPEC item 4), checked against the analytic first-order convergence."""
+"""The reduced-order ESO (paper eq. 8, the error dynamics of correction 1 in
+fmus/guidance/README.md) and the division guard (its correction 4), checked against the
+analytic first-order convergence."""
 import math
 
 import pytest

@@ -34,7 +34,7 @@ PAPER_LAWS = [law for law in GuidanceLaw if law != GuidanceLaw.COLOS]
 def test_start_at_the_papers_initial_condition(law):
     """(0,0) at the centre of the R = 10 ccw circle, w0 = 0: x_e = 0, y_e = 10, alpha = pi/2,
     path point (10, 0); every sideslip estimate is 0, so psi_d = pi/2 + atan(-10/2) for all laws;
-    p(0) = -k y_e(0) so that g_hat(0) = 0 (SPEC section 3)."""
+    p(0) = -k y_e(0) so that g_hat(0) = 0 (fmus/guidance/README.md)."""
     model = GuidanceModel({"law": law, "k_eso": 2.0, "Delta": 2.0})   # the paper's case 6
     model.start(PAPER_START)
     out = model.outputs

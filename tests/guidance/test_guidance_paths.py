@@ -20,7 +20,7 @@ def errors_at(path, w, x, y):
 
 
 def test_paper_start_on_the_r10_circle():
-    """Paper section 4 / SPEC section 5: start (0,0), w(0) = 0, circle R = 10: y_e(0) = 10."""
+    """Paper section 4 (the contract's cases): start (0,0), w(0) = 0, R = 10: y_e(0) = 10."""
     x_k, y_k, alpha, x_e, y_e = errors_at(parse_path("circle(cx=0, cy=0, R=10, dir=ccw)"), 0.0, 0.0, 0.0)
     assert (x_k, y_k) == (10.0, 0.0)
     assert alpha == pytest.approx(math.pi / 2, abs=1e-15)

@@ -42,7 +42,8 @@ def test_fhan_equals_hans_velocity_form_on_random_inputs():
 
 @pytest.mark.parametrize("r, arrival_time", [(1.0, 2.0), (4.0, 1.0), (0.25, 4.0)])
 def test_unit_step_arrives_at_the_time_optimal_instant_without_overshoot(r, arrival_time):
-    """Bang-bang double integrator |v1''| <= r from rest to 1: T = 2 sqrt(1/r) (SPEC item 2)."""
+    """Bang-bang double integrator |v1''| <= r from rest to 1: T = 2 sqrt(1/r) (correction 2,
+    guidance README)."""
     dt = h0 = 0.05
     v1 = v2 = 0.0
     history = []

@@ -1,4 +1,4 @@
-"""The start of a supervised run waits for no heavy import (issue 20): the command reads and
+"""The start of a supervised run waits for no heavy import: the command reads and
 checks the archive and hands its job to the run's child without importing numpy, which it
 needs only to take and write the rows; the child, which steps and puts the rows into the
 ring, imports no numpy at all; and neither process imports fmpy, whose FMI layer and

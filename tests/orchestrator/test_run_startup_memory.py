@@ -1,4 +1,4 @@
-"""A run's start-up and its memory (issue 20): the summary is measured on the columns kept while
+"""A run's start-up and its memory: the summary is measured on the columns kept while
 the rows are written, not on results.csv read back; the Results of a run into a folder read
 their own file when a column is first asked for; the run's child process starts before the
 archive is read (and before the command's imports), and ends when no run takes it."""

@@ -7,8 +7,8 @@ pool starts). To check a report made beforehand (CI runs the command once, keeps
 an artifact and runs these tests on it), set AUH_REPRODUCTION_REPORT to its report.json.
 
 What is checked:
-- the paper's numbers in the report are the paper's (SPEC section 5), each ratio is ours/paper;
-- every criterion of issue 5 is recomputed here from the MAE and must carry the flag the report
+- the paper's numbers in the report are the paper's (paper Tables 5, 7), each ratio is ours/paper;
+- every first criterion is recomputed here from the MAE and must carry the flag the report
   gives it; the criteria that hold in this model are asserted; every criterion not met must be
   named as not met in report.md with its number;
 - where a criterion is not met, what is true instead, against independent truths: the LOS
@@ -31,7 +31,7 @@ pytestmark = pytest.mark.slow   # every test reads the whole reproduction's repo
 
 ROOT = Path(__file__).resolve().parents[2]
 
-# SPEC section 5 (paper Tables 5 and 7): (x_e, y_e) MAE [m]
+# paper Tables 5 and 7: (x_e, y_e) MAE [m]
 PAPER_CASES = {1: (0.0310, 1.4261), 2: (0.0192, 0.9265), 3: (0.0143, 0.7753),
                4: (0.3809, 0.8365), 5: (0.0143, 0.7656), 6: (0.0139, 0.7682)}
 PAPER_POOL = {"LOS": (0.9439, 0.7395), "ALOS": (0.0392, 0.2641), "IELOS": (0.0309, 0.2001)}
@@ -91,7 +91,7 @@ def test_the_six_cases_carry_the_papers_numbers_and_the_ratio(report, text):
 
 
 def recomputed_criteria(report):
-    """Issue 5's criteria, computed here from the MAE in the report."""
+    """The first criteria, computed here from the MAE in the report."""
     ye = {c: mae(report, c, "y_e") for c in PAPER_CASES}
     xe = {c: mae(report, c, "x_e") for c in PAPER_CASES}
 
@@ -130,7 +130,7 @@ def test_every_criterion_not_met_is_named_in_the_report_with_its_number(report, 
 
 
 def test_criteria_that_hold_in_this_model(report):
-    """Of issue 5's criteria: ALOS above the best ESO law; ELOS k = 10 within 20 % of the
+    """Of the first criteria: ALOS above the best ESO law; ELOS k = 10 within 20 % of the
     paper's y_e; case 4's x_e far above every other; y_e independent of the step."""
     ye = {c: mae(report, c, "y_e") for c in PAPER_CASES}
     xe = {c: mae(report, c, "x_e") for c in PAPER_CASES}
@@ -141,11 +141,11 @@ def test_criteria_that_hold_in_this_model(report):
         assert abs(mae(report, c, "y_e", "halved") / ye[c] - 1.0) <= 0.02, c
 
 
-# ------------------------------------------------------------------ issue 16's criteria
+# ------------------------------------------------------------------ the criteria
 
 
 def recomputed_new_criteria(report):
-    """Issue 16's criteria, computed here from the numbers in the report."""
+    """The criteria, computed here from the numbers in the report."""
     near, lag = report["near_ideal"], report["paper_lag"]
     ye = {c: lag[str(c)]["mae_y_e_m"] for c in (1, 2, 3, 5, 6)}
     steps = report["x_e_convergence"]["mae_x_e_m"]
@@ -175,7 +175,7 @@ def test_every_new_criterion_flag_agrees_with_the_numbers(report):
 
 
 def test_the_new_criteria_pass(report):
-    """Issue 16: every one of its criteria holds in this model."""
+    """Every one of the criteria holds in this model."""
     assert all(recomputed_new_criteria(report).values()), recomputed_new_criteria(report)
 
 

@@ -188,12 +188,12 @@ def vehicle_parameters(draw):
         "w0": draw(finite(-1.0, 1.0)), "r0": draw(finite(-1.5, 1.5)),
         "current_speed": draw(finite(0.0, 1.5)),     # >= 0; strong tidal current 1.5 m/s
         "current_direction": draw(finite(-10.0, 10.0)),
-        "dt_max": draw(finite(0.001, 0.05)),         # > 0 (default 0.01, SPEC section 4)
+        "dt_max": draw(finite(0.001, 0.05)),         # > 0 (default 0.01, first estimates)
     })
     return params
 
 
-# What the six propellers can realise (SPEC section 4): 2 x 200 N surge, 4 x 200 N heave,
+# What the six propellers can realise (first estimates): 2 x 200 N surge, 4 x 200 N heave,
 # 2 x 200 N x 0.6 m yaw.
 VEHICLE_INPUTS = st.fixed_dictionaries({
     "tau_X": finite(-400.0, 400.0), "tau_Z": finite(-800.0, 800.0),
@@ -285,9 +285,9 @@ def autopilot_parameters(draw):
         if isinstance(default, bool):
             params[name] = draw(st.booleans())
         elif name in ("arm_y",):
-            params[name] = draw(finite(0.1, 2.0))    # > 0 (SPEC: 0.6 m)
+            params[name] = draw(finite(0.1, 2.0))    # > 0 (the first estimate: 0.6 m)
         elif name in ("T_max_h", "T_max_v"):
-            params[name] = draw(finite(1.0, 1000.0))  # > 0 (SPEC: 200 N)
+            params[name] = draw(finite(1.0, 1000.0))  # > 0 (the first estimate: 200 N)
         elif name == "dt":
             params[name] = draw(finite(0.001, 0.1))   # > 0 (default 0.01)
         else:

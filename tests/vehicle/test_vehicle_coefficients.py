@@ -52,7 +52,7 @@ def test_thin_spheroid_is_neutrally_buoyant_and_keeps_the_spec_estimate():
     displaced = vc.SEAWATER_DENSITY * 4.0 / 3.0 * math.pi * 0.9 ** 2 * c
     assert displaced == pytest.approx(750.0, rel=1e-14)
     thin = vc.body("thin_spheroid", 1025.0)
-    # SPEC section 4 estimate (750 + 126, 750 + 1863) reproduced
+    # the first estimate (750 + 126, 750 + 1863) reproduced
     assert round(thin.added_mass_surge_sway_kg) == 126
     assert round(thin.added_mass_heave_kg) == 1863
     # its own drag: 0.5 rho Cd (pi a c) edgewise

@@ -182,7 +182,8 @@ def test_interface_table_covers_the_model():
     for name, default in vm.DEFAULT_PARAMETERS.items():
         assert variables[name].start == default
         vm.check_parameter(name, default)                         # every default is accepted
-    spec_outputs = {"x", "y", "z", "psi", "u", "v", "w", "r", "U", "beta"}   # SPEC section 2
+    # the outputs of the connector contract
+    spec_outputs = {"x", "y", "z", "psi", "u", "v", "w", "r", "U", "beta"}
     assert spec_outputs <= set(vm.OUTPUT_NAMES)
     assert {"tau_X", "tau_Z", "tau_N"} == set(vm.INPUT_NAMES)
     assert set(vi.INITIAL_DEPENDENCIES) == set(vm.OUTPUT_NAMES)

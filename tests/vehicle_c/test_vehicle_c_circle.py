@@ -71,7 +71,7 @@ def test_ecospy_runs_the_c_plant_circle_to_the_end_along_the_circle(built):
     _skip_without("ecospy")
     stop, step = 60.0, 0.01
     variables = ["vehicle.x", "vehicle.y", "guidance.y_e"]
-    env = dict(os.environ)  # ecospy's library finds the venv's libtbb (SPEC section 7)
+    env = dict(os.environ)  # ecospy's library finds the venv's libtbb (docs/hosts.md)
     env["LD_LIBRARY_PATH"] = os.pathsep.join(
         filter(None, [str(Path(sys.prefix) / "lib"), env.get("LD_LIBRARY_PATH")]))
     script = Path(__file__).with_name("ecospy_circle_run.py")

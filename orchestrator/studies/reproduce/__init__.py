@@ -19,7 +19,7 @@ report needs), `running` (the runs in worker processes) and `metrics` (each run'
 `analysis` (the steady LOS offset and the linearised loop, `loop_matrix`, which explains the
 limit cycle of ELOS and IELOS), `boundary` (the stability boundary in k and the growing mode at
 the paper's k through the FMUs, `studies.stability`, against the linearisation; the analytic
-stability map), `criteria` (issue 16's criteria, issue 5's with their replacement, the paper's
+stability map), `criteria` (the criteria, the first ones with their replacement, the paper's
 claims), `report` (report.json's numbers, the x_e convergence in h), `figures`, `markdown`
 (report.md and the blocks of docs/reproduction.md), `document` (`--document`: those blocks
 rewritten in place) and `command` (the command line). docs/reproduction.md tells the findings.

@@ -1,4 +1,4 @@
-"""The dynamic plant at the paper's gains (issue 16): where the ESO bandwidth k makes path
+"""The dynamic plant at the paper's gains: where the ESO bandwidth k makes path
 following unstable, from the linearised loop (`analysis.loop_matrix`) and through the FMUs
 (`studies.stability`, two runs per point on a straight path, where the loop is at rest and the
 linearisation applies), and the growth rate and period of the mode that grows into the limit

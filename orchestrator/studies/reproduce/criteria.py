@@ -1,4 +1,4 @@
-"""Issue 5's criteria (`evaluate_criteria`) and the paper's claims with our evidence
+"""The first criteria (`evaluate_criteria`) and the paper's claims with our evidence
 (`paper_claims`), from the report's numbers."""
 from typing import NamedTuple
 
@@ -7,18 +7,18 @@ import numpy as np
 from .metrics import LAST_WINDOW_S
 from .paper import CASES, PAPER_MAE
 
-# Issue 5's criteria, as relative tolerances.
+# The first criteria (the paper's numbers), as relative tolerances.
 TOL_CASES_YE = 0.20     # cases 3, 5, 6 within 20 % of the paper's y_e
 TOL_LOS_YE = 0.25       # LOS within 25 % of 1.4261
 TOL_CASE4_XE = 0.25     # case 4 x_e within 25 % of 0.3809
 CASE4_XE_FACTOR = 5.0   # ... and more than 5 times every other case
 TOL_HALVING = 0.02      # halving the step changes no MAE by more than 2 %
-# Issue 16's criteria:
+# The criteria that replaced some of them:
 TOL_NEAR_IDEAL_YE = 0.10          # cases 3, 5, 6 within 10 % on the near-ideal-heading plant
 FIRST_ORDER_RANGE = (0.7, 1.3)    # observed order of the x_e MAE in h: first order
 TOL_BOUNDARY = 0.05               # stability boundary in k, FMUs against the linearisation
 TOL_MODE = 0.05                   # growth rate and period at the paper's k, the same
-# Why issue 5's criteria were replaced (issue 16): criterion id -> (replaced by, reason).
+# Why some of the first criteria were replaced: criterion id -> (replaced by, reason).
 REPLACED = {
     "ye_los_above_alos": ("paper_lag_ranking", "the ranking is the paper's under its "
                           "Assumption 1 and its LOS's course lag; the dynamic plant's ALOS "
@@ -62,7 +62,7 @@ def mean_or_nan(values) -> float:
 
 
 def evaluate_criteria(cases: dict, halved: dict) -> list[dict]:
-    """Issue 5's criteria from the six cases' MAE (cases[c]["mae_y_e_m"] ...) and the halved-step
+    """The first criteria from the six cases' MAE (cases[c]["mae_y_e_m"] ...) and the halved-step
     runs. Each: id, criterion (its text), value (what is compared), target, met."""
     ye = {c: cases[c]["mae_y_e_m"] for c in CASES}
     xe = {c: cases[c]["mae_x_e_m"] for c in CASES}
@@ -97,7 +97,7 @@ def evaluate_criteria(cases: dict, halved: dict) -> list[dict]:
 
 
 def evaluate_new_criteria(report: dict) -> list[dict]:
-    """Issue 16's criteria: the near-ideal-heading plant against the paper's ESO numbers, the
+    """The criteria: the near-ideal-heading plant against the paper's ESO numbers, the
     paper's ranking with the course lag its LOS implies, the x_e MAE first order in h, y_e
     independent of the step, ALOS against LOS over a long run."""
     near, lag = report["near_ideal"], report["paper_lag"]

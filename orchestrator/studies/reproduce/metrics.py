@@ -6,7 +6,7 @@ import numpy as np
 
 from .. import measures
 
-LAST_WINDOW_S = 50.0              # "the last 50 s": steady-phase measures (issue 5)
+LAST_WINDOW_S = 50.0              # "the last 50 s": steady-phase measures (the first criteria)
 MIN_SPEED_FOR_SIDESLIP_M_S = 0.05  # beta = atan2(v, u) is undefined at rest (vehicle README)
 
 

@@ -1,4 +1,4 @@
-"""The paper's numbers: its published tables (SPEC section 5; paper Tables "MAE in simulation"
+"""The paper's numbers: its published tables (paper Tables "MAE in simulation"
 and "MAE in experiment") and the constants of its two scenarios, as the SSPs hold them."""
 
 CASES = (1, 2, 3, 4, 5, 6)

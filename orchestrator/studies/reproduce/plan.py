@@ -60,7 +60,7 @@ POOL_STARTS_FULL = {"centre": (10.0, 0.0), "inner-west": (8.5, -2.5), "outer-eas
 POOL_STARTS_QUICK = ("centre",)
 POOL_STARTS_FULL_USED = ("centre", "inner-west", "outer-east")
 POOL_LAWS = ("LOS", "ALOS", "ELOS", "IELOS")
-# The paper's Assumption 1 (issue 16): the guidance drives the kinematic plant
+# The paper's Assumption 1: the guidance drives the kinematic plant
 # (ssp/circle_kinematic.ssp) whose heading follows psi_d with a lag of 0.1 s, starting at
 # 0.5 m/s: its vehicle set near_ideal (the course lag of the vehicle's default body) and
 # near_ideal_paper_lag (the 8.07 s course lag the paper's LOS implies). The guidance is set to
@@ -70,7 +70,7 @@ NEAR_IDEAL_CASES_QUICK = (1, 2, 3, 5, 6)
 # law, k_eso [1/s], kappa [1/s] of the paper's Table 4 (Delta = 2 m, l = 0.005 for all)
 CASE_GUIDANCE = {1: ("los", 2.0, 10.0), 2: ("alos", 2.0, 10.0), 3: ("elos", 10.0, 10.0),
                  4: ("elos", 2.0, 0.3), 5: ("ielos", 10.0, 10.0), 6: ("ielos", 2.0, 10.0)}
-# The circle's recommended sets by name (they belong to issue 15; the numbers come from the
+# The circle's recommended sets by name (the recommended sets; the numbers come from the
 # runs): each paper case compared with the recommended set of its law.
 RECOMMENDED_SET_OF_CASE = {1: "los", 2: "alos", 3: "elos", 4: "elos", 5: "ielos", 6: "ielos"}
 # The pool's sets, in one place: the paper's gains (paper_<law>) and the recommended ones
