@@ -310,7 +310,8 @@ def _run_options(p, *, start_time: bool, settling_time: bool = True) -> None:
     """The SSP and the options of one run, for `simulate`, `compare` and `stability` (which
     measures no settled error: no --settling-time)."""
     p.add_argument("ssp", help="the .ssp archive, or a project's SSP source folder (a "
-                   "project's own archive is built first if missing or out of date)")
+                   "project's own archive is built first if missing or out of date), or an "
+                   ".fmu run alone with its default experiment")
     p.add_argument("-p", "--parameter-set", metavar="NAME", help="a case: the archive's "
                    "NAME.ssd, or its sets named NAME (default: SystemStructure.ssd, whose first "
                    "sets are the default: colos, the recommended COLOS, for ssp/circle.ssp; "
@@ -545,8 +546,8 @@ def parser(only: str | None = None) -> argparse.ArgumentParser:
     the others' defaults come from (the stability study's, some 20 ms)."""
     p = argparse.ArgumentParser(
         prog="orchestrator", formatter_class=argparse.RawDescriptionHelpFormatter,
-        description="Co-simulate SSP systems of FMI 2.0 and 3.0 co-simulation FMUs (AUH path "
-                    "following).",
+        description="Co-simulate SSP systems of FMI 2.0 and 3.0 FMUs, co-simulation and "
+                    "Model Exchange (AUH path following).",
         epilog=_examples([examples[0] for *_rest, examples in COMMANDS[1:4]])
         + "\n\n'orchestrator COMMAND --help' explains a command's options. Exit codes: 0 "
           "success, 1 validation problems, 2 bad input,\n3 the run failed, 4 an internal "

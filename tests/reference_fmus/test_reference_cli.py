@@ -268,7 +268,7 @@ def test_an_unexpected_exception_exits_4_with_the_internal_error_line(tmp_path, 
     from orchestrator.core import master
 
     def broken(*_arguments, **_keywords):
-        raise KeyError("String")   # a defect of the master's own, as issue 29 met one
+        raise KeyError("String")   # a defect of the master's own (a type it did not know)
     monkeypatch.setattr(master, "run", broken)
     code = cli.main(["simulate", str(fmu(2, "Dahlquist")), "--no-plots", "--in-process",
                      "-o", str(tmp_path)])
