@@ -303,8 +303,7 @@ class FmuInstance:
         the FMU asks to end the run."""
         name = f"{self.fmi}DoStep"
         function, arguments = self._function(name), self.binding.step_arguments()
-        call_id, asks_to_stop = self._marker.call_id(name, self.name), \
-            self.binding.asks_to_stop
+        call_id = self._marker.call_id(name, self.name)
         begin, end = self._marker.begin, self._marker.end
 
         def step(time: float, step_size: float) -> None:
