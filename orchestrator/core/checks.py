@@ -15,16 +15,18 @@ Values: the variable exists with causality parameter or input (and is not consta
 value coerces (`parameters.coerce_value`). Inputs no connection feeds are warnings, not errors.
 """
 from .errors import OrchestratorError, ParameterError, SspError
+from .fmu import array_shape, element_names
 from .fmi_versions import SUPPORTED_VERSIONS
+from .model_exchange import runs_as_model_exchange
 from .process.isolation import pythonfmu_conflicts
 from .modeldescription import model_description, variable_unit
 from .parameters import coerce_value, did_you_mean
-from .system import ParameterValue, System
+from .system import ParameterValue, Solver, System
 
 # SSD connector kind -> FMI 2.0 causality ('inout' has none).
 KIND_TO_CAUSALITY = {"input": "input", "output": "output", "parameter": "parameter",
                      "calculatedParameter": "calculatedParameter"}
-SETTABLE_CAUSALITIES = ("parameter", "input")
+SETTABLE_CAUSALITIES = ("parameter", "input", "structuralParameter")
 
 
 class Findings:
@@ -91,7 +93,7 @@ def _readable_descriptions(system: System, findings: Findings) -> dict:
     and FMI 3.0 co-simulation); an FMU that is not is an error of its own."""
     descriptions = {}
     for component in system.components.values():
-        label = f"{system.archive}/{component.source}"
+        label = system.label_of(component)
         try:
             md = model_description(component.fmu_path, label)
         except OrchestratorError as error:
@@ -101,13 +103,43 @@ def _readable_descriptions(system: System, findings: Findings) -> dict:
             findings.error(SspError("only FMI 2.0 and FMI 3.0 FMUs are supported", file=label,
                                     element=f"component {component.name}",
                                     value=md.fmiVersion))
-        elif md.coSimulation is None:
-            findings.error(SspError("the FMU has no CoSimulation interface", file=label,
-                                    element=f"component {component.name}",
+            continue
+        problem = unrunnable_because(component, md)
+        if problem is not None:
+            findings.error(SspError(problem, file=label, element=f"component {component.name}",
                                     value=md.modelName))
-        else:
-            descriptions[component.name] = md
+            continue
+        descriptions[component.name] = md
+        if runs_as_model_exchange(component, md):
+            solver = component.solver or Solver()
+            findings.notes.append(
+                f"component {component.name!r} runs its FMU's Model Exchange interface, "
+                f"integrated by {solver.method}" + (f" at {solver.step_s:g} s"
+                                                    if solver.step_s else ""))
     return descriptions
+
+
+def unrunnable_because(component, md) -> str | None:
+    """Why this master cannot run the component's FMU, or None: it runs co-simulation and
+    Model Exchange interfaces (core/model_exchange.py), not ScheduledExecution, and no
+    clocks (a clocked FMU needs a master that schedules its partitions)."""
+    wanted = component.interface
+    if wanted == "ModelExchange" and md.modelExchange is None:
+        return "the component asks for Model Exchange, and the FMU has no ModelExchange " \
+               "interface"
+    if wanted == "CoSimulation" and md.coSimulation is None:
+        return "the component asks for co-simulation, and the FMU has no CoSimulation " \
+               "interface"
+    if md.coSimulation is None and md.modelExchange is None:
+        if md.scheduledExecution:
+            return "the FMU has only a ScheduledExecution interface, which this master " \
+                   "cannot run (it runs CoSimulation and ModelExchange)"
+        return "the FMU has neither a CoSimulation nor a ModelExchange interface"
+    clocks = [v.name for v in md.modelVariables if v.type == "Clock"]
+    if clocks:
+        return f"the FMU has clocks ({', '.join(clocks[:3])}), which this master cannot " \
+               f"schedule"
+    return None
 
 
 def _fmu_variables(system: System, descriptions: dict, findings: Findings) -> dict[str, dict]:
@@ -116,7 +148,7 @@ def _fmu_variables(system: System, descriptions: dict, findings: Findings) -> di
     variables: dict[str, dict] = {}
     for name, md in descriptions.items():
         component = system.components[name]
-        label = f"{system.archive}/{component.source}"
+        label = system.label_of(component)
         variables[component.name] = {v.name: v for v in md.modelVariables}
         for connector in component.connectors.values():
             problem = _connector_problem(connector, variables[component.name].get(
@@ -195,6 +227,10 @@ def _check_connections(system: System, variables: dict, findings: Findings) -> d
             if variable.causality != expected:
                 error(f"connections go output -> input; {component}.{connector} is "
                       f"{variable.causality!r}", f"{component}.{connector}")
+            if variable.is_array:
+                error("connections of array variables are not supported (only their "
+                      "elements are recorded)", f"{component}.{connector}")
+                break
             unit = variable_unit(variable) or \
                 system.components[component].connectors[connector].unit
             ends.append((variable.type, unit))
@@ -236,7 +272,10 @@ def _check_values(values: list[ParameterValue], variables: dict, fed_by: dict,
                                      f"{variable.causality!r}, variability "
                                      f"{variable.variability!r})", file=value.origin,
                                      element=element, value=value.value)
-            coerce_value(value, variable)
+            typed = coerce_value(value, variable)
+            if variable.is_array:
+                _check_array_length(value, variable, by_name, typed, _sizes(values, by_name,
+                                                                            value.component))
             feeder = fed_by.get((value.component, value.variable))
             if feeder is not None:
                 message = f"this input is set by its connection {feeder}: a value changes nothing"
@@ -249,3 +288,30 @@ def _check_values(values: list[ParameterValue], variables: dict, fed_by: dict,
             continue
         bound.add((value.component, value.variable))
     return bound
+
+
+def _sizes(values: list[ParameterValue], by_name: dict, component: str) -> dict[int, int]:
+    """{valueReference: value} of the structural parameters the values set on a component."""
+    sizes = {}
+    for value in values:
+        variable = by_name.get(value.variable)
+        if value.component == component and variable is not None and \
+                variable.causality == "structuralParameter":
+            try:
+                sizes[variable.valueReference] = int(coerce_value(value, variable))
+            except (OrchestratorError, TypeError):
+                continue   # its own error is reported where it is checked
+    return sizes
+
+
+def _check_array_length(value: ParameterValue, variable, by_name: dict, typed: list,
+                        sizes: dict) -> None:
+    """An array's values are as many as its shape holds (its dimensions' sizes: fixed, or
+    its structural parameters' values)."""
+    by_reference = {v.valueReference: v for v in by_name.values()}
+    count = len(element_names(variable, by_reference, sizes))
+    if len(typed) != count:
+        shape = list(array_shape(variable, by_reference, sizes))
+        raise ParameterError(f"{len(typed)} values for an array of {count} "
+                             f"({variable.fmi_type}{shape})", file=value.origin,
+                             element=f"{value.component}.{value.variable}", value=value.value)

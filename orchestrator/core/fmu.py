@@ -22,6 +22,16 @@ pythonfmu_exit.install()   # whoever loads FMUs through this module is guarded a
 STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")  # FMI 2.0 and 3.0
 
 
+class StopAsked(Exception):
+    """An FMU asked the host to end the run (FMI 2.0: fmi2DoStep returned Discard with
+    fmi2Terminated; FMI 3.0: fmi3DoStep's terminateSimulation): not a failure, the run ends
+    normally at `time_s`. The master catches it (master.EarlyEnd says so)."""
+
+    def __init__(self, component: str, time_s: float, call: str):
+        super().__init__(f"{component}: {call} asked to end the run at t = {time_s:.9g} s")
+        self.component, self.time_s, self.call = component, time_s, call
+
+
 class UnsafeMember(ValueError):
     """An archive member that would be written outside the folder it is unpacked into."""
 
@@ -79,27 +89,73 @@ class Batch:
     """The value references of one type, and a ctypes buffer for their values (the C types
     of the FMU's FMI version)."""
 
-    def __init__(self, vtype: str, refs: list[int], standard=fmi_versions.Fmi2):
+    def __init__(self, vtype: str, refs: list[int], standard=fmi_versions.Fmi2,
+                 count: int | None = None):
+        """`count`: the number of values, when arrays (FMI 3.0) make it more than the
+        number of references."""
         self.type = vtype
-        self.count = len(refs)
+        self.count = len(refs) if count is None else count
         self.ref_list = list(refs)   # plain ints, for a request to an isolated FMU
-        self.refs = (standard.reference_type * self.count)(*refs)
+        self.refs = (standard.reference_type * len(refs))(*refs)
         self.value_type = standard.value_types[vtype]
+        self.sizes = (ctypes.c_size_t * self.count)() if vtype == "Binary" else None
+        self.kept = []   # the bytes that the buffer's pointers of a Binary batch point into
         # the buffer; the master may give it another one of the same type and length (a
         # view of its table of values) before the first call
         self.values = (self.value_type * self.count)()
 
 
-def batches_of(variables: dict, names: list[str], standard=fmi_versions.Fmi2
+def batches_of(variables: dict, names: list[str], standard=fmi_versions.Fmi2, sizes=None
                ) -> list[tuple[Batch, list[str]]]:
-    """Group variable names by type into batches (Real, Integer, Boolean); `variables` maps
-    names to ModelVariables (core/modeldescription), `standard` is the FMU's FMI version
-    (core/fmi_versions)."""
+    """Group variable names by FMI type into batches (Real, Integer, Boolean, Enumeration;
+    FMI 3.0: Float32 ... UInt64, Boolean, Enumeration); `variables` maps names to
+    ModelVariables (core/modeldescription), `standard` is the FMU's FMI version
+    (core/fmi_versions), `sizes` the structural parameters set ({valueReference: value})."""
     grouped: dict[str, list[str]] = {}
     for name in names:
-        grouped.setdefault(variables[name].type, []).append(name)
-    return [(Batch(t, [variables[n].valueReference for n in group], standard), group)
-            for t, group in grouped.items()]
+        grouped.setdefault(variables[name].fmi_type, []).append(name)
+    by_reference = {v.valueReference: v for v in variables.values()}
+    batches = []
+    for vtype, group in grouped.items():
+        elements = [element for name in group
+                    for element in element_names(variables[name], by_reference, sizes)]
+        batches.append((Batch(vtype, [variables[n].valueReference for n in group], standard,
+                              len(elements)), elements))
+    return batches
+
+
+def array_shape(variable, by_reference: dict, sizes=None) -> tuple[int, ...]:
+    """The sizes of an FMI 3.0 array variable's dimensions: each its fixed start, or the
+    value of the structural parameter it names (`sizes`, {valueReference: value}, those the
+    run sets; else its start) (() for a scalar)."""
+    shape = []
+    for dimension in variable.dimensions:
+        if dimension.start is not None:
+            shape.append(dimension.start)
+            continue
+        if sizes and dimension.valueReference in sizes:
+            shape.append(int(sizes[dimension.valueReference]))
+            continue
+        parameter = by_reference.get(dimension.valueReference)
+        try:
+            shape.append(int(parameter.start))
+        except (AttributeError, TypeError, ValueError):
+            raise SspError("an array's dimension names no structural parameter with a whole "
+                           "start value", element=variable.name,
+                           value=dimension.valueReference) from None
+    return tuple(shape)
+
+
+def element_names(variable, by_reference: dict, sizes=None) -> list[str]:
+    """The names of a variable's values: its own for a scalar, `name[i]` (`name[i,j]` ...,
+    1-based, the last index fastest: FMI 3.0's serialization order) for an array."""
+    shape = array_shape(variable, by_reference, sizes)
+    if not shape:
+        return [variable.name]
+    indices = [()]
+    for size in shape:
+        indices = [index + (i,) for index in indices for i in range(1, size + 1)]
+    return [f"{variable.name}[{','.join(map(str, index))}]" for index in indices]
 
 
 class FmuInstance:
@@ -121,6 +177,8 @@ class FmuInstance:
         self.standard = fmi_versions.standard_of(self.description)
         self.variables = {v.name: v for v in self.description.modelVariables}
         self.messages: list[tuple[str, str]] = []  # (status name, text)
+        self.messages_before_step = 0   # how many there were when the last step began
+        self.sizes: dict[int, int] = {}  # the structural parameters set: {reference: value}
         self.binding = None    # the FMU's functions and instance (core/fmi_versions.py)
         self.worst_status = 0  # the worst status an FMI call returned (FMI 2.0 status codes)
         self.watchdog = None   # a core.process.watchdog.CallWatchdog, when the master has one
@@ -206,7 +264,7 @@ class FmuInstance:
 
     # -- values ----------------------------------------------------------------------------
     def batches(self, names: list[str]) -> list[tuple[Batch, list[str]]]:
-        return batches_of(self.variables, names, self.standard)
+        return batches_of(self.variables, names, self.standard, self.sizes)
 
     def _plan(self, action: str, batch: Batch) -> "CallPlan":
         """The call that gets or sets `batch`, its arguments made once (the ctypes function
@@ -263,17 +321,45 @@ class FmuInstance:
         return self._caller(self._plan("Set", batch))
 
     def stepper(self):
-        """`step(time, step_size)`: fmi2DoStep (or fmi3DoStep), as do_step."""
+        """`step(time, step_size)`: fmi2DoStep (or fmi3DoStep), as do_step; StopAsked when
+        the FMU asks to end the run."""
         name = f"{self.fmi}DoStep"
-        plan = CallPlan(name, self._function(name), self.binding.step_arguments(),
-                        self._marker.call_id(name, self.name))
-        call, arguments = self._caller(plan), plan.arguments
+        function, arguments = self._function(name), self.binding.step_arguments()
+        call_id = self._marker.call_id(name, self.name)
+        begin, end = self._marker.begin, self._marker.end
 
         def step(time: float, step_size: float) -> None:
             arguments[1] = time
             arguments[2] = step_size
-            call(time)
+            self.messages_before_step = len(self.messages)
+            begin(call_id, time)
+            try:
+                status = function(*arguments)
+            except OSError as error:  # a crash reported by ctypes (access violation)
+                raise self.failure(f"{name} failed: {error}", time) from None
+            finally:
+                end()
+            self.after_step(name, status, time, time + step_size)
         return step
+
+    def logged_failure(self) -> bool:
+        """Whether the FMU logged an Error or Fatal message since its last step began (in the
+        C step loop: since the run's steps began)."""
+        return any(status_name in ("Error", "Fatal")
+                   for status_name, _ in self.messages[self.messages_before_step:])
+
+    def after_step(self, name: str, status: int, time: float, t_next: float) -> None:
+        """What a step's status means: StopAsked when the FMU asks to end the run,
+        SimulationError above Warning, else nothing. A step that logged an Error or Fatal
+        message failed, whatever it says of terminating (pythonfmu answers fmi2Terminated
+        true after any failed step)."""
+        if not self.logged_failure() and \
+                (status == 2 or status <= 1 and self.standard.version.startswith("3")):
+            stop_at = self.binding.asks_to_stop(status, t_next)
+            if stop_at is not None:
+                raise StopAsked(self.name, stop_at, name)
+        if status > 1:
+            self._refused(name, status, time)
 
     def fetch(self, batch: Batch, time: float) -> None:
         """Get the batch's values into its buffer (a `getter` kept is faster)."""
@@ -290,22 +376,57 @@ class FmuInstance:
         call(time)
 
     def get(self, batch: Batch, time: float) -> list:
+        """The batch's values got, as Python's (a Binary's as bytes)."""
         self.fetch(batch, time)
-        return batch.values[:]
+        return binary_values(batch) if batch.type == "Binary" else batch.values[:]
 
     def set(self, batch: Batch, values: list, time: float | None) -> None:
-        batch.values[:] = values
+        """Set `values` (Python's: a Binary's as bytes)."""
+        if batch.type == "Binary":
+            put_binary_values(batch, values)
+        else:
+            batch.values[:] = values
         self.send(batch, time)
 
     def set_start_value(self, name: str, value) -> None:
-        """Set one parameter or input before initialization (any type, strings included)."""
+        """Set one parameter or input before initialization (any type, strings included; an
+        FMI 3.0 array's values as a list, as many as its shape holds)."""
         variable = self.variables[name]
+        if variable.is_array:
+            self._set_array(variable, value)
+            return
         if variable.type == "String":
             self.call(f"{self.fmi}SetString {name}", lambda: self.binding.set_string(
                 variable.valueReference, str(value)))
             return
-        batch = Batch(variable.type, [variable.valueReference], self.standard)
+        batch = Batch(variable.fmi_type, [variable.valueReference], self.standard)
         self.set(batch, [value], None)
+
+    def _set_array(self, variable, values: list) -> None:
+        by_reference = {v.valueReference: v for v in self.variables.values()}
+        count = len(element_names(variable, by_reference, self.sizes))
+        if len(values) != count:
+            raise SimulationError(f"{len(values)} values given to an array of {count}",
+                                  file=self.label, element=f"{self.name}.{variable.name}",
+                                  value=values)
+        batch = Batch(variable.fmi_type, [variable.valueReference], self.standard, count)
+        self.set(batch, values, None)
+
+    def configure(self, values: dict) -> None:
+        """Set structural parameters ({name: value}) in FMI 3.0's configuration mode, before
+        the other values; the arrays they size are then as large as they say (`sizes`)."""
+        if not values:
+            return
+        for what in ("Enter", "Exit"):
+            if f"fmi3{what}ConfigurationMode" not in self.binding.functions:
+                raise self.failure("the FMU has no configuration mode: its structural "
+                                   "parameters cannot be set")
+        self.call("fmi3EnterConfigurationMode", self.binding.enter_configuration)
+        for name, value in values.items():
+            batch = Batch(self.variables[name].fmi_type, [self.variables[name].valueReference],
+                          self.standard)
+            self.set(batch, [value], None)
+        self.call("fmi3ExitConfigurationMode", self.binding.exit_configuration)
 
     def enter_initialization(self, start_time: float, stop_time: float | None) -> None:
         """FMI 2.0: fmi2SetupExperiment and fmi2EnterInitializationMode; FMI 3.0:
@@ -321,6 +442,21 @@ class FmuInstance:
         if call is None:
             call = self._calls["DoStep"] = self.stepper()
         call(time, step)
+
+
+def binary_values(batch: Batch) -> list[bytes]:
+    """The values of a Binary batch just got: the bytes each pointer and size give (copied:
+    the FMU's own memory is valid only until its next call)."""
+    return [b"" if not address else ctypes.string_at(address, size)
+            for address, size in zip(batch.values, batch.sizes)]
+
+
+def put_binary_values(batch: Batch, values: list[bytes]) -> None:
+    """Point a Binary batch's buffer at `values` (kept alive by the batch)."""
+    batch.kept = [ctypes.create_string_buffer(value, len(value) or 1) for value in values]
+    for i, (value, buffer) in enumerate(zip(values, batch.kept)):
+        batch.values[i] = ctypes.addressof(buffer)
+        batch.sizes[i] = len(value)
 
 
 class CallPlan(NamedTuple):

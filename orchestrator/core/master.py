@@ -30,8 +30,9 @@ from typing import NamedTuple
 
 from . import timeline
 from .errors import InitializationRefused, ParameterError, RunInterrupted, SimulationError
-from .fmu import Batch, FmuInstance
-from .modeldescription import variable_unit
+from .fmu import Batch, FmuInstance, StopAsked, element_names
+from .model_exchange import ModelExchangeInstance, runs_as_model_exchange
+from .modeldescription import model_description, variable_unit
 from .native_loop import Call, native_loop
 from .parameters import coerce_value
 from .scratch import scratch_folder
@@ -135,6 +136,10 @@ def gauss_seidel_order(system: System) -> list[str]:
     return order
 
 
+# The SSP types whose values the table of values holds (core/value_table.py).
+TABLE_TYPES = ("Real", "Integer", "Boolean", "Enumeration", "String", "Binary")
+
+
 class InputBatch(NamedTuple):
     """The connected inputs of one component that share a type: set in one call."""
     batch: Batch               # value references and the buffer of their values
@@ -149,9 +154,15 @@ class _Wiring:
     def __init__(self, instance: FmuInstance, system: System, name: str):
         self.instance = instance
         md_outputs = [v.name for v in instance.description.modelVariables
-                      if v.causality == "output" and v.type in ("Real", "Integer", "Boolean")]
-        self.output_names = md_outputs
+                      if v.causality == "output" and v.type in TABLE_TYPES]
         self.output_batches = instance.batches(md_outputs)
+        # the name of each value in the modelDescription's order (an array's elements:
+        # name[i]), and the variable of each
+        by_reference = {v.valueReference: v for v in instance.variables.values()}
+        self.variable_of = {element: name for name in md_outputs for element in
+                            element_names(instance.variables[name], by_reference,
+                                          instance.sizes)}
+        self.output_names = list(self.variable_of)
         links = {c.end_connector: (c.start_component, c.start_connector)
                  for c in system.connections if c.end_component == name}
         self.input_batches = [InputBatch(batch, [links[n] for n in names], names)
@@ -257,11 +268,12 @@ def python_step(calls: list[Call], wirings: dict[str, _Wiring]):
 
 def run(system: System, values: list[ParameterValue], settings: Settings, writer,
         progress=None, stop_request: StopRequest | None = None, watchdog=None,
-        instance_classes=None, unzip_root: Path | None = None) -> int:
+        instance_classes=None, unzip_root: Path | None = None) -> "Outcome":
     """Simulate; write a row to `writer` at each communication point it asks for
     (`writer.due(k)`, a results.Recorder; a writer without `due` gets every point): the run's
     table of values (core/value_table.py), a memoryview of float64 valid during the call only,
-    after `writer.start(columns, units, kinds)`. Returns the steps done;
+    after `writer.start(columns, units, kinds)`. Returns an Outcome: the steps done, and the
+    early end an FMU asked for;
     `progress(steps_done, total_steps, time_s)` is called after each step (the C loop of
     core/native_loop: after each chunk of steps, some milliseconds apart).
     `instance_classes` maps a component to the class of its instance (default FmuInstance),
@@ -271,42 +283,42 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
 
     Every FMU is terminated and freed and the temporary folder removed, whatever happens;
     a `stop_request` that has been set ends the run after the current step or chunk
-    (RunInterrupted).
+    (RunInterrupted). An FMU that asks to end the run (fmu.StopAsked) ends it normally at the
+    time it gives, after a last row there: the Outcome's `early_end` says so.
     """
     settings.check()
     order = gauss_seidel_order(system)
     instances: dict[str, FmuInstance] = {}
     steps_done = 0
+    early_end = None
     stepping = None   # the loop that steps: _PythonLoop or native_loop.NativeLoop
     with nullcontext(unzip_root) if unzip_root is not None else \
             scratch_folder("fmus") as unzip_root:
         try:
-            for name in order:
-                component = system.components[name]
-                kind = (instance_classes or {}).get(name, FmuInstance)
-                instances[name] = kind(name, component.fmu_path, Path(unzip_root),
-                                       label=f"{system.archive}: {component.source}")
-                instances[name].watchdog = watchdog
-                instances[name].instantiate()
-            timeline.mark("FMUs instantiated")
+            _instantiate(system, order, instances, instance_classes or {}, watchdog,
+                         Path(unzip_root))
+            structural = _structural_values(instances, values)
             wirings = {n: _Wiring(instances[n], system, n) for n in order}
             table = value_table(order, wirings)
             writer.start(columns(order, wirings), units(order, wirings), table.kinds())
             due = getattr(writer, "due", None) or (lambda _step: True)
             try:
-                _initialize(order, instances, wirings, values, settings)
+                _initialize(order, instances, wirings, values, settings, structural)
             except SimulationError as error:
                 raise InitializationRefused(
                     f"refused at initialization, before any step: {error.message}",
                     file=error.file, element=error.element) from None
-            writer.row(settings.time(0), table.values)
+            except StopAsked as asked:   # at its initial event: the run is its first row
+                return Outcome(0, _end_early(asked, order, wirings, writer, table))
+            writer.row(settings.time(0), table.row())
             timeline.mark("initialized")
-            calls = STEP_STRATEGIES[settings.algorithm].calls(order)
-            stepping = native_loop(calls, wirings, table, settings, writer, watchdog) or \
-                _PythonLoop(python_step(calls, wirings), due, table.values)
-            stepping.run(settings, writer, progress, stop_request)
+            stepping = _stepping(order, wirings, table, settings, writer, watchdog, due)
+            try:
+                stepping.run(settings, writer, progress, stop_request)
+            except StopAsked as asked:
+                early_end = _end_early(asked, order, wirings, writer, table)
             timeline.mark("stepped")
-            steps_done = stepping.done
+            steps_done = stepping.done + (early_end is not None)
             if stop_request is not None and stop_request.signal_name:
                 raise RunInterrupted(f"interrupted by {stop_request.signal_name} after "
                                      f"{steps_done} steps (t = {settings.time(steps_done):.9g} s)")
@@ -318,17 +330,81 @@ def run(system: System, values: list[ParameterValue], settings: Settings, writer
             for instance in instances.values():
                 instance.free()
             timeline.mark("FMUs freed")
-    return steps_done
+    return Outcome(steps_done, early_end)
+
+
+class EarlyEnd(NamedTuple):
+    """A run that an FMU asked to end before its stop time (fmu.StopAsked): it ended
+    normally there."""
+    component: str
+    time_s: float   # [s] the time of its last row
+    call: str       # the FMI call that asked (fmi2DoStep, fmi3DoStep)
+
+    def note(self) -> str:
+        return (f"component {self.component!r} asked to end the run at t = {self.time_s:.9g} s"
+                f" ({self.call}): it ended there, before its stop time")
+
+
+class Outcome(NamedTuple):
+    """What master.run did: the steps done, and the EarlyEnd an FMU asked for (or None)."""
+    steps: int
+    early_end: EarlyEnd | None = None
+
+
+def _end_early(asked: StopAsked, order, wirings, writer, table) -> EarlyEnd:
+    """The last row of a run an FMU asked to end: every output as it then is, at the time the
+    FMU gives."""
+    for name in order:
+        wirings[name].read_outputs(asked.time_s)
+    writer.row(asked.time_s, table.row())
+    return EarlyEnd(asked.component, asked.time_s, asked.call)
+
+
+def _stepping(order, wirings, table, settings: Settings, writer, watchdog, due):
+    """The loop that makes the algorithm's calls of every step: in C when it can run
+    (core/native_loop.py), else in Python."""
+    calls = STEP_STRATEGIES[settings.algorithm].calls(order)
+    return native_loop(calls, wirings, table, settings, writer, watchdog) or \
+        _PythonLoop(python_step(calls, wirings), due, table.row)
+
+
+def _instantiate(system: System, order, instances: dict, instance_classes: dict, watchdog,
+                 unzip_root: Path) -> None:
+    """Make and instantiate each component's instance into `instances` (in `order`, so that
+    the caller frees those made when one fails)."""
+    for name in order:
+        instances[name] = _instance(system, name, instance_classes, unzip_root)
+        instances[name].watchdog = watchdog
+        instances[name].instantiate()
+    timeline.mark("FMUs instantiated")
+
+
+def _instance(system: System, name: str, instance_classes: dict,
+              unzip_root: Path) -> FmuInstance:
+    """The component's FMU instance: co-simulation, of its class in `instance_classes`
+    (default FmuInstance), or Model Exchange integrated by its solver
+    (core/model_exchange.py)."""
+    component = system.components[name]
+    label = system.label_of(component, ": ")
+    md = model_description(component.fmu_path, label)
+    if runs_as_model_exchange(component, md):
+        if instance_classes.get(name, FmuInstance) is not FmuInstance:
+            raise SimulationError("a Model Exchange component cannot run isolated in a "
+                                  "process of its own", file=label, element=name)
+        return ModelExchangeInstance(name, component.fmu_path, unzip_root, label=label,
+                                     solver=component.solver)
+    kind = instance_classes.get(name, FmuInstance)
+    return kind(name, component.fmu_path, unzip_root, label=label)
 
 
 class _PythonLoop:
     """The steps made from Python (when the C loop of core/native_loop cannot run): after each
     step, the row if it is due, progress, and a stop request acted on."""
 
-    def __init__(self, step, due, values):
+    def __init__(self, step, due, row):
         self.step = step
         self.due = due
-        self.values = values   # the run's table of values (a row of results)
+        self.row = row   # a row of results: the run's table of values (ValueTable.row)
         self.done = 0
 
     def run(self, settings: Settings, writer, progress, stop_request) -> None:
@@ -339,20 +415,38 @@ class _PythonLoop:
             step(t, t_next)
             self.done = k + 1
             if due(self.done):
-                writer.row(t_next, self.values)
+                writer.row(t_next, self.row())
             if progress is not None:
                 progress(self.done, total, t_next)
             if stop_request is not None and stop_request.signal_name:
                 return
 
 
-def _initialize(order, instances, wirings, values, settings) -> None:
-    """Parameter values, the experiment and initialization mode, the propagation passes of
-    the module docstring, the end of initialization; the outputs are then those at t0."""
+def _structural_values(instances, values) -> dict[str, dict]:
+    """{component: {name: value}} of the structural parameters among the values (the last
+    given of each), each instance's `sizes` made from them (the arrays they size)."""
+    structural: dict[str, dict] = {}
     for value in values:
         instance = instances[value.component]
         variable = instance.variables[value.variable]
-        instance.set_start_value(value.variable, coerce_value(value, variable))
+        if variable.causality == "structuralParameter":
+            typed = coerce_value(value, variable)
+            structural.setdefault(value.component, {})[value.variable] = typed
+            instance.sizes[variable.valueReference] = typed
+    return structural
+
+
+def _initialize(order, instances, wirings, values, settings, structural=None) -> None:
+    """Structural parameters (FMI 3.0's configuration mode), the other parameter values,
+    the experiment and initialization mode, the propagation passes of the module docstring,
+    the end of initialization; the outputs are then those at t0."""
+    for name, given in (structural or {}).items():
+        instances[name].configure(given)
+    for value in values:
+        instance = instances[value.component]
+        variable = instance.variables[value.variable]
+        if variable.causality != "structuralParameter":
+            instance.set_start_value(value.variable, coerce_value(value, variable))
     t0 = settings.start_time
     for name in order:
         instances[name].enter_initialization(t0, settings.stop_time)
@@ -388,5 +482,6 @@ def columns(order, wirings) -> list[str]:
 
 def units(order, wirings) -> list[str | None]:
     """The unit of each result column (modelDescription; None for none or a non-Real)."""
-    variables = [wirings[c].instance.variables[n] for c, n in _column_variables(order, wirings)]
+    variables = [wirings[c].instance.variables[wirings[c].variable_of.get(n, n)]
+                 for c, n in _column_variables(order, wirings)]
     return [variable_unit(v) if v.type == "Real" else None for v in variables]

@@ -14,21 +14,25 @@ wins when applied in order. A set name found in no binding is a ParameterError l
 names available. An override keeps its value as text, with `type=None`: it is typed against the
 FMU's modelDescription by `coerce_value`, so that "1" can feed a Real, an Integer or a String.
 
-Typing (`coerce_value`): a Real variable takes Real or Integer values, Integer (and Enumeration)
-takes Integer only (1.5 is refused), Boolean takes Boolean, String takes String. Reals must be
-finite; numbers must lie inside the FMU's min/max (the variable's, else its declaredType's).
+Typing (`coerce_value`): a Real variable takes Real or Integer values, Integer takes Integer
+only (1.5 is refused), Enumeration an Integer or the name of one of its items, Boolean takes
+Boolean, String takes String, Binary (FMI 3.0) hexadecimal digits. Reals must be finite and a
+Float32 within its range; an integer must lie in its FMI type's range (Int8: -128 .. 127, ...),
+and every number inside the FMU's min/max (the variable's, else its declaredType's).
 """
+import copy
 import difflib
 import math
 import re
 
 from .errors import ParameterError
+from .fmi_versions import INTEGER_RANGES
 from .system import ParameterSet, ParameterValue, System
 
 # FMI variable type -> the ParameterValue types it accepts.
 ACCEPTED_VALUE_TYPES = {"Real": ("Real", "Integer"), "Integer": ("Integer",),
-                        "Enumeration": ("Integer",), "Boolean": ("Boolean",),
-                        "String": ("String",)}
+                        "Enumeration": ("Integer", "Enumeration"), "Boolean": ("Boolean",),
+                        "String": ("String",), "Binary": ("Binary",)}
 
 # xs:double, plus "inf", "infinity" and "nan" in any case so that a typed-in override reaches the
 # "must be finite" check rather than "does not convert" (the SSV schema admits only INF and NaN).
@@ -38,13 +42,19 @@ _XS_INT = re.compile(r"[+-]?\d+")
 INT32_MIN, INT32_MAX = -(1 << 31), (1 << 31) - 1  # FMI 2.0 fmi2Integer is a C int
 
 
-def convert_text(type_name: str, text: str):
-    """Typed value of an XML Schema lexical form (xs:double, xs:int, xs:boolean, xs:string).
+def convert_text(type_name: str, text: str, integer_range=(INT32_MIN, INT32_MAX)):
+    """Typed value of an XML Schema lexical form (xs:double, xs:int, xs:boolean, xs:string);
+    an Integer must lie in `integer_range` (min, max; xs:int's by default).
 
     Raises ValueError when `text` is not a valid literal of `type_name`.
     """
-    if type_name == "String":
+    if type_name in ("String", "Enumeration"):   # an Enumeration: an item's name (SSV)
         return text
+    if type_name == "Binary":   # xs:hexBinary
+        try:
+            return bytes.fromhex(text.strip())
+        except ValueError:
+            raise ValueError(f"not a Binary literal (hexadecimal digits): {text!r}") from None
     stripped = text.strip()
     if type_name == "Real":
         if not _XS_DOUBLE.fullmatch(stripped):
@@ -54,8 +64,9 @@ def convert_text(type_name: str, text: str):
         if not _XS_INT.fullmatch(stripped):
             raise ValueError(f"not an Integer literal: {text!r}")
         value = int(stripped)
-        if not INT32_MIN <= value <= INT32_MAX:
-            raise ValueError(f"Integer outside the 32-bit range: {text!r}")
+        low, high = integer_range
+        if not low <= value <= high:
+            raise ValueError(f"Integer outside the range {low} .. {high}: {text!r}")
         return value
     if type_name == "Boolean":
         if stripped in ("true", "1"):
@@ -146,45 +157,114 @@ def _bound(variable, attribute: str):
     return None if own is None else float(own)
 
 
+FLOAT32_MAX = 3.4028234663852886e38
+
+
+def _integer_range(variable) -> tuple[int, int] | None:
+    """(min, max) of an integer-valued variable's FMI type, None for the others."""
+    return INTEGER_RANGES.get(getattr(variable, "fmi_type", None) or variable.type)
+
+
+def _type_name(variable) -> str:
+    """The variable's type as an error names it: FMI 3.0's own (Int8, ...) where it has one."""
+    fmi_type = getattr(variable, "fmi_type", None) or variable.type
+    return fmi_type if fmi_type == variable.type else f"{variable.type} ({fmi_type})"
+
+
 def coerce_value(value: ParameterValue, variable):
-    """The value to set on `variable` (a modeldescription.ModelVariable): float, int, bool or str.
+    """The value to set on `variable` (a modeldescription.ModelVariable): float, int, bool,
+    str or bytes.
 
     Raises ParameterError naming the origin (.ssv file or --set), component.variable and value.
     """
     fmi_type = variable.type
     element = f"{value.component}.{value.variable}"
+
+    def refused(message: str) -> ParameterError:
+        return ParameterError(message, file=value.origin, element=element, value=value.value)
     if fmi_type not in ACCEPTED_VALUE_TYPES:
-        raise ParameterError(f"variable of unsupported type {fmi_type}", file=value.origin,
-                             element=element, value=value.value)
+        raise refused(f"variable of unsupported type {fmi_type}")
+    if getattr(variable, "is_array", False):
+        return _array_value(value, variable)
+    items = getattr(variable.declaredType, "items", None) or {}
+    if fmi_type == "Enumeration" and isinstance(value.value, str) and \
+            value.value.strip() in items:   # an item named (SSV Enumeration, --set)
+        return items[value.value.strip()]
+    if value.type == "Enumeration":
+        raise refused(f"names no item of the enumeration "
+                      f"{getattr(variable.declaredType, 'name', '')!r} (items: "
+                      f"{', '.join(items) or 'none'})")
+    typed = _typed(value, variable, refused, items)
+    _check_range(typed, variable, refused)
+    return typed
+
+
+def _array_value(value: ParameterValue, variable) -> list:
+    """An FMI 3.0 array's values: an override's text of elements separated by spaces or
+    commas (as the modelDescription writes a start, `1 2 3`), each typed and checked as a
+    scalar of the array's type would be; the number of elements is checked against the
+    array's shape where it is set (fmu.FmuInstance.set_start_value)."""
+    if value.type is not None:
+        raise ParameterError("an array variable takes its values from --set as one text "
+                             "(elements separated by spaces)", file=value.origin,
+                             element=f"{value.component}.{value.variable}", value=value.value)
+    texts = str(value.value).replace(",", " ").split()
+    if not texts:
+        raise ParameterError("an array needs at least one value", file=value.origin,
+                             element=f"{value.component}.{value.variable}", value=value.value)
+    scalar = copy.copy(variable)
+    scalar.dimensions = ()
+    return [coerce_value(ParameterValue(value.component, f"{value.variable}[{i + 1}]", None,
+                                        text, value.origin), scalar)
+            for i, text in enumerate(texts)]
+
+
+def _typed(value: ParameterValue, variable, refused, items: dict):
+    """The value of the variable's type: an override's text converted, a parameter set's
+    value of an accepted type; a String's text valid UTF-8, a Real finite."""
+    fmi_type = variable.type
+    integer_range = _integer_range(variable)
     if value.type is None:  # an override: text typed by the variable
         text_type = "Integer" if fmi_type == "Enumeration" else fmi_type
         try:
-            typed = convert_text(text_type, str(value.value))
+            typed = convert_text(text_type, str(value.value), integer_range or
+                                 (INT32_MIN, INT32_MAX))
         except ValueError:
-            raise ParameterError(f"value does not convert to {fmi_type}", file=value.origin,
-                                 element=element, value=value.value) from None
+            within = f" (an integer in {integer_range[0]} .. {integer_range[1]})" \
+                if integer_range else ""
+            if fmi_type == "Enumeration":
+                within = f" (an integer, or one of its items: " \
+                         f"{', '.join(repr(name) for name in items) or 'none'})"
+            raise refused(f"value does not convert to {_type_name(variable)}{within}") \
+                from None
     elif value.type in ACCEPTED_VALUE_TYPES[fmi_type]:
         typed = value.value
     else:
-        raise ParameterError(f"{value.type} value cannot set the {fmi_type} variable",
-                             file=value.origin, element=element, value=value.value)
+        raise refused(f"{value.type} value cannot set the {fmi_type} variable")
     if fmi_type == "String":
         try:
             typed.encode("utf-8")
         except UnicodeEncodeError:   # bytes that were not UTF-8 on the command line
-            raise ParameterError("text is not valid UTF-8", file=value.origin,
-                                 element=element, value=value.value) from None
+            raise refused("text is not valid UTF-8") from None
     if fmi_type == "Real":
         typed = float(typed)
         if not math.isfinite(typed):
-            raise ParameterError("Real value must be finite", file=value.origin,
-                                 element=element, value=value.value)
+            raise refused("Real value must be finite")
+    return typed
+
+
+def _check_range(typed, variable, refused) -> None:
+    """Refuse a number outside its FMI type's range or the FMU's min and max."""
+    fmi_type = variable.type
+    integer_range = _integer_range(variable)
+    if getattr(variable, "fmi_type", None) == "Float32" and abs(typed) > FLOAT32_MAX:
+        raise refused(f"outside the range of Float32 (|x| <= {FLOAT32_MAX:.9g})")
+    if integer_range is not None and not integer_range[0] <= typed <= integer_range[1]:
+        raise refused(f"outside the range of {_type_name(variable)} "
+                      f"({integer_range[0]} .. {integer_range[1]})")
     if fmi_type in ("Real", "Integer", "Enumeration"):
         low, high = _bound(variable, "min"), _bound(variable, "max")
         if low is not None and typed < low:
-            raise ParameterError(f"below the FMU's min = {low:g}", file=value.origin,
-                                 element=element, value=value.value)
+            raise refused(f"below the FMU's min = {low:g}")
         if high is not None and typed > high:
-            raise ParameterError(f"above the FMU's max = {high:g}", file=value.origin,
-                                 element=element, value=value.value)
-    return typed
+            raise refused(f"above the FMU's max = {high:g}")

@@ -1,6 +1,7 @@
 """One run of an SSP archive, start to end: read it, resolve and check its parameters, run the
 master, stream the results to CSV and write `summary.json`. Generic: what a run *means* (its
 measures) is a function the caller passes in."""
+import dataclasses
 import functools
 import hashlib
 import os
@@ -13,11 +14,13 @@ from pathlib import Path
 from typing import NamedTuple
 
 from . import checks, master, parameters, results, scratch, ssp, timeline
-from .errors import OrchestratorError, OutputError, SimulationError
+from .cells import portable_value
+from .errors import InternalError, OrchestratorError, OutputError
 from .modeldescription import model_description
 from .process import isolation, supervisor, worker_handle
 from .process.watchdog import CallWatchdog
 from .run_options import RunOptions
+from .solver_options import apply_solvers
 
 
 def experiment_settings(system, *, start_time=None, stop_time=None, step_size=None,
@@ -104,8 +107,7 @@ def run_archive(archive, options: RunOptions = RunOptions(), *, output_dir=None,
         else warm.child(archive, options.parameter_set)
     try:
         with scratch.scratch_folder("ssp") if warm is None else nullcontext() as workdir:
-            system = ssp.load_ssp(archive, Path(workdir), case=options.parameter_set) \
-                if warm is None else warm.system(archive, options.parameter_set)
+            system = _system_of(archive, options, warm, workdir)
             timeline.mark("archive read")
             values = parameters.resolve_parameters(system, options.parameter_set,
                                                    list(options.overrides))
@@ -125,14 +127,29 @@ def run_archive(archive, options: RunOptions = RunOptions(), *, output_dir=None,
                            tuple(stale_files), tuple(sorted(isolated)), measured_columns,
                            tuple(command_options), warm)
             if output_dir is None:
-                return _run(run, None, measures, progress, stop_request, child)
+                return _run(run, None, measures, progress, stop_request, child, log)
             folder = Path(output_dir).absolute()   # an FMU may change the working folder
             with results.FolderLock(folder):
                 return _finished(_run, finish, run, folder, measures, progress, stop_request,
-                                 child)
+                                 child, log)
     finally:
         if child is not None and not child.kept:
             child.discard()   # no run took it (bad input): it ends
+
+
+def _system_of(archive: Path, options: RunOptions, warm, workdir):
+    """The run's System with its solvers (options.solvers): read from the archive into
+    `workdir`, or, with `warm`, from the copy it keeps (its components copied first: the
+    solvers change them, and the next run starts from the archive's)."""
+    if warm is None:
+        system = ssp.load_ssp(archive, Path(workdir), case=options.parameter_set)
+    else:
+        kept = warm.system(archive, options.parameter_set)
+        system = dataclasses.replace(kept, components={
+            name: dataclasses.replace(component)
+            for name, component in kept.components.items()})
+    apply_solvers(system, options.solvers)
+    return system
 
 
 def _recording(system, options: RunOptions, measured_columns) -> results.Recording:
@@ -198,7 +215,7 @@ def _typed_start(variable):
         return None
     text_type = "Integer" if variable.type == "Enumeration" else variable.type
     try:
-        return parameters.convert_text(text_type, str(variable.start))
+        return portable_value(parameters.convert_text(text_type, str(variable.start)))
     except ValueError:
         return str(variable.start)
 
@@ -222,14 +239,15 @@ def provenance(archive: Path, system, parameter_set, values, sha256=None) -> dic
         variable = model_description(system.components[value.component].fmu_path)
         typed = parameters.coerce_value(value, next(
             v for v in variable.modelVariables if v.name == value.variable))
-        in_effect[value.component][value.variable] = typed
+        in_effect[value.component][value.variable] = portable_value(typed)
     return {
         "archive_sha256": sha256(archive),
         "parameter_sets_applied": [
             {"name": s.name, "component": s.component, "source": s.source}
             for s in parameters.applied_sets(system, parameter_set)],
-        "parameter_values": [{"name": f"{v.component}.{v.variable}", "value": v.value,
-                              "origin": v.origin} for v in values],
+        "parameter_values": [{"name": f"{v.component}.{v.variable}",
+                              "value": portable_value(v.value), "origin": v.origin}
+                             for v in values],
         # each FMU's parameters as the run set them: its start value, else the value applied
         "parameters_in_effect": in_effect,
         "fmus": fmus,
@@ -258,6 +276,8 @@ def reproducing_command(run) -> str:
         words += ["--isolate", ",".join(run.isolated)]
     if not run.options.supervise:
         words += ["--in-process"]
+    for text in run.options.solvers:
+        words += ["--solver", text]
     words += run.command_options
     if run.recording.named():   # last: its patterns take every word up to the next option
         words += ["--output-variables", *run.recording.named()]
@@ -304,6 +324,7 @@ class _Ended(NamedTuple):
     units: dict
     measured: Mapping
     time: object   # numpy array, or None for a run that recorded nothing
+    early_end: object = None   # master.EarlyEnd: an FMU asked to end the run there
 
 
 def _sink(run, folder: Path | None):
@@ -315,7 +336,7 @@ def _sink(run, folder: Path | None):
                                run.kept_columns)
 
 
-def _ended(run, sink, failure, path: Path | None) -> _Ended:
+def _ended(run, sink, failure, path: Path | None, early_end=None) -> _Ended:
     """The run's columns: in memory (a MemoryTable), or from its file, read when first used;
     the measured ones as kept while the file was written (after a run too long to keep them,
     those alone read back from the file), or all the file's when the measures did not say
@@ -323,14 +344,16 @@ def _ended(run, sink, failure, path: Path | None) -> _Ended:
     if isinstance(sink, results.MemoryTable):
         table = sink.table()
         return _Ended(failure, None, table, dict(zip(sink.columns, sink.units)), table,
-                      table.get("time"))
+                      table.get("time"), early_end)
+    texts = sink.exact_columns   # the String and Binary columns, read back as such
     columns, units = ({}, {}) if path is None else \
-        (results.CsvColumns(path), results.read_units(path))
+        (results.CsvColumns(path, texts), results.read_units(path))
     kept = sink.kept_table()
     if kept is None:   # a long run: its measured columns from the file
-        kept = {} if path is None else results.read_csv(path, run.kept_columns)
+        kept = {} if path is None else results.read_csv(path, run.kept_columns, texts)
     return _Ended(failure, path, columns, units,
-                  kept if run.measured_columns is not None else columns, kept.get("time"))
+                  kept if run.measured_columns is not None else columns, kept.get("time"),
+                  early_end)
 
 
 def _run_here(run, folder, summary, started, progress, stop_request):
@@ -344,21 +367,22 @@ def _run_here(run, folder, summary, started, progress, stop_request):
     watchdog = None if step_timeout is None else CallWatchdog(
         step_timeout or None, stop_request, lambda reason, code: _emergency_stop(
             writer, folder, summary, started, reason, code))
+    early_end = None
     try:
-        master.run(run.system, run.values, settings, writer, progress=progress,
-                   stop_request=stop_request, watchdog=watchdog,
-                   instance_classes=isolation.instance_classes(run.isolated))
-        reached_stop = True
+        outcome = master.run(run.system, run.values, settings, writer, progress=progress,
+                             stop_request=stop_request, watchdog=watchdog,
+                             instance_classes=isolation.instance_classes(run.isolated))
+        early_end, reached_stop = outcome.early_end, True
     except OrchestratorError as error:   # an FMU's failure, a refusal, a full disk...
         failure = error
     except Exception as error:   # noqa: BLE001 - whatever it is, the run did not end
-        failure = SimulationError(f"the run stopped on an unexpected "
-                                  f"{type(error).__name__}: {error}", file=run.archive)
+        failure = InternalError(f"the run stopped on an unexpected "
+                                f"{type(error).__name__}: {error}", file=run.archive)
     finally:
         if watchdog is not None:
             watchdog.close()
         path = writer.close(complete=reached_stop)
-    return _ended(run, sink, failure, path)
+    return _ended(run, sink, failure, path, early_end)
 
 
 def _run_supervised(run, folder, progress, stop_request, child, meanwhile):
@@ -373,7 +397,7 @@ def _run_supervised(run, folder, progress, stop_request, child, meanwhile):
         keep_child=run.warm is not None)
     if outcome.kept is not None:   # fit for the next run (process/warm.py)
         run.warm.keep(outcome.kept, run.archive, run.options.parameter_set)
-    return _ended(run, sink, outcome.failure, outcome.path)
+    return _ended(run, sink, outcome.failure, outcome.path, outcome.early_end)
 
 
 class _RunSpec(NamedTuple):
@@ -396,7 +420,7 @@ class _RunSpec(NamedTuple):
 
 
 def _run(run: _RunSpec, folder: Path | None, measures, progress, stop_request,
-         child=None) -> results.Results:
+         child=None, log=print) -> results.Results:
     """The run itself, in its locked output folder, or in memory when `folder` is None (see
     run_archive)."""
     archive, settings = run.archive, run.settings
@@ -426,6 +450,11 @@ def _run(run: _RunSpec, folder: Path | None, measures, progress, stop_request,
     summary["simulated_time_s"] = 0.0 if t is None or len(t) == 0 else \
         float(t[-1] - t[0])
     summary["complete"] = failure is None
+    if ended.early_end is not None:
+        early = ended.early_end
+        summary["ended_early"] = {"component": early.component, "time_s": early.time_s,
+                                  "call": early.call, "reason": early.note()}
+        log(f"note: {early.note()}")
     summary["results_csv"] = str(path) if path else None
     if failure is not None:
         summary["error"] = str(failure)

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from .errors import ParameterError
 from .master import is_finite_number
+from .solver_options import parse_solver
 
 GAUSS_SEIDEL = "gauss-seidel"
 
@@ -29,6 +30,8 @@ class RunOptions:
     isolate: which components run in processes of their own: "auto", "all", "none" or
         component names.
     supervise: the master in a child process this one watches (False: in this process).
+    solvers: `[COMPONENT=]METHOD[,step=S][,rtol=R][,atol=A]` texts, how Model Exchange
+        components are integrated (core/solver_options.py).
     measured_only: record only the columns the caller's measures read (run_archive's
         `measured_columns`) and those output_variables' patterns name: a campaign's run that
         keeps no results (the measures are the same: the rows are those of the full run)."""
@@ -44,11 +47,16 @@ class RunOptions:
     step_timeout: float | None = None
     isolate: str | tuple[str, ...] = "auto"
     supervise: bool = True
+    solvers: tuple[str, ...] = ()
     measured_only: bool = False
 
     def __post_init__(self):
         set_field = object.__setattr__.__get__(self)
         set_field("overrides", tuple(override_texts(self.overrides)))
+        set_field("solvers", (self.solvers,) if isinstance(self.solvers, str)
+                  else tuple(self.solvers))
+        for text in self.solvers:
+            parse_solver(text)   # refused now, naming it, rather than when the run starts
         variables = self.output_variables
         if isinstance(variables, str):
             variables = variables.split()
@@ -73,7 +81,8 @@ class RunOptions:
         change the results when any is given (the experiment's times, an algorithm other
         than Gauss-Seidel, the recording; `extra`, the caller's own, e.g. a settling time)."""
         return default_output_dir(
-            archive, self.parameter_set, self.overrides, start_time=self.start_time,
+            archive, self.parameter_set, self.overrides + self.solvers,
+            start_time=self.start_time,
             stop_time=self.stop_time, step_size=self.step_size, algorithm=self.algorithm,
             output_interval=self.output_interval, output_variables=self.output_variables,
             **extra)

@@ -12,7 +12,7 @@ not the next: hence rounds that alternate, and the better figure of the rounds).
    a busy loop of Python in one process and in two side by side (what two cores give two
    busy processes here, beside the machine's other jobs: the ceiling of 2 workers against
    1), a `--runs`-run sweep of the circle on 1 local worker, the same on 2): the sweep is the
-   issue's, `guidance.Delta` over 2 .. 9 at the default set, `--stop-time` s simulated, no
+   circle's `guidance.Delta` over 2 .. 9 at the default set, `--stop-time` s simulated, no
    results kept, a fresh output folder each time (nothing resumed). For each campaign: its
    wall time (the call to the table written, the cluster's start and stop included), the
    cluster's start and stop measured apart with nothing to run, the cost of a run (wall time
@@ -186,7 +186,7 @@ def campaign_table(title: str, figures: list[CampaignFigures]) -> None:
 
 def targets(one: CampaignFigures, two: CampaignFigures, alone: SimulateFigures | None,
             ceiling: float | None = None) -> None:
-    """The issue's targets, each a ratio of figures of this run."""
+    """The targets, each a ratio of figures of this run."""
     ratio = two.runs_per_min / one.runs_per_min
     beside = "" if ceiling is None else \
         f"; two busy processes / one, the machine's ceiling here: {ceiling:.2f}"

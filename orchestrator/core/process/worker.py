@@ -21,7 +21,8 @@ import time
 from pathlib import Path
 
 from .. import master, results, scratch, timeline
-from ..errors import OrchestratorError, SimulationError
+from ..cells import EXACT_KINDS
+from ..errors import InternalError, OrchestratorError
 from ..modeldescription import described, take_described
 from . import isolation
 from .lifecycle import ORPHANED_EXIT, STOP_SIGNALS, exit_child, watch_lifeline
@@ -63,13 +64,19 @@ class RowPipe:
         self.rows = 0
         self.last_time = None
         self.path = None
+        self.as_messages = False
 
     def start(self, columns: list[str], units=None, kinds=None) -> None:
         self.ring.set_width(1 + len(columns))
         self.replies.send(("start", columns, units, kinds))
+        # Strings, Binaries, 64-bit integers: the rows go whole, in order, as messages
+        self.as_messages = any(kind in EXACT_KINDS for kind in kinds or ())
 
     def row(self, time_s: float, values) -> None:
-        self.ring.put(time_s, values)
+        if self.as_messages:
+            self.replies.send(("row", time_s, list(values)))
+        else:
+            self.ring.put(time_s, values)
         self.rows += 1
         self.last_time = time_s
 
@@ -84,25 +91,27 @@ class RowPipe:
 
 
 def run_job(job, record: CallRecord, ring: RowRing, replies: MessagePipe, stop_request,
-            unzip_root: Path) -> tuple | None:
-    """Run the master, recording as the job says; the error's fields, or None."""
+            unzip_root: Path) -> tuple:
+    """Run the master, recording as the job says: (the error's fields or None, the
+    master.EarlyEnd an FMU asked for or None)."""
     take_described(job.descriptions)   # read and checked by the supervisor: not read again
     settings = job.settings
     try:
         writer = results.Recorder(RowPipe(replies, ring), job.recording, settings.step_size,
                                   settings.step_count())
-        master.run(job.system, job.values, settings, writer, progress=_Progress(replies),
-                   stop_request=stop_request, watchdog=record,
-                   instance_classes=isolation.instance_classes(job.isolated),
-                   unzip_root=unzip_root)
-        return None
+        outcome = master.run(job.system, job.values, settings, writer,
+                             progress=_Progress(replies), stop_request=stop_request,
+                             watchdog=record,
+                             instance_classes=isolation.instance_classes(job.isolated),
+                             unzip_root=unzip_root)
+        return None, outcome.early_end
     except OrchestratorError as error:
         failure = error
     except Exception as error:   # noqa: BLE001 - whatever it is, the run did not end
-        failure = SimulationError(f"the run stopped on an unexpected {type(error).__name__}: "
-                                  f"{error}", file=job.system.archive)
+        failure = InternalError(f"the run stopped on an unexpected {type(error).__name__}: "
+                                f"{error}", file=job.system.archive)
     return (type(failure).__name__, failure.message, failure.file, failure.element,
-            portable(failure.value))
+            portable(failure.value)), None
 
 
 class _Unpacked:
@@ -130,16 +139,18 @@ class _Unpacked:
 
 
 def serve(job, replies: MessagePipe, stop_request, unpacked: _Unpacked) -> int | None:
-    """Run one job and reply; None if this process serves another (only if the job asked to
+    """Run one job and reply ("done", the error's fields or None, the master.EarlyEnd or
+    None, whether this process serves another); None if it does (only if the job asked to
     keep it, its run reached the stop time, every FMU terminated and freed, and it left no
     thread of its own behind, an FMU's still running), else the process's exit status."""
     threads = threading.active_count()
     unzip_root = unpacked.folder_for(job)
     record, ring = CallRecord(Path(job.record_path)), RowRing(Path(job.ring_path))
-    outcome = run_job(job, record, ring, replies, stop_request, unzip_root)
-    reusable = job.keep and outcome is None and threading.active_count() == threads
+    error, early_end = run_job(job, record, ring, replies, stop_request, unzip_root)
+    reusable = job.keep and error is None and early_end is None \
+        and threading.active_count() == threads
     try:
-        replies.send(("done", outcome, reusable))
+        replies.send(("done", error, early_end, reusable))
     except OSError:   # the supervisor is gone (ended, killed): no one left to tell
         return ORPHANED_EXIT
     finally:
