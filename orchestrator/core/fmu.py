@@ -185,10 +185,14 @@ class FmuInstance:
 
     # -- life cycle ------------------------------------------------------------------------
     def instantiate(self) -> None:
-        cs = self.description.coSimulation
-        if cs is None:
+        if self.description.coSimulation is None:
             raise SimulationError("the FMU has no co-simulation interface",
                                   file=self.label, element=self.name)
+        self._load_and_instantiate(f"{self.fmi}Instantiate")
+
+    def _load_and_instantiate(self, instantiate_name: str) -> None:
+        """Load the FMU's binary and make its instance (`self.binding`); a SimulationError
+        naming what failed (the binary, or `instantiate_name`), the binary unloaded."""
         try:
             binding = self.standard(self.description, self._unzipped, self.name)
         except Exception as error:  # no binary for this platform, or it does not load
@@ -197,7 +201,7 @@ class FmuInstance:
             binding.instantiate(self._log)
         except Exception as error:  # no instance (NULL), or a crash reported by ctypes
             binding.unload()
-            raise self.failure(f"{self.fmi}Instantiate failed: {error}") from None
+            raise self.failure(f"{instantiate_name} failed: {error}") from None
         self.binding = binding
 
     @property

@@ -51,16 +51,7 @@ class ModelExchangeInstance(FmuInstance):
         if self.description.modelExchange is None:
             raise SimulationError("the FMU has no ModelExchange interface", file=self.label,
                                   element=self.name)
-        try:
-            binding = self.standard(self.description, self._unzipped, self.name)
-        except Exception as error:  # no binary for this platform, or it does not load
-            raise self.failure(f"cannot load the FMU's binary: {error}") from None
-        try:
-            binding.instantiate(self._log)
-        except Exception as error:  # no instance (NULL), or a crash reported by ctypes
-            binding.unload()
-            raise self.failure(f"{self.fmi}InstantiateModelExchange failed: {error}") from None
-        self.binding = binding
+        self._load_and_instantiate(f"{self.fmi}InstantiateModelExchange")
 
     def native_function(self, name: str) -> int | None:
         """None for the step (the C step loop cannot integrate), else the FMU's function."""
