@@ -61,7 +61,8 @@ def test_a_second_thread_running_into_a_folder_in_use_is_refused(circle, tmp_pat
 
     def long_run():
         try:
-            first["results"] = simulate(circle, "case3", stop_time=300, output_dir=output,
+            # long enough never to end by itself: it is stopped once the second is refused
+            first["results"] = simulate(circle, "case3", stop_time=3000, output_dir=output,
                                         make_plots=False, log=lambda _m: None,
                                         stop_request=stop)
         except Exception as error:   # noqa: BLE001 - looked at below
