@@ -78,21 +78,34 @@ class RowRing:
         last = self._flat[((written - 1) % self._capacity) * self._width] if added else None
         return added, last
 
+    def _runs(self, max_rows: int | None) -> tuple[list, int]:
+        """The rows written since the last take, at most `max_rows`, as at most two runs of
+        the ring's doubles (to its end, then from its start), each (memoryview, count), and
+        the writer's count they reach. The caller copies the runs, then moves the reader's
+        count there (`_taken`): until then the writer does not write over them."""
+        written, read = self._counts[0], self._counts[1]
+        if max_rows is not None:
+            written = min(written, read + max_rows)
+        runs, width = [], self._width
+        while read < written:
+            first = read % self._capacity
+            count = min(written - read, self._capacity - first)
+            runs.append((self._flat[first * width:(first + count) * width], count))
+            read += count
+        return runs, written
+
+    def _taken(self, written: int) -> None:
+        self._counts[1] = written   # the reader writes only its own count
+
     def take(self, max_rows: int | None = None) -> list[list[float]]:
         """The rows written since the last take, at most `max_rows` (the reader's side)."""
         if self._flat is None:
             return []
-        written, read = self._counts[0], self._counts[1]
-        if max_rows is not None:
-            written = min(written, read + max_rows)
-        rows, width = [], self._width
-        while read < written:   # at most two runs: to the ring's end, then from its start
-            first = read % self._capacity
-            count = min(written - read, self._capacity - first)
-            run = self._flat[first * width:(first + count) * width]
-            rows += run.cast("B").cast("d", [count, width]).tolist()   # a list per row
-            read += count
-        self._counts[1] = written   # the reader writes only its own count
+        runs, written = self._runs(max_rows)
+        rows = []
+        for run, count in runs:
+            rows += run.cast("B").cast("d", [count, self._width]).tolist()   # a list per row
+        self._taken(written)
         return rows
 
     def take_block(self, max_rows: int | None = None):
@@ -101,18 +114,12 @@ class RowRing:
         import numpy
         if self._flat is None:
             return numpy.empty((0, max(self._width, 1)))
-        written, read = self._counts[0], self._counts[1]
-        if max_rows is not None:
-            written = min(written, read + max_rows)
-        parts, width = [], self._width
-        while read < written:   # at most two runs: to the ring's end, then from its start
-            first = read % self._capacity
-            count = min(written - read, self._capacity - first)
-            parts.append(numpy.frombuffer(self._flat[first * width:(first + count) * width],
-                                          dtype=numpy.float64).reshape(count, width))
-            read += count
+        runs, written = self._runs(max_rows)
+        width = self._width
+        parts = [numpy.frombuffer(run, dtype=numpy.float64).reshape(count, width)
+                 for run, count in runs]
         block = numpy.concatenate(parts) if parts else numpy.empty((0, width))   # a copy
-        self._counts[1] = written   # the reader writes only its own count
+        self._taken(written)
         return block
 
     def pending(self) -> int:
