@@ -2,8 +2,8 @@
 ring of rows (a writer process and a reader taking as it goes lose no row, keep their order, and
 wrap round the ring many times, the writer waiting while it is full), the call record (the call
 under way, named, with the time it was first seen), how the rows are written (the CSV gives
-integers and booleans as the FMUs gave them, though the rows travel as float64), and the pipes that
-carry the job and the replies."""
+integers and booleans as the FMUs gave them, though the rows travel as float64), how often the
+supervisor takes them, and the pipes that carry the job and the replies."""
 import os
 import struct
 import subprocess
@@ -103,3 +103,68 @@ def test_messages_cross_a_pipe_whole_and_in_order_and_its_end_is_told(tmp_path):
     os.close(read_fd)
     with pytest.raises(OSError):
         MessagePipe(write_fd).send("nobody reads")
+
+
+class _ListSink:
+    """A sink that takes rows one by one, as the CSV writer does."""
+
+    def __init__(self):
+        self.rows = []
+
+    def row(self, time_s, values):
+        self.rows.append([time_s, *values])
+
+
+def test_the_supervisor_wakes_as_seldom_as_the_rows_rate_allows(tmp_path):
+    """Between two takes the supervisor waits for a batch of rows at the rate they came last
+    (64 rows for a file, a quarter of the ring for a table in memory), never less than
+    DRAIN_S nor more than POLL_S: a run that makes rows slowly costs the other core little,
+    a fast one never finds the ring full for long."""
+    from orchestrator.core.process import supervisor
+    from orchestrator.core.process.watchdog import POLL_S
+    ring = RowRing(tmp_path / "rows", create=True)
+    ring.set_width(WIDTH)
+    sink = _ListSink()
+    started = time.monotonic()
+    rows = supervisor._Rows(ring, sink, None)
+    assert rows.wait_s() == supervisor.DRAIN_S   # no rate known yet: as often as may be
+    for k in range(200):
+        ring.put(k * 0.5, [k / 3, k])
+    time.sleep(0.05)
+    rows.drain()
+    elapsed_at_most = time.monotonic() - started
+    assert sink.rows == [[k * 0.5, k / 3, float(k)] for k in range(200)]
+    # 200 rows in 0.05 s or a little more: 4 000 rows a second at most, a batch of 64 rows
+    # in 16 ms or a little more
+    wait = rows.wait_s()
+    assert supervisor.FILE_BATCH_ROWS * 0.05 / 200 <= wait
+    assert wait <= supervisor.FILE_BATCH_ROWS * elapsed_at_most / 200 + 1e-9
+    time.sleep(0.02)
+    rows.drain()   # no rows since: the supervisor wakes seldom
+    assert rows.wait_s() == POLL_S
+    for k in range(200, 200 + ring.capacity // 2):   # half the ring at once
+        ring.put(k * 0.5, [k / 3, k])
+    time.sleep(0.006)
+    rows.drain()
+    assert rows.wait_s() == supervisor.DRAIN_S
+    assert len(sink.rows) == 200 + ring.capacity // 2
+    ring.close()
+
+
+def test_a_table_in_memory_lets_a_quarter_of_the_ring_pile_up(tmp_path):
+    from orchestrator.core.process import supervisor
+    from orchestrator.core.process.watchdog import POLL_S
+    ring = RowRing(tmp_path / "rows", create=True)
+    ring.set_width(WIDTH)
+    table = results.MemoryTable()
+    table.start(["x", "n"])
+    rows = supervisor._Rows(ring, table, None)
+    for k in range(2000):
+        ring.put(k * 0.5, [k / 3, k])
+    time.sleep(0.05)
+    rows.drain()
+    # some 40 000 rows a second at most: a quarter of the ring (10 922 rows of 3 numbers)
+    # takes more than POLL_S to come
+    assert rows.wait_s() == POLL_S
+    assert list(table.table()["n"]) == list(range(2000))
+    ring.close()

@@ -122,6 +122,11 @@ class RowRing:
         self._taken(written)
         return block
 
+    @property
+    def capacity(self) -> int:
+        """The rows the ring holds (0 until its width is set)."""
+        return self._capacity
+
     def pending(self) -> int:
         """Rows written and not yet taken."""
         return 0 if self._flat is None else self._counts[0] - self._counts[1]

@@ -5,9 +5,11 @@ process then says which component, in which FMI call and at what simulated time,
 row, writes the summary and removes what the child left in the temporary folder.
 
 The child writes each row as binary numbers into a ring in a mapped file (core/process/row_ring.py,
-no system call per row); this process takes them every DRAIN_S and formats and writes them
+no system call per row); this process takes them as they come and formats and writes them
 (the CSV, or the table in memory) while the child computes on, so that the text of the
-results costs the master little, and a row written survives a crash of the child.
+results costs the master little, and a row written survives a crash of the child. It wakes
+as seldom as the rows' rate allows (_Rows.wait_s): the CPU it takes is the second core's,
+which a campaign's other run needs.
 
 The child publishes the FMI call under way in a small file mapped into both processes
 (`CallRecord`), written at every call without a system call; this process polls it as
@@ -29,9 +31,13 @@ from .row_ring import RowRing
 from .watchdog import POLL_S, SIGNAL_GRACE_S, expiry
 from .worker_handle import Job, WorkerHandle
 
-DRAIN_S = 0.005        # how often the supervisor takes the rows written (the fewer
-                       # left when the child is done, the sooner the file is whole)
+DRAIN_S = 0.005        # the shortest wait between two takes of the rows written
 TAKE_ROWS = 512        # and how many at a time
+# The rows let pile up between two takes: for a file, few (the fewer left to format when
+# the child is done, the sooner the file is whole: 64 rows of 61 columns, 3 to 5 ms);
+# for a table in memory, a quarter of the ring (taken in one copy, and far from full).
+FILE_BATCH_ROWS = 64
+MEMORY_BATCH_FRACTION = 0.25
 # The error classes a child's failure can be rebuilt as (by name; anything else: a run error).
 ERROR_CLASSES = {cls.__name__: cls for cls in (
     InitializationRefused, InternalError, OrchestratorError, OutputError, ParameterError,
@@ -122,6 +128,19 @@ class _Rows:
         self.ring = ring
         self.sink = sink
         self.progress = progress
+        self._in_bulk = getattr(sink, "rows_block", None)   # a MemoryTable: no Python floats
+        self._since, self._rows_since = time.monotonic(), 0   # the rate's measurement
+        self._rate = None   # rows a second, lately (None: not known yet, the rows start)
+
+    def wait_s(self) -> float:
+        """How long to wait for a message before taking the rows again: the time a batch
+        takes to come at the rate rows came lately, within DRAIN_S .. POLL_S (a slow run's
+        supervisor wakes seldom, a fast one's often enough that the ring never fills)."""
+        if not self._rate:   # not known yet: as often as may be; no rows lately: seldom
+            return DRAIN_S if self._rate is None else POLL_S
+        batch = MEMORY_BATCH_FRACTION * self.ring.capacity if self._in_bulk is not None \
+            else FILE_BATCH_ROWS
+        return min(POLL_S, max(DRAIN_S, batch / self._rate))
 
     def message(self, message):
         """Handle one message; the child's last reply ("done", ...) when it is one."""
@@ -130,6 +149,7 @@ class _Rows:
             columns, units, kinds = message[1:]
             self.ring.set_width(1 + len(columns))
             self.sink.start(columns, units, kinds)
+            self._since, self._rows_since, self._rate = time.monotonic(), 0, None
         elif kind == "row":   # a row of Strings, Binaries or 64-bit integers, whole
             self.drain()
             self.sink.row(message[1], message[2])
@@ -147,17 +167,24 @@ class _Rows:
         columns is 1.5 kB of Python floats: a fast child that filled the ring would
         otherwise cost this process tens of MB at once)."""
         left = self.ring.pending()
-        in_bulk = getattr(self.sink, "rows_block", None)   # a MemoryTable: no Python floats
+        self._measure_rate(left)
         while left > 0:
-            if in_bulk is not None:
+            if self._in_bulk is not None:
                 block = self.ring.take_block(min(left, TAKE_ROWS))
                 left -= len(block)
-                in_bulk(block)
+                self._in_bulk(block)
                 continue
             rows = self.ring.take(min(left, TAKE_ROWS))
             left -= len(rows)
             for row in rows:
                 self.sink.row(row[0], row[1:])
+
+    def _measure_rate(self, pending: int) -> None:
+        now = time.monotonic()
+        self._rows_since += pending
+        if now - self._since >= DRAIN_S:   # takes close together tell the rate together
+            self._rate = self._rows_since / (now - self._since)
+            self._since, self._rows_since = now, 0
 
 
 def _supervise(child: WorkerHandle, sink, progress, stop_request, step_timeout):
@@ -169,7 +196,7 @@ def _supervise(child: WorkerHandle, sink, progress, stop_request, step_timeout):
     watched = 0.0
     while True:
         try:
-            while child.replies.poll(DRAIN_S):
+            while child.replies.poll(rows.wait_s()):
                 reply = rows.message(child.replies.recv())
                 if reply is not None:
                     return reply, None
