@@ -23,6 +23,7 @@ a terminal, which reaches the whole process group, is handled by the master alon
 import hashlib
 import json
 import logging
+import math
 import os
 import signal
 import threading
@@ -44,6 +45,9 @@ _STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 CONNECT_TIMEOUT_S = 10.0   # to reach a scheduler of --scheduler
 _CONNECT_GRACE_S = 5.0     # then what Dask takes to give up, before it is abandoned
 _POLL_S = 0.1            # how often the master looks at finished runs and signals
+# and how often it asks the scheduler how many run (for the display only: two calls to the
+# scheduler, which shares the machine's cores with the runs)
+_RUNNING_POLL_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -168,10 +172,14 @@ def _client(cluster: Cluster, signals: "_SignalCount"):
     # a worker process that dies (a crashing FMU) fails its run at once, not after 3 retries
     # and a worker is given no more runs than it has threads, so that a run not started is
     # neither lost with a dying worker nor out of reach of a cancellation
-    # and no statistical profiler sampling the run's stack every 10 ms (it slowed the runs)
+    # and no statistical profiler sampling the run's stack every 10 ms (it slowed the runs;
+    # no dashboard shows it), and the event loops' tick (which tells a blocked loop in the
+    # logs, silenced here) every second, not every 20 ms: measured idle, the local cluster's
+    # processes then take 3 % of a core, not 8 % (the CPU the runs share)
     with dask.config.set({"distributed.scheduler.allowed-failures": 0,
                           "distributed.scheduler.worker-saturation": 1.0,
-                          "distributed.worker.profile.enabled": False}):
+                          "distributed.worker.profile.enabled": False,
+                          "distributed.admin.tick.interval": "1s"}):
         previous = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
         try:
             if cluster.scheduler is None:   # its worker processes inherit the mask
@@ -392,6 +400,7 @@ def _collect_all(client, futures, stop, store, finished, signals, log, progress)
     from distributed import as_completed
     pending = as_completed(futures)
     cancelled = False
+    counted = -math.inf   # when the running runs were last counted
     while not pending.is_empty():
         if signals.count and not cancelled:
             log(f"  interrupted ({signals.name}): cancelling the runs not started, "
@@ -410,7 +419,9 @@ def _collect_all(client, futures, stop, store, finished, signals, log, progress)
             return None
         batch = pending.next_batch(block=False)
         if not batch:
-            progress.running(_running_count(client, futures))
+            if clock.monotonic() - counted >= _RUNNING_POLL_S:
+                counted = clock.monotonic()
+                progress.running(_running_count(client, futures))
             clock.sleep(_POLL_S)
         for future in batch:
             if future.status == "cancelled":
