@@ -1,6 +1,6 @@
 """Benchmark: a campaign's throughput, its runs' cost against one `simulate`, its memory.
 
-    python tests/benchmarks/bench_campaign.py [--runs 16] [--stop-time 150] [--rounds 2]
+    python tests/benchmarks/bench_campaign.py [--runs 16] [--stop-time 150] [--rounds 3]
         [--memory-runs 2000] [--memory-stop-time 5] [--skip scheduler,memory]
 
 Not a test: it prints figures and their ratios, each ratio against a baseline measured in the
@@ -24,11 +24,15 @@ not the next: hence rounds that alternate, and the better figure of the rounds).
    core/timeline.py). Beside the times, the CPU time of each (this process and every process
    it started, the cluster's start and stop included), per run: what other jobs on the
    machine change least.
-   Targets: 2 workers >= 1.8 times the throughput of 1; a run of the 1-worker campaign at
-   most one `simulate` process (goal: at most its stepping); overhead under 5 %.
+   Targets: 2 workers >= 1.8 times the throughput of 1 (of the whole campaign, and without
+   the cluster's start and stop, which a campaign of hundreds of runs spreads thin; each
+   round's ratio too, its two campaigns run one after the other); a run of the 1-worker
+   campaign at most one `simulate` process (goal: at most its stepping); overhead under 5 %.
 2. **A Dask scheduler** on 127.0.0.1 (`dask scheduler`, and `dask worker` processes of one
-   thread each, started here): the same sweep on a cluster of 1 worker and of 2, taking
-   turns, the same figures and targets.
+   thread each, started here anew for each campaign, so that no idle worker shares the
+   cores): the same sweep on 1 worker and on 2, taking turns, the same figures and targets;
+   with stock workers, then with the two settings docs/campaigns.md advises for a campaign's
+   workers (TUNED_DASK).
 3. **Memory** over a `--memory-runs`-run campaign of `--memory-stop-time` s runs on 2 local
    workers: the resident memory of the campaign's processes (the Dask workers, and the runs'
    processes they keep, each kind summed) every tenth of the campaign; the workers' growth
@@ -184,14 +188,27 @@ def campaign_table(title: str, figures: list[CampaignFigures]) -> None:
               f"{cpu} {f.load[0]:>5.1f},{f.load[1]:>5.1f}")
 
 
+def round_ratios(ones: list[CampaignFigures], twos: list[CampaignFigures]) -> None:
+    """2 workers / 1 in each round: the two campaigns ran one after the other, so that the
+    machine's other jobs weigh on them alike (the better of each, below, may come from two
+    rounds)."""
+    whole = ", ".join(f"{b.runs_per_min / a.runs_per_min:.2f}" for a, b in zip(ones, twos))
+    steady = ", ".join(f"{a.per_run_s * b.workers / b.per_run_s:.2f}"
+                       for a, b in zip(ones, twos))
+    print(f"  2 workers / 1, round by round: {whole} (without the start and stop: {steady})")
+
+
 def targets(one: CampaignFigures, two: CampaignFigures, alone: SimulateFigures | None,
             ceiling: float | None = None) -> None:
     """The targets, each a ratio of figures of this run."""
     ratio = two.runs_per_min / one.runs_per_min
+    steady = one.per_run_s * two.workers / two.per_run_s
     beside = "" if ceiling is None else \
         f"; two busy processes / one, the machine's ceiling here: {ceiling:.2f}"
     print(f"  2 workers / 1 worker, throughput: {ratio:.2f} (target >= 1.8: "
           f"{'met' if ratio >= 1.8 else 'not met'}){beside}")
+    print(f"  the same without the cluster's start and stop (what a campaign of hundreds of "
+          f"runs gets): {steady:.2f} (target >= 1.8: {'met' if steady >= 1.8 else 'not met'})")
     if alone is not None:
         process = one.per_run_s / alone.wall_s
         stepping = one.per_run_s / alone.stepping_s
@@ -233,62 +250,95 @@ def throughput(archive: Path, args) -> None:
           f"({simulated.cpu_s:.3f} s CPU), stepping {simulated.stepping_s:.3f} s; two busy "
           f"processes / one: {simulated.ceiling:.2f}")
     campaign_table("the better round of each", [one, two])
+    round_ratios(ones, twos)
     targets(one, two, simulated, simulated.ceiling)
 
 
-class DaskProcesses(NamedTuple):
-    address: str
-    processes: list
+# What docs/campaigns.md advises for the workers of a cluster that runs campaigns, and what
+# the local cluster uses (core/campaign.py): no statistical profiler, a tick every second.
+TUNED_DASK = {"DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False",
+              "DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL": "1s"}
 
 
-def start_dask(folder: Path, name: str, workers: int) -> DaskProcesses:
-    """A `dask scheduler` on 127.0.0.1 and `workers` `dask worker` processes of 1 thread."""
-    scheduler_file = folder / f"{name}.json"
-    bin_folder = Path(sys.executable).parent
-    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
-    processes = [subprocess.Popen([str(bin_folder / "dask"), "scheduler", "--host",
-                                   "127.0.0.1", "--port", "0", "--no-dashboard",
-                                   "--scheduler-file", str(scheduler_file)], **quiet)]
-    deadline = time.monotonic() + 60
-    while not scheduler_file.is_file():
-        if time.monotonic() > deadline:
-            raise SystemExit("the Dask scheduler did not start")
-        time.sleep(0.1)
-    import json
-    address = json.loads(scheduler_file.read_text())["address"]
-    processes.append(subprocess.Popen(
-        [str(bin_folder / "dask"), "worker", address, "--nthreads", "1", "--nworkers",
-         str(workers), "--no-dashboard", "--host", "127.0.0.1"], **quiet))
-    cluster = campaign.Cluster(scheduler=address)
-    while scheduler_workers(cluster) < workers:
-        if time.monotonic() > deadline:
-            raise SystemExit("the Dask workers did not start")
-        time.sleep(0.2)
-    return DaskProcesses(address, processes)
+class DaskCluster:
+    """A `dask scheduler` on 127.0.0.1 and its `dask worker` processes (one worker of one
+    thread each), started here with `env` over this process's environment."""
+
+    def __init__(self, folder: Path, env: dict):
+        self.env = {**os.environ, **env}
+        self.bin = Path(sys.executable).parent
+        scheduler_file = folder / "scheduler.json"
+        scheduler_file.unlink(missing_ok=True)
+        self.scheduler = self._start(["scheduler", "--host", "127.0.0.1", "--port", "0",
+                                      "--no-dashboard", "--scheduler-file",
+                                      str(scheduler_file)])
+        self.workers: list[subprocess.Popen] = []
+        deadline = time.monotonic() + 60
+        while not scheduler_file.is_file():
+            if time.monotonic() > deadline:
+                raise SystemExit("the Dask scheduler did not start")
+            time.sleep(0.1)
+        import json
+        self.address = json.loads(scheduler_file.read_text())["address"]
+
+    def _start(self, arguments: list[str]) -> subprocess.Popen:
+        return subprocess.Popen([str(self.bin / "dask"), *arguments], env=self.env,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def resize(self, count: int) -> None:
+        """Start or stop `dask worker` processes until `count` are there (a worker not
+        needed is stopped, not left idle: idle, a stock worker and its nanny take some 7 %
+        of a core)."""
+        while len(self.workers) < count:
+            self.workers.append(self._start(["worker", self.address, "--nthreads", "1",
+                                             "--no-dashboard", "--host", "127.0.0.1"]))
+        while len(self.workers) > count:
+            stop(self.workers.pop())
+        deadline = time.monotonic() + 60
+        while scheduler_workers(campaign.Cluster(scheduler=self.address)) != count:
+            if time.monotonic() > deadline:
+                raise SystemExit(f"the Dask cluster did not reach {count} workers")
+            time.sleep(0.2)
+
+    def close(self) -> None:
+        for process in [*reversed(self.workers), self.scheduler]:
+            stop(process)
+
+
+def stop(process: subprocess.Popen) -> None:
+    process.terminate()
+    process.wait(timeout=30)
 
 
 def on_scheduler(archive: Path, args) -> None:
-    """Section 2: the same sweep on a scheduler of 1 worker and one of 2, taking turns."""
-    with tempfile.TemporaryDirectory() as folder:
-        started = [start_dask(Path(folder), f"cluster{n}", n) for n in (1, 2)]
-        try:
-            figures = {1: [], 2: []}
-            for _round in range(args.rounds):
-                for workers, dask_cluster in zip((1, 2), started):
-                    cluster = campaign.Cluster(scheduler=dask_cluster.address)
-                    figures[workers].append(one_campaign(archive, args.runs, args.stop_time,
-                                                         cluster, start_stop_s(cluster)))
-        finally:
-            for dask_cluster in started:
-                for process in reversed(dask_cluster.processes):
-                    process.terminate()
-                    process.wait(timeout=30)
-    print(f"\n2. the same on a Dask scheduler on 127.0.0.1 with 1 and 2 `dask worker` "
-          f"processes")
-    campaign_table("every round", [f for pair in zip(figures[1], figures[2]) for f in pair])
-    one, two = (best(figures[n], lambda f: f.wall_s) for n in (1, 2))
-    campaign_table("the better round of each", [one, two])
-    targets(one, two, None)
+    """Section 2: the same sweep on a scheduler with 1 worker and with 2, taking turns; with
+    stock workers, then with the workers docs/campaigns.md advises."""
+    for title, env in (("stock `dask worker`s", {}),
+                       ("workers as docs/campaigns.md advises (" +
+                        ", ".join(f"{k}={v}" for k, v in TUNED_DASK.items()) + ")",
+                        TUNED_DASK)):
+        figures = {1: [], 2: []}
+        with tempfile.TemporaryDirectory() as folder:
+            cluster = DaskCluster(Path(folder), env)
+            try:
+                for _round in range(args.rounds):
+                    for workers in (1, 2):
+                        # fresh workers, as a local cluster's: none keeps a run process
+                        # from a round before
+                        cluster.resize(0)
+                        cluster.resize(workers)
+                        where = campaign.Cluster(scheduler=cluster.address)
+                        figures[workers].append(one_campaign(
+                            archive, args.runs, args.stop_time, where, start_stop_s(where)))
+            finally:
+                cluster.close()
+        print(f"\n2. the same on a Dask scheduler on 127.0.0.1 with 1 and 2 workers: {title}")
+        campaign_table("every round",
+                       [f for pair in zip(figures[1], figures[2]) for f in pair])
+        one, two = (best(figures[n], lambda f: f.wall_s) for n in (1, 2))
+        campaign_table("the better round of each", [one, two])
+        round_ratios(figures[1], figures[2])
+        targets(one, two, None)
 
 
 class MemorySampler:
@@ -365,7 +415,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=16)
     parser.add_argument("--stop-time", type=float, default=150.0)
-    parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--memory-runs", type=int, default=2000)
     parser.add_argument("--memory-stop-time", type=float, default=5.0)
     parser.add_argument("--skip", default="", help="sections to skip: throughput, "
