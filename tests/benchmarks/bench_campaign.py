@@ -31,8 +31,8 @@ not the next: hence rounds that alternate, and the better figure of the rounds).
 2. **A Dask scheduler** on 127.0.0.1 (`dask scheduler`, and `dask worker` processes of one
    thread each, started here anew for each campaign, so that no idle worker shares the
    cores): the same sweep on 1 worker and on 2, taking turns, the same figures and targets;
-   with stock workers, then with the two settings docs/campaigns.md advises for a campaign's
-   workers (TUNED_DASK).
+   with a stock scheduler and workers, then with the settings docs/campaigns.md advises for a
+   cluster that runs campaigns (TUNED_DASK).
 3. **Memory** over a `--memory-runs`-run campaign of `--memory-stop-time` s runs on 2 local
    workers: the resident memory of the campaign's processes (the Dask workers, and the runs'
    processes they keep, each kind summed) every tenth of the campaign; the workers' growth
@@ -254,10 +254,13 @@ def throughput(archive: Path, args) -> None:
     targets(one, two, simulated, simulated.ceiling)
 
 
-# What docs/campaigns.md advises for the workers of a cluster that runs campaigns, and what
-# the local cluster uses (core/campaign.py): no statistical profiler, a tick every second.
+# What docs/campaigns.md advises for a cluster that runs campaigns, as the local cluster is
+# set (core/campaign.py): no statistical profiler, a tick every second, no more runs given to
+# a worker than it has threads, no run given again to a worker after one died in it.
 TUNED_DASK = {"DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False",
-              "DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL": "1s"}
+              "DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL": "1s",
+              "DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION": "1.0",
+              "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "0"}
 
 
 class DaskCluster:
@@ -312,9 +315,9 @@ def stop(process: subprocess.Popen) -> None:
 
 def on_scheduler(archive: Path, args) -> None:
     """Section 2: the same sweep on a scheduler with 1 worker and with 2, taking turns; with
-    stock workers, then with the workers docs/campaigns.md advises."""
-    for title, env in (("stock `dask worker`s", {}),
-                       ("workers as docs/campaigns.md advises (" +
+    a stock cluster, then with the one docs/campaigns.md advises."""
+    for title, env in (("a stock `dask scheduler` and `dask worker`s", {}),
+                       ("a cluster as docs/campaigns.md advises (" +
                         ", ".join(f"{k}={v}" for k, v in TUNED_DASK.items()) + ")",
                         TUNED_DASK)):
         figures = {1: [], 2: []}
