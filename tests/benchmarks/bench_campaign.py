@@ -32,7 +32,10 @@ not the next: hence rounds that alternate, and the better figure of the rounds).
    thread each, started here anew for each campaign, so that no idle worker shares the
    cores): the same sweep on 1 worker and on 2, taking turns, the same figures and targets;
    with a stock scheduler and workers, then with the settings docs/campaigns.md advises for a
-   cluster that runs campaigns (TUNED_DASK).
+   cluster that runs campaigns (TUNED_DASK). From Dask's task stream, for each campaign: how
+   long after the call the first run began, the gaps between a worker's runs, and how long
+   before the call returned each worker's last run ended (what the overhead of 2 workers
+   is made of).
 3. **Memory** over a `--memory-runs`-run campaign of `--memory-stop-time` s runs on 2 local
    workers: the resident memory of the campaign's processes (the Dask workers, and the runs'
    processes they keep, each kind summed) every tenth of the campaign; the workers' growth
@@ -313,6 +316,40 @@ def stop(process: subprocess.Popen) -> None:
     process.wait(timeout=30)
 
 
+class RunSpans(NamedTuple):
+    """Where a scheduler campaign's worker time went besides its runs, from Dask's task
+    stream: how long after the call the first run began [s], the gaps between a worker's
+    runs [s a run], and how long before the call returned each worker's last run ended [s]."""
+    first_s: float
+    gap_per_run_s: float
+    ends_s: tuple
+
+
+def task_spans(address: str, called: float, returned: float) -> RunSpans:
+    """RunSpans of the campaign called at `called` and returned at `returned` (time.time())."""
+    from distributed import Client
+    with Client(address, timeout=10) as client:
+        stream = client.get_task_stream(start=called)
+    by_worker: dict[str, list] = {}
+    for record in stream:
+        if str(record["key"]).startswith("run-"):
+            compute = next(s for s in record["startstops"] if s["action"] == "compute")
+            by_worker.setdefault(record["worker"], []).append((compute["start"],
+                                                               compute["stop"]))
+    spans = [sorted(runs) for runs in by_worker.values()]
+    gaps = sum(b[0] - a[1] for runs in spans for a, b in zip(runs, runs[1:]))
+    return RunSpans(min(runs[0][0] for runs in spans) - called,
+                    gaps / sum(len(runs) for runs in spans),
+                    tuple(sorted(returned - runs[-1][1] for runs in spans)))
+
+
+def watch_task_stream(address: str) -> None:
+    """Have the scheduler keep its task stream from now on (it starts it when first asked)."""
+    from distributed import Client
+    with Client(address, timeout=10) as client:
+        client.get_task_stream(start=time.time())
+
+
 def on_scheduler(archive: Path, args) -> None:
     """Section 2: the same sweep on a scheduler with 1 worker and with 2, taking turns; with
     a stock cluster, then with the one docs/campaigns.md advises."""
@@ -320,10 +357,11 @@ def on_scheduler(archive: Path, args) -> None:
                        ("a cluster as docs/campaigns.md advises (" +
                         ", ".join(f"{k}={v}" for k, v in TUNED_DASK.items()) + ")",
                         TUNED_DASK)):
-        figures = {1: [], 2: []}
+        figures, spans = {1: [], 2: []}, {1: [], 2: []}
         with tempfile.TemporaryDirectory() as folder:
             cluster = DaskCluster(Path(folder), env)
             try:
+                watch_task_stream(cluster.address)
                 for _round in range(args.rounds):
                     for workers in (1, 2):
                         # fresh workers, as a local cluster's: none keeps a run process
@@ -331,8 +369,12 @@ def on_scheduler(archive: Path, args) -> None:
                         cluster.resize(0)
                         cluster.resize(workers)
                         where = campaign.Cluster(scheduler=cluster.address)
+                        stop_s = start_stop_s(where)
+                        called = time.time()
                         figures[workers].append(one_campaign(
-                            archive, args.runs, args.stop_time, where, start_stop_s(where)))
+                            archive, args.runs, args.stop_time, where, stop_s))
+                        spans[workers].append(task_spans(cluster.address, called,
+                                                         time.time()))
             finally:
                 cluster.close()
         print(f"\n2. the same on a Dask scheduler on 127.0.0.1 with 1 and 2 workers: {title}")
@@ -341,6 +383,14 @@ def on_scheduler(archive: Path, args) -> None:
         one, two = (best(figures[n], lambda f: f.wall_s) for n in (1, 2))
         campaign_table("the better round of each", [one, two])
         round_ratios(figures[1], figures[2])
+        for workers in (1, 2):
+            print(f"  {workers} worker(s), Dask's task stream, round by round: the first run "
+                  f"after " + ", ".join(f"{r.first_s:.2f}" for r in spans[workers]) +
+                  " s; between runs " + ", ".join(f"{1000 * r.gap_per_run_s:.1f}"
+                                                 for r in spans[workers]) +
+                  " ms a run; the workers' last runs ended " +
+                  ", ".join("/".join(f"{e:.2f}" for e in r.ends_s) for r in spans[workers]) +
+                  " s before the table")
         targets(one, two, None)
 
 
