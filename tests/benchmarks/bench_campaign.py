@@ -1,12 +1,17 @@
 """Benchmark: a campaign's throughput, its runs' cost against one `simulate`, its memory.
 
-    python tests/benchmarks/bench_campaign.py [--runs 16] [--stop-time 150] [--rounds 3]
+    python tests/benchmarks/bench_campaign.py [--runs 48] [--stop-time 150] [--rounds 2]
         [--memory-runs 2000] [--memory-stop-time 5] [--skip scheduler,memory]
 
 Not a test: it prints figures and their ratios, each ratio against a baseline measured in the
 same run, with the machine's load average (1 min) beside them; the figures depend on the
 machine and on what else runs on it (other jobs on the same cores slow one measurement and
 not the next: hence rounds that alternate, and the better figure of the rounds).
+
+A campaign has costs of its own besides its runs' (the cluster's start and stop, the wait for
+the first run, and on 2 workers an uneven end: one worker idle while the other makes the last
+run, up to a run's time; section 2 measures them): 48 runs, the default, spread them over 24
+runs a worker, as a campaign of hundreds of runs does further; `--runs 16` gives 8.
 
 1. **Throughput** (`--rounds` rounds, each: one `orchestrator simulate --no-plots` process,
    a busy loop of Python in one process and in two side by side (what two cores give two
@@ -466,9 +471,9 @@ def memory(archive: Path, args) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=16)
+    parser.add_argument("--runs", type=int, default=48)
     parser.add_argument("--stop-time", type=float, default=150.0)
-    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--rounds", type=int, default=2)
     parser.add_argument("--memory-runs", type=int, default=2000)
     parser.add_argument("--memory-stop-time", type=float, default=5.0)
     parser.add_argument("--skip", default="", help="sections to skip: throughput, "
