@@ -176,6 +176,7 @@ class FmuInstance:
                                   element=name) from None
         self.standard = fmi_versions.standard_of(self.description)
         self.variables = {v.name: v for v in self.description.modelVariables}
+        self.by_reference = {v.valueReference: v for v in self.description.modelVariables}
         self.messages: list[tuple[str, str]] = []  # (status name, text)
         self.messages_before_step = 0   # how many there were when the last step began
         self.sizes: dict[int, int] = {}  # the structural parameters set: {reference: value}
@@ -407,8 +408,7 @@ class FmuInstance:
         self.set(batch, [value], None)
 
     def _set_array(self, variable, values: list) -> None:
-        by_reference = {v.valueReference: v for v in self.variables.values()}
-        count = len(element_names(variable, by_reference, self.sizes))
+        count = len(element_names(variable, self.by_reference, self.sizes))
         if len(values) != count:
             raise SimulationError(f"{len(values)} values given to an array of {count}",
                                   file=self.label, element=f"{self.name}.{variable.name}",

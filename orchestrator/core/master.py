@@ -158,9 +158,8 @@ class _Wiring:
         self.output_batches = instance.batches(md_outputs)
         # the name of each value in the modelDescription's order (an array's elements:
         # name[i]), and the variable of each
-        by_reference = {v.valueReference: v for v in instance.variables.values()}
         self.variable_of = {element: name for name in md_outputs for element in
-                            element_names(instance.variables[name], by_reference,
+                            element_names(instance.variables[name], instance.by_reference,
                                           instance.sizes)}
         self.output_names = list(self.variable_of)
         links = {c.end_connector: (c.start_component, c.start_connector)

@@ -100,7 +100,7 @@ class ModelExchangeInstance(FmuInstance):
         elements (its shape from the structural parameters set); FMI 2.0 its count."""
         if not references:
             return declared
-        by_reference = {v.valueReference: v for v in self.variables.values()}
+        by_reference = self.by_reference
         return sum(len(element_names(by_reference[reference], by_reference, self.sizes))
                    if reference in by_reference else 1 for reference in references)
 
@@ -135,8 +135,7 @@ class ModelExchangeInstance(FmuInstance):
         variables whose values changed is set in event mode (FMI 2.0, 3.2.3: a discrete
         input changes only at an event), and the solver starts again after it."""
         plain = super().setter(batch)
-        by_reference = {v.valueReference: v for v in self.variables.values()}
-        discrete = any(by_reference[reference].variability != "continuous"
+        discrete = any(self.by_reference[reference].variability != "continuous"
                        for reference in batch.ref_list)
         if not discrete:
             return plain

@@ -106,6 +106,7 @@ class IsolatedFmu:
         except OrchestratorError as error:
             raise SimulationError(error.message, file=self.label, element=name) from None
         self.variables = {v.name: v for v in self.description.modelVariables}
+        self.by_reference = {v.valueReference: v for v in self.description.modelVariables}
         self.standard = standard_of(self.description)
         self.fmi = f"fmi{self.standard.version[0]}"   # fmi2, fmi3: how calls are named
         self.messages: list[tuple[str, str]] = []   # the child keeps the FMU's own log
