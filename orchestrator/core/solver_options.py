@@ -1,8 +1,8 @@
 """`--solver [COMPONENT=]METHOD[,step=S][,rtol=R][,atol=A]`: how Model Exchange components are
 integrated (core/system.Solver), from the command line or the API, over what the SSD's
 annotations say. Naming a component runs it as Model Exchange even when its FMU also has a
-co-simulation interface; without one, the solver is that of every component that runs as
-Model Exchange and names none of its own in the SSD."""
+co-simulation interface; without one, the solver is every component's, whatever its SSD
+annotation names (those that run as Model Exchange use it)."""
 import math
 
 from .errors import ParameterError
