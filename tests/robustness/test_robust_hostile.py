@@ -551,8 +551,10 @@ def test_a_second_campaign_into_a_folder_in_use_is_refused(circle, tmp_path):
     finally:
         first.send_signal(signal.SIGTERM)
         finish(first, first_case, started)
-    table = (tmp_path / "out" / "sweep.csv").read_text()
-    assert "6.0" not in table and "7.0" not in table
+    from orchestrator.studies.sweep import read_table
+    # the table is the first campaign's alone: none of the refused sweep's points in it
+    swept = {float(row["guidance.Delta"]) for row in read_table(tmp_path / "out" / "sweep.csv")}
+    assert swept == {2.0, 3.0, 4.0, 5.0}
 
 
 def kept_runs(folder: Path) -> dict[str, float]:
